@@ -1,0 +1,312 @@
+"""Tests of numerics.fit: exact recovery, error-bar coverage, properties, bad inputs."""
+import json
+import math
+
+import numpy as np
+import pytest
+
+from numerics.fit import (HBFit, fit_hb, hb, hb_normalised, local_slope, plot_fit,
+                          plot_windows, window_scan)
+from numerics.result import Result, to_jsonable
+
+X = np.geomspace(1e-3, 1e2, 30)
+
+
+# --- exact recovery on noise-free data ---------------------------------------------------
+
+@pytest.mark.parametrize("sigma_y, A, n", [
+    (10.0, 3.0, 0.5),        # the mean-field exponent
+    (1.0, 1.0, 0.2),         # the alpha_c exponent
+    (2.5, 0.7, 0.575),       # (1 + psi1 - psi2)/2 with psi1=0.2, psi2=0.05
+    (1e-3, 100.0, 1.3),      # shear thickening, tiny yield stress
+    (50.0, 0.1, 1.0),        # Bingham
+])
+@pytest.mark.parametrize("residuals", ["relative", "absolute"])
+def test_noise_free_recovery(sigma_y, A, n, residuals):
+    y = hb(X, sigma_y, A, n)
+    f = fit_hb(X, y, residuals=residuals)
+    assert f.success, f.message
+    assert f.n == pytest.approx(n, abs=1e-10)
+    assert f.A == pytest.approx(A, rel=1e-10)
+    # absolute residuals weight the largest stresses: accuracy is relative to max(sigma)
+    scale = A * 1e-12 if residuals == "relative" else 1e-12 * y.max()
+    assert f.sigma_y == pytest.approx(sigma_y, rel=1e-10, abs=scale)
+    np.testing.assert_allclose(f.eval(), y, rtol=1e-12, atol=scale)
+
+
+def test_power_law_fluid_puts_sigma_y_on_its_bound():
+    f = fit_hb(X, 2.0 * X ** 0.7)
+    assert f.sigma_y == 0.0
+    assert f.n == pytest.approx(0.7, abs=1e-12)
+    assert "bound" in f.message and f.success
+
+
+def test_normalised_form_matches_additive():
+    sigma_y, tau, n = 3.0, 0.25, 0.5
+    y = hb_normalised(X, sigma_y, tau, n)
+    fa = fit_hb(X, y)
+    fn = fit_hb(X, y, form="normalised")
+    assert fn.tau == pytest.approx(tau, rel=1e-10)
+    assert fn.param_names == ["sigma_y", "tau", "n"]
+    assert fn.A == pytest.approx(fa.A, rel=1e-12)
+    np.testing.assert_allclose(fn.covar_hb, fa.covar_hb)
+
+
+def test_normalised_errors_follow_the_delta_method():
+    rng = np.random.default_rng(np.random.SeedSequence(5))
+    y = hb_normalised(X, 3.0, 0.25, 0.5) * (1 + 0.02 * rng.standard_normal(X.size))
+    f = fit_hb(X, y, form="normalised")
+    # tau = (A/sigma_y)**(1/n): finite-difference the map and propagate covar_hb
+    p0 = np.array([f.sigma_y, f.A, f.n])
+    g = np.zeros(3)
+    for i in range(3):
+        h = 1e-6 * p0[i]
+        up, dn = p0.copy(), p0.copy()
+        up[i] += h
+        dn[i] -= h
+        g[i] = ((up[1] / up[0]) ** (1 / up[2]) - (dn[1] / dn[0]) ** (1 / dn[2])) / (2 * h)
+    assert f.tau_err == pytest.approx(math.sqrt(g @ f.covar_hb @ g), rel=1e-5)
+    assert f.covar[1, 1] == pytest.approx(f.tau_err ** 2)
+
+
+def test_order_of_points_does_not_matter():
+    rng = np.random.default_rng(np.random.SeedSequence(3))
+    y = hb(X, 10, 3, 0.5) * (1 + 0.03 * rng.standard_normal(X.size))
+    perm = rng.permutation(X.size)
+    a, b = fit_hb(X, y), fit_hb(X[perm], y[perm])
+    assert a.n == pytest.approx(b.n, abs=1e-9 * a.n_err)   # round-off of summation order only
+    assert a.n_err == pytest.approx(b.n_err, rel=1e-9)
+
+
+def test_deterministic():
+    rng = np.random.default_rng(np.random.SeedSequence(4))
+    y = hb(X, 10, 3, 0.5) * (1 + 0.03 * rng.standard_normal(X.size))
+    a, b = fit_hb(X, y), fit_hb(X, y)
+    assert a.n == b.n and a.sigma_y == b.sigma_y and a.n_err == b.n_err
+
+
+# --- error bars under seeded noise ------------------------------------------------------
+
+def _coverage(nseeds, noise, sigma_err=False):
+    truth = np.array([10.0, 3.0, 0.5])
+    clean = hb(X, *truth)
+    inside = np.zeros(3)
+    z = []
+    for s in range(nseeds):
+        rng = np.random.default_rng(np.random.SeedSequence([2024, s]))
+        if sigma_err:
+            err = noise * clean
+            f = fit_hb(X, clean + err * rng.standard_normal(X.size), sigma_err=err)
+        else:
+            f = fit_hb(X, clean * (1 + noise * rng.standard_normal(X.size)))
+        est = np.array([f.sigma_y, f.A, f.n])
+        e = np.array([f.sigma_y_err, f.A_err, f.n_err])
+        inside += np.abs(est - truth) <= e
+        z.append((f.n - truth[2]) / f.n_err)
+    return inside / nseeds, np.array(z)
+
+
+def test_error_bar_coverage_relative_residuals():
+    # 300 seeds: binomial sd of a 68.3% rate is 2.7%; the band [0.60, 0.76] is ~3 sd
+    # (the rescaled covariance has 27 dof, so the t-coverage is 67.5%, not 68.3%).
+    cov, z = _coverage(300, 0.02)
+    assert np.all((0.60 <= cov) & (cov <= 0.76)), cov
+    assert abs(np.mean(z)) < 0.2          # bias of n below 0.2 sd
+    assert 0.9 < np.std(z) < 1.2
+
+
+def test_error_bar_coverage_given_errors():
+    cov, z = _coverage(300, 0.02, sigma_err=True)
+    assert np.all((0.60 <= cov) & (cov <= 0.76)), cov
+    assert 0.9 < np.std(z) < 1.15
+
+
+def test_given_errors_are_not_rescaled():
+    clean = hb(X, 10, 3, 0.5)
+    err = 0.01 * clean
+    f1 = fit_hb(X, clean, sigma_err=err)
+    f2 = fit_hb(X, clean, sigma_err=2 * err)
+    # noise-free: redchi = 0, yet the given errors set the covariance, linearly
+    assert f1.redchi < 1e-20
+    assert f2.n_err == pytest.approx(2 * f1.n_err, rel=1e-9)
+    assert f1.n_err > 0
+
+
+def test_bootstrap_is_seeded_and_agrees_with_covariance():
+    rng = np.random.default_rng(np.random.SeedSequence(11))
+    y = hb(X, 10, 3, 0.5) * (1 + 0.02 * rng.standard_normal(X.size))
+    a = fit_hb(X, y, bootstrap=200, seed=42)
+    b = fit_hb(X, y, bootstrap=200, seed=np.random.SeedSequence(42))
+    np.testing.assert_array_equal(a.bootstrap.samples, b.bootstrap.samples)
+    assert a.bootstrap.samples.shape == (200, 3)
+    assert 0.6 < a.bootstrap.std[2] / a.n_err < 1.5
+    lo, hi = a.bootstrap.ci95[:, 2]
+    assert lo < a.n < hi
+    assert "Bootstrap" in a.fit_report()
+
+
+def test_eval_uncertainty_matches_covariance_at_a_point():
+    rng = np.random.default_rng(np.random.SeedSequence(8))
+    y = hb(X, 10, 3, 0.5) * (1 + 0.02 * rng.standard_normal(X.size))
+    f = fit_hb(X, y)
+    u = f.eval_uncertainty([1.0], sigma=2)
+    # at gammadot = 1 the gradient is (1, 1, 0): var = C00 + 2 C01 + C11
+    C = f.covar_hb
+    assert u[0] == pytest.approx(2 * math.sqrt(C[0, 0] + 2 * C[0, 1] + C[1, 1]))
+
+
+# --- properties -------------------------------------------------------------------------
+
+hyp = pytest.importorskip("hypothesis")
+st = hyp.strategies
+
+
+@hyp.given(sigma_y=st.floats(0.0, 100.0), A=st.floats(0.05, 50.0), n=st.floats(0.1, 1.6),
+           decades=st.floats(2.0, 6.0), npts=st.integers(8, 40))
+def test_property_noise_free_recovery(sigma_y, A, n, decades, npts):
+    x = np.geomspace(10 ** (-decades / 2), 10 ** (decades / 2), npts)
+    y = hb(x, sigma_y, A, n)
+    f = fit_hb(x, y)
+    np.testing.assert_allclose(f.eval(), y, rtol=1e-9)
+    assert f.n == pytest.approx(n, abs=1e-7)
+    assert f.A == pytest.approx(A, rel=1e-6)
+    assert f.sigma_y == pytest.approx(sigma_y, rel=1e-6, abs=1e-8 * (sigma_y + A))
+
+
+@hyp.given(lam=st.floats(1e-6, 1e6), mu=st.floats(1e-3, 1e3), seed=st.integers(0, 2 ** 32 - 1))
+def test_property_scale_covariance(lam, mu, seed):
+    """Stress scale lam and rate scale mu: n is invariant, sigma_y -> lam sigma_y, A -> lam mu^-n A."""
+    rng = np.random.default_rng(seed)
+    y = hb(X, 10, 3, 0.5) * (1 + 0.02 * rng.standard_normal(X.size))
+    a = fit_hb(X, y)
+    b = fit_hb(mu * X, lam * y)
+    assert b.n == pytest.approx(a.n, abs=1e-8)
+    assert b.n_err == pytest.approx(a.n_err, rel=1e-6)
+    assert b.sigma_y == pytest.approx(lam * a.sigma_y, rel=1e-7)
+    assert b.A == pytest.approx(lam * mu ** (-a.n) * a.A, rel=1e-6)
+
+
+@hyp.given(n=st.floats(0.1, 1.5), sigma_y=st.floats(0.0, 10.0))
+def test_property_local_slope_is_n_on_exact_data(n, sigma_y):
+    x = np.geomspace(1e-2, 1e2, 25)
+    s = local_slope(x, hb(x, sigma_y, 1.0, n), sigma_y=sigma_y)
+    np.testing.assert_allclose(s.slope, n, rtol=1e-9)
+
+
+# --- bad inputs -------------------------------------------------------------------------
+
+@pytest.mark.parametrize("x, y, match", [
+    ([1, 2, np.nan, 4], [1, 2, 3, 4], "gammadot contains NaN"),
+    ([1, 2, 3, 4], [1, np.inf, 3, 4], "sigma contains NaN or inf"),
+    ([1, 0, 3, 4], [1, 2, 3, 4], r"shear rates must be > 0 \(gammadot\[1\]"),
+    ([1, -2, 3, 4], [1, 2, 3, 4], "shear rates must be > 0"),
+    ([1, 2], [1, 2], "fewer points than parameters"),
+    ([1, 1, 2, 2], [1, 1, 2, 2], "fewer distinct shear rates"),
+    ([1, 2, 3], [1, 2, 3, 4], "differ in length"),
+    ([1, 2, 3, 4], [1, -2, 3, 4], "relative residuals need stresses > 0"),
+    (["a", 2, 3, 4], [1, 2, 3, 4], "gammadot must be numbers"),
+])
+def test_bad_inputs_raise_value_error(x, y, match):
+    with pytest.raises(ValueError, match=match):
+        fit_hb(x, y)
+
+
+def test_bad_options_raise_value_error():
+    y = hb(X, 1, 1, 0.5)
+    with pytest.raises(ValueError, match="residuals must be one of"):
+        fit_hb(X, y, residuals="log")
+    with pytest.raises(ValueError, match="stress errors must be > 0"):
+        fit_hb(X, y, sigma_err=np.zeros_like(X))
+    with pytest.raises(ValueError, match="n_bounds"):
+        fit_hb(X, y, n_bounds=(1, 0.5))
+    with pytest.raises(ValueError, match="min_points must be"):
+        window_scan(X, y, min_points=3)
+
+
+def test_absolute_residuals_accept_nonpositive_stress():
+    x = np.geomspace(0.1, 10, 10)
+    y = hb(x, 0.0, 1.0, 0.5) - 0.5
+    f = fit_hb(x, y, residuals="absolute")
+    assert f.sigma_y == 0.0            # the constraint sigma_y >= 0 binds
+
+
+def test_three_points_has_no_dof():
+    f = fit_hb([1, 2, 3], hb(np.array([1., 2., 3.]), 1, 1, 0.5))
+    assert f.status == 1 and not f.success
+    assert math.isnan(f.redchi)
+
+
+def test_constant_stress_is_degenerate():
+    f = fit_hb(X, np.full(X.size, 5.0))
+    assert not f.success and f.status == 2
+
+
+# --- window scan ------------------------------------------------------------------------
+
+def test_window_scan_pure_hb_has_no_drift():
+    y = hb(X, 10, 3, 0.5)
+    s = window_scan(X, y, min_points=5)
+    k = X.size - 5 + 1
+    assert s.nwindows == k * (k + 1) // 2
+    assert s.nok == s.nwindows
+    np.testing.assert_allclose(s.windows["n"], 0.5, atol=1e-9)
+    assert s.n_sys < 1e-9 and s.n_ref == pytest.approx(0.5, abs=1e-12)
+
+
+def test_window_scan_noise_alone_gives_small_drift():
+    rng = np.random.default_rng(np.random.SeedSequence(21))
+    y = hb(X, 10, 3, 0.5) * (1 + 0.02 * rng.standard_normal(X.size))
+    s = window_scan(X, y, min_points=6)
+    # the excess-variance estimate removes the noise expected from nested windows
+    assert s.n_sys < 2 * s.n_stat
+    assert abs(s.n_ref - 0.5) < 3 * s.n_total_err
+
+
+def test_window_scan_sees_a_crossover():
+    """A Newtonian term makes n drift with the window: the summary error must show it."""
+    y = 1 + X ** 0.5 + 0.3 * X
+    s = window_scan(X, y, min_points=5)
+    assert s.n_sys > 10 * s.n_stat
+    low = s.windows["gmax"] < 1e-1
+    assert np.all(np.abs(s.windows["n"][low] - 0.5) < 0.1)
+    assert s.n_range[1] - s.n_range[0] > 0.2
+    assert s.n_total_err == pytest.approx(math.hypot(s.n_stat, s.n_sys))
+
+
+def test_window_scan_max_span_and_records_are_jsonable():
+    s = window_scan(X, hb(X, 1, 1, 0.5), min_points=5, max_span=1.0)
+    assert np.all(np.log10(s.windows["gmax"] / s.windows["gmin"]) <= 1.0 + 1e-12)
+    json.dumps(to_jsonable(s.records()))
+    json.dumps(to_jsonable(fit_hb(X, hb(X, 1, 1, 0.5)).summary()))
+
+
+# --- result object ----------------------------------------------------------------------
+
+def test_hbfit_is_a_result_with_report():
+    f = fit_hb(X, hb(X, 10, 3, 0.5))
+    assert isinstance(f, HBFit) and isinstance(f, Result)
+    assert f["n"] == f.n and f.covar.shape == (3, 3)
+    rep = f.fit_report()
+    for key in ("[[Variables]]", "sigma_y:", "reduced chi-square", "window"):
+        assert key in rep
+    assert f.window == (X.min(), X.max())
+    assert f.wall_s > 0 and f.method
+
+
+def test_local_slope_on_crossover_data():
+    y = 1 + X ** 0.5 + 0.3 * X
+    s = local_slope(X, y, sigma_y=1.0)
+    assert s.slope[0] == pytest.approx(0.5, abs=0.02)
+    assert s.slope[-1] > 0.8 and np.all(np.diff(s.slope) > 0)
+
+
+def test_plots_return_axes():
+    mpl = pytest.importorskip("matplotlib")
+    mpl.use("Agg")
+    import matplotlib.pyplot as plt
+    f = fit_hb(X, hb(X, 10, 3, 0.5) * (1 + 0.01 * np.sin(X)))
+    ax = plot_fit(f)
+    assert ax.get_xscale() == "log" and len(ax.lines) >= 2
+    fig, ax2 = plt.subplots()
+    assert plot_windows(window_scan(X[:12], f.sigma[:12]), ax=ax2) is ax2
+    plt.close("all")
