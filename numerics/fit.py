@@ -446,12 +446,13 @@ def fit_hb(gammadot, sigma, sigma_err=None, *, residuals="relative", form="addit
     cov_hb = T @ cov_s @ T.T
 
     # normalised form: tau = (A/sigma_y)**(1/n)
-    if sigma_y > 0 and A > 0:
-        tau = (A / sigma_y) ** (1.0 / n)
+    if sigma_y > 0 and A > 0 and math.log(A / sigma_y) / n < 700:
+        tau = math.exp(math.log(A / sigma_y) / n)
         Tn = np.array([[1.0, 0.0, 0.0],
                        [-tau / (n * sigma_y), tau / (n * A), -tau * math.log(tau) / n],
                        [0.0, 0.0, 1.0]])
-        cov_norm = Tn @ cov_hb @ Tn.T
+        with np.errstate(over="ignore", invalid="ignore"):
+            cov_norm = Tn @ cov_hb @ Tn.T
         tau_err = math.sqrt(max(cov_norm[1, 1], 0.0))
     else:
         tau, tau_err = math.nan, math.nan
