@@ -132,10 +132,11 @@ def _resolve(spec, headers, what, where):
 
 def _delimiter(lines):
     """Pick the delimiter that splits the sampled lines into a constant number (>1) of fields."""
+    from collections import Counter
     tail = lines[-10:]                                        # the table's end: no preamble there
-    for d in (",", ";", "\t"):
-        counts = {len(_fields(l, d)) for l in tail}
-        if len(counts) == 1 and counts.pop() > 1:
+    for d in ("\t", ";", ","):                                # ',' last: it may be a decimal comma
+        (width, hits), = Counter(len(_fields(l, d)) for l in tail).most_common(1)
+        if width > 1 and hits >= 0.6 * len(tail):             # tolerate a malformed row or two
             return d
     return None                                               # whitespace
 
@@ -231,14 +232,9 @@ def parse_flow_curves(text, *, where="<text>", default_sample="sample", x_col=No
         re.search(r"\d,\d", l) for _, l in body[-min(len(body), 20):])
     rows = [(ln, _fields(l, delim)) for ln, l in body]
 
-    # the table starts at the first of two consecutive lines with >= 2 numeric fields
-    def nnum(f):
-        return sum(_numeric(t, decimal_comma) for t in f)
-    start = None
-    for k in range(len(rows)):
-        if nnum(rows[k][1]) >= 2 and (k + 1 == len(rows) or nnum(rows[k + 1][1]) >= 2):
-            start = k
-            break
+    # the table starts at the first line with >= 2 numeric fields
+    start = next((k for k, (_, f) in enumerate(rows)
+                  if sum(_numeric(t, decimal_comma) for t in f) >= 2), None)
     if start is None:
         _fail(where, 0, "no numeric columns: no line has two or more numbers")
     width = len(rows[start][1])

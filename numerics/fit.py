@@ -184,7 +184,7 @@ def _profile_minimum(prob, n_bounds, grid):
     k = int(np.argmin(cost))
     a, b = ns[max(k - 1, 0)], ns[min(k + 1, grid - 1)]
     opt = minimize_scalar(lambda t: prob.linear(t)[2][0], bounds=(a, b), method="bounded",
-                          options={"xatol": 1e-13 * max(1.0, abs(ns[k])), "maxiter": 200})
+                          options={"xatol": 1e-7, "maxiter": 200})   # Gauss-Newton finishes
     n = float(opt.x) if opt.fun <= cost[k] else float(ns[k])
     s, a_, _ = prob.linear(n)
     return np.array([s[0], a_[0], n])
@@ -547,17 +547,18 @@ def window_scan(gammadot, sigma, sigma_err=None, *, min_points=5, residuals="rel
     -------
     WindowScan
         ``n_ref`` and ``n_stat``: exponent and covariance error of the reference fit.
-        ``n_sys``: systematic drift, ``sqrt(max(0, mean_w[(n_w - n_ref)**2
-        - (err_w**2 - err_ref**2)]))`` over the windows that converged.
+        ``n_sys``: systematic drift over the windows that converged, the random-effects
+        (Paule–Mandel) spread ``s`` solving ``mean_w[(n_w - n_ref)**2 / (v_w + s**2)] = 1``
+        with ``v_w = err_w**2 - err_ref**2`` (see Notes); 0 when noise explains the drift.
         ``n_total_err = hypot(n_stat, n_sys)`` is the error bar to quote.
 
     Notes
     -----
     For nested windows of the same data, the fitted exponents obey, to leading order,
     ``Var(n_w - n_ref) = err_w**2 - err_ref**2`` when the model holds (the wider fit is
-    the more efficient estimator). Subtracting that from the squared drift leaves the
-    part that noise cannot explain, so on pure-HB noisy data ``n_sys`` is near zero and on
-    noise-free data with a crossover it is the rms drift itself.
+    the more efficient estimator). The drift beyond that is the systematic part: on
+    pure-HB noisy data ``n_sys`` is near zero, and on noise-free data with a crossover it
+    is the rms drift itself.
     """
     t0 = time.perf_counter()
     k = int(min_points)
@@ -599,8 +600,7 @@ def window_scan(gammadot, sigma, sigma_err=None, *, min_points=5, residuals="rel
                  n_bounds=(lo, hi))
     ok = windows["ok"]
     if ok.any():
-        d2 = (windows["n"][ok] - ref.n) ** 2 - (windows["n_err"][ok] ** 2 - ref.n_err ** 2)
-        n_sys = math.sqrt(max(float(np.mean(d2)), 0.0))
+        n_sys = _excess_scatter(windows["n"][ok] - ref.n, windows["n_err"][ok], ref.n_err)
         n_range = (float(windows["n"][ok].min()), float(windows["n"][ok].max()))
     else:
         n_sys, n_range = math.nan, (math.nan, math.nan)
@@ -613,6 +613,26 @@ def window_scan(gammadot, sigma, sigma_err=None, *, min_points=5, residuals="rel
         message=ref.message if ref.success else f"reference fit: {ref.message}",
         method="window-scan", error_estimate=total, wall_s=time.perf_counter() - t0,
     )
+
+
+def _excess_scatter(d, err, err_ref):
+    """Spread of the window exponents beyond what their errors explain (Paule–Mandel).
+
+    Solves ``mean(d**2 / (v + s2)) = 1`` for ``s2 >= 0``, with ``v`` the variance that
+    noise alone gives ``d = n_w - n_ref`` for nested windows, ``err**2 - err_ref**2``,
+    floored at ``err**2 / 4`` where the two nearly cancel (windows close to the reference).
+    Weighting each window by ``1/(v + s2)`` keeps the few near-degenerate windows (huge
+    ``err``) from swamping the estimate, unlike a plain mean of ``d**2 - v``.
+    """
+    from scipy.optimize import brentq
+    d2 = np.asarray(d, float) ** 2
+    v = np.maximum(np.asarray(err, float) ** 2 - err_ref ** 2, 0.25 * np.asarray(err, float) ** 2)
+    v = np.maximum(v, np.finfo(float).tiny)
+    g = lambda s2: float(np.mean(d2 / (v + s2))) - 1.0
+    if g(0.0) <= 0:
+        return 0.0
+    hi = float(d2.max())
+    return math.sqrt(brentq(g, 0.0, hi, xtol=1e-300, rtol=1e-10))
 
 
 def local_slope(gammadot, sigma=None, sigma_y=None):
