@@ -103,7 +103,7 @@ try:  # direct pocketfft entry points: same transforms as scipy.fft, but with ou
 except ImportError:  # pragma: no cover - fall back to the public API
     _r2c = _c2r = None
 
-__all__ = ["LatticeModel", "LatticeRun", "LatticeState", "propagator", "real_space_propagator",
+__all__ = ["LatticeModel", "LatticeRun", "LatticeState", "run_members", "propagator", "real_space_propagator",
            "blocking_error", "stability_bound", "PRESETS"]
 
 _PLACES = ("loading", "recovery", "threshold")
@@ -510,30 +510,12 @@ class LatticeModel:
         """
         gds = np.atleast_1d(np.asarray(gammadot, dtype=float))
         B = gds.size
-        if isinstance(seeds, (int, np.integer, np.random.SeedSequence)) and not isinstance(seeds, bool):
-            base = _seed_sequence(seeds)
-            seeds = base.spawn(B) if B > 1 else [base]
-        seeds = [_seed_sequence(s) for s in seeds]
-        if len(seeds) != B:
-            raise ValueError(f"seeds must have one entry per member ({B}), got {len(seeds)}")
         gcs = [self.gamma_c] * B if gamma_c is None else list(np.broadcast_to(np.asarray(gamma_c, float), (B,)))
-        strain = _positive("strain", strain)
-        discard = strain / 2 if discard is None else _finite("discard", discard)
-        if not 0 <= discard < strain:
-            raise ValueError(f"discard must satisfy 0 <= discard < strain = {strain:g}, got {discard!r}")
-        sample = _positive("sample", sample)
-        if states is not None and len(states) != B:
-            raise ValueError(f"states must have one entry per member ({B})")
-        if self.control != "strain":
-            raise ValueError("run/run_batch need control='strain'; use run_stress for control='stress'")
-        members = []
-        for b in range(B):
-            m = self if gcs[b] == self.gamma_c else self._with(gamma_c=_positive("gamma_c", gcs[b]))
-            p = m.at_rate(gds[b])
-            st = states[b] if states is not None else m.initial_state(seeds[b], sigma0, gds[b])
-            members.append((m, p, st, seeds[b]))
-        eng = _Engine(self, members, strain, discard, sample)
-        return eng.run(checkpoint, checkpoint_every, resume, max_wall_s, progress)
+        models = [self if gcs[b] == self.gamma_c else self._with(gamma_c=_positive("gamma_c", gcs[b]))
+                  for b in range(B)]
+        return run_members(models, gds, strain, seeds, discard, states=states, sample=sample,
+                           checkpoint=checkpoint, checkpoint_every=checkpoint_every, resume=resume,
+                           max_wall_s=max_wall_s, progress=progress, sigma0=sigma0)
 
     def _with(self, **changes):
         kw = dict(g0=self.g0, psi1=self.psi1, psi2=self.psi2, g0_in=self.g0_in, E_mean=self.E_mean,
@@ -589,6 +571,46 @@ class LatticeModel:
                           plastic_fraction=np.array(pf_rec), gammadot=rate, stress=stress, steps=steps,
                           wall_s=_now() - t0, params=self.params(), seed=_seed_record(_seed_sequence(seed)),
                           version=__version__, method="lattice", error_estimate=float("nan"))
+
+
+def run_members(models, gammadot, strain, seeds, discard=None, *, states=None, sample=1e-3, checkpoint=None,
+                checkpoint_every=60.0, resume=True, max_wall_s=None, progress=None, sigma0=0.0):
+    """Advance members with *different* models (same ``L``, ``dt``, ``tau_f``, dtype, propagator) in one batch.
+
+    ``models``, ``gammadot`` and ``seeds`` have one entry per member. This is how
+    flow curves of several ``gamma_c`` or ``psi`` values advance together. Each
+    member is bitwise equal to ``models[b].run(gammadot[b], strain, seeds[b])``.
+    Returns a list of :class:`LatticeRun`.
+    """
+    models = list(models)
+    B = len(models)
+    gds = [_positive("gammadot", g) for g in np.broadcast_to(np.asarray(gammadot, float), (B,))]
+    if isinstance(seeds, (int, np.integer, np.random.SeedSequence)) and not isinstance(seeds, bool):
+        base = _seed_sequence(seeds)
+        seeds = base.spawn(B) if B > 1 else [base]
+    seeds = [_seed_sequence(s) for s in seeds]
+    if len(seeds) != B:
+        raise ValueError(f"seeds must have one entry per member ({B}), got {len(seeds)}")
+    strain = _positive("strain", strain)
+    discard = strain / 2 if discard is None else _finite("discard", discard)
+    if not 0 <= discard < strain:
+        raise ValueError(f"discard must satisfy 0 <= discard < strain = {strain:g}, got {discard!r}")
+    sample = _positive("sample", sample)
+    if states is not None and len(states) != B:
+        raise ValueError(f"states must have one entry per member ({B})")
+    m0 = models[0]
+    for m in models:
+        if m.control != "strain":
+            raise ValueError("run/run_batch need control='strain'; use run_stress for control='stress'")
+        if (m.L, m.dt, m.tau_f, m.dtype, m.wavevector) != (m0.L, m0.dt, m0.tau_f, m0.dtype, m0.wavevector):
+            raise ValueError("batched models must share L, dt, tau_f, dtype and wavevector")
+    members = []
+    for b, m in enumerate(models):
+        p = m.at_rate(gds[b])
+        st = states[b] if states is not None and states[b] is not None else m.initial_state(seeds[b], sigma0, gds[b])
+        members.append((m, p, st, seeds[b]))
+    eng = _Engine(m0, members, strain, discard, sample)
+    return eng.run(checkpoint, checkpoint_every, resume, max_wall_s, progress)
 
 
 def _now():
@@ -655,8 +677,8 @@ class _Engine:
 
     # -- checkpoints ---------------------------------------------------------------------
     def _key(self):
-        return json.dumps({"params": self.model.params(), "members": [
-            {"p": p, "seed": _seed_record(ss)} for _, p, _, ss in self.members],
+        return json.dumps({"members": [
+            {"model": m.params(), "p": p, "seed": _seed_record(ss)} for m, p, _, ss in self.members],
             "strain": self.strain, "discard": self.discard, "sample": self.sample}, sort_keys=True, default=float)
 
     def save(self, path, wall):
@@ -706,7 +728,7 @@ class _Engine:
             if not flat.size:
                 return
             if self.B == 1:
-                draws = self.model._draw(self.rngs[0], flat.size, self.Gthr[0])
+                draws = self.members[0][0]._draw(self.rngs[0], flat.size, self.Gthr[0])
                 self.f_rec_thr[flat] = self.rec[0]
                 self.nplastic[0] += flat.size
             else:
@@ -716,7 +738,7 @@ class _Engine:
                 pos = 0
                 for b in np.nonzero(counts)[0]:
                     c = int(counts[b])
-                    draws[pos:pos + c] = self.model._draw(self.rngs[b], c, self.Gthr[b])
+                    draws[pos:pos + c] = self.members[b][0]._draw(self.rngs[b], c, self.Gthr[b])
                     pos += c
                 self.f_rec_thr[flat] = self.rec_arr[bs]
                 self.nplastic += counts

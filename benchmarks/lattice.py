@@ -1,0 +1,206 @@
+"""Lattice model: speed benchmark, dt study and the Fig. 3 / Fig. 4 data.
+
+Run from the repository root with ``PYTHONPATH=.``::
+
+    python benchmarks/lattice.py bench            # speed table -> benchmarks/results/lattice.md
+    python benchmarks/lattice.py dt               # dt study    -> benchmarks/results/lattice_dt.json
+    python benchmarks/lattice.py reference        # the L=32 reference run, several seeds
+    python benchmarks/lattice.py fig3 --L 32 --strain 4
+    python benchmarks/lattice.py fig4 --L 32 --strain 4
+    python benchmarks/lattice.py point --L 128 --gammadot 0.01
+
+Results are written atomically under ``benchmarks/results/lattice*``.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.dirname(HERE))
+
+from numerics.lattice import LatticeModel, propagator  # noqa: E402
+from numerics.lattice_flow import (DEFAULT_RATES, LatticeFlowCurve, figure3, figure4)  # noqa: E402
+from numerics.result import Result, atomic_write  # noqa: E402
+
+RESULTS = os.path.join(HERE, "results")
+
+
+# ----------------------------------------------------------------------------- naive reference
+
+def naive_step(sig, n, sc, acc, Ghat, load, dt, gc, rng, E_mean=1e-3, E_min=1e-4):
+    """A straightforward numpy step (numpy.fft, float64, a fresh array per operation), same model."""
+    yield_ = (~n) & (np.abs(sig) >= sc)
+    recover = n & (acc >= gc)
+    k = int(yield_.sum())
+    if k:
+        sc = sc.copy()
+        sc[yield_] = np.sqrt(4.0 * (E_min + rng.exponential(E_mean, size=k)))
+    acc = np.where(yield_, 0.0, acc)
+    n = (n | yield_) & ~recover
+    p = np.where(n, sig, 0.0) * dt
+    ds = np.fft.irfft2(Ghat * np.fft.rfft2(p), s=sig.shape) + load
+    sig = sig + ds
+    acc = acc + np.where(n, np.abs(ds + p), 0.0)
+    return sig, n, sc, acc, float(sig.mean()), float(n.mean())
+
+
+def _steady_state(L, seed=3, strain=1.0, dtype=np.float64):
+    m = LatticeModel(L, dtype=dtype)
+    return m, m.run(0.01, strain, seed, discard=0.5, progress=False).final_state
+
+
+def bench_naive(L, steps, seed=3):
+    m, st = _steady_state(L, seed)
+    sig, n = st.sigma.copy(), st.plastic.copy()
+    sc, acc = st.threshold.copy(), st.strain_since_yield.copy()
+    Ghat = propagator(L)
+    rng = np.random.default_rng(seed)
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        sig, n, sc, acc, _, _ = naive_step(sig, n, sc, acc, Ghat, 0.01 * 0.01, 0.01, 0.01, rng)
+    return (time.perf_counter() - t0) / steps
+
+
+def bench_fast(L, steps, B=1, dtype=np.float64, seed=3):
+    m, st = _steady_state(L, seed, dtype=dtype)
+    strain = steps * 0.01 * 0.01
+    t0 = time.perf_counter()
+    runs = m.run_batch([0.01] * B, strain, seed, 0.0, states=[st] * B, progress=False, sample=strain)
+    wall = time.perf_counter() - t0
+    return wall / steps, runs
+
+
+def bench(sizes=(32, 64, 128, 256), out=os.path.join(RESULTS, "lattice.md")):
+    """Speed table: naive vs fast per step, float32, batched throughput; float32 accuracy cost."""
+    rows = []
+    for L in sizes:
+        steps = {32: 4000, 64: 2000, 128: 800, 256: 200}.get(L, 200)
+        t_naive = min(bench_naive(L, steps) for _ in range(2))
+        t_fast = min(bench_fast(L, steps)[0] for _ in range(2))
+        t_f32 = min(bench_fast(L, steps, dtype=np.float32)[0] for _ in range(2))
+        B = 8 if L <= 64 else 4
+        t_b = min(bench_fast(L, max(steps // B, 50), B=B)[0] for _ in range(2))
+        N = L * L
+        rows.append(dict(L=L, naive_us=t_naive * 1e6, fast_us=t_fast * 1e6, speedup=t_naive / t_fast,
+                         f32_us=t_f32 * 1e6, B=B, batch_us_per_member=t_b / B * 1e6,
+                         naive_Msites=N / t_naive / 1e6, fast_Msites=N / t_fast / 1e6,
+                         batch_Msites=B * N / t_b / 1e6))
+        print(rows[-1], flush=True)
+    acc = float32_cost()
+    lines = ["# Lattice model speed (one step = transitions + rfft2/irfft2 round trip + updates)", "",
+             f"Measured {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, numpy {np.__version__}, "
+             f"1 thread, in a steady state at gammadot=0.01 (gamma_c=0.01, defaults). 'naive' = straightforward "
+             "numpy (numpy.fft, float64, fresh arrays); 'fast' = LatticeModel (pocketfft r2c/c2r with out= "
+             "buffers, workers=1, in-place updates, thresholds set to +inf on plastic sites so that the yield "
+             "test is one comparison). Times are the best of 2 repeats; the machine had other jobs running, "
+             "so absolute numbers are noisy, ratios less so.", "",
+             "| L | naive us/step | fast us/step | speed-up | float32 us/step | B | batched us/step/member "
+             "| naive Msite/s | fast Msite/s | batched Msite/s |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['L']} | {r['naive_us']:.1f} | {r['fast_us']:.1f} | {r['speedup']:.2f}x | "
+                     f"{r['f32_us']:.1f} | {r['B']} | {r['batch_us_per_member']:.1f} | {r['naive_Msites']:.1f} | "
+                     f"{r['fast_Msites']:.1f} | {r['batch_Msites']:.1f} |")
+    lines += ["", "float32 accuracy cost (L=32, gammadot=0.01, strain 6, discard 3, seeds 1-3):", "",
+              "| seed | sigma_M float64 | sigma_M float32 | difference | float64 error bar |", "|---|---|---|---|---|"]
+    for a in acc:
+        lines.append(f"| {a['seed']} | {a['f64']:.6f} | {a['f32']:.6f} | {a['f32'] - a['f64']:+.2e} | "
+                     f"{a['err']:.1e} |")
+    text = "\n".join(lines) + "\n"
+    atomic_write(out, text)
+    print(text)
+    return rows
+
+
+def float32_cost(seeds=(1, 2, 3)):
+    out = []
+    for s in seeds:
+        a = LatticeModel(32).run(0.01, 6, s, discard=3, progress=False)
+        b = LatticeModel(32, dtype=np.float32).run(0.01, 6, s, discard=3, progress=False)
+        out.append(dict(seed=s, f64=a.sigma_M, f32=b.sigma_M, err=a.sigma_M_err))
+    return out
+
+
+# ----------------------------------------------------------------------------- studies
+
+def dt_study(L=32, rates=(0.1, 0.05, 0.01), dts=(0.04, 0.02, 0.01, 0.005, 0.0025), strain=4.0, discard=2.0,
+             seed=11, out=os.path.join(RESULTS, "lattice_dt.json")):
+    """sigma_M(dt) at several rates (same seed per rate)."""
+    rows = []
+    for gd in rates:
+        for dt in dts:
+            r = LatticeModel(L, dt=dt).run(gd, strain, seed, discard=discard, progress=False)
+            rows.append(dict(gammadot=gd, dt=dt, sigma_M=r.sigma_M, sigma_M_err=r.sigma_M_err, steps=r.steps,
+                             wall_s=r.wall_s))
+            print(rows[-1], flush=True)
+    atomic_write(out, {"L": L, "strain": strain, "discard": discard, "seed": seed, "rows": rows})
+    return rows
+
+
+def reference(L=32, seeds=(1, 2, 3, 4, 5), out=os.path.join(RESULTS, "lattice_reference.json")):
+    """The issue's reference run: gamma_c=0.01, gammadot=0.01, strain 6, discard 3, from sigma=0."""
+    rows = []
+    for s in seeds:
+        r = LatticeModel(L).run(0.01, 6, s, discard=3, progress=False)
+        rows.append(dict(seed=s, sigma_M=r.sigma_M, sigma_M_err=r.sigma_M_err,
+                         plastic_fraction=r.plastic_fraction_mean, steps=r.steps, wall_s=r.wall_s))
+        print(rows[-1], flush=True)
+    m = np.array([r["sigma_M"] for r in rows])
+    e = np.array([r["sigma_M_err"] for r in rows])
+    summary = dict(mean=float(m.mean()), sem_between_seeds=float(m.std(ddof=1) / np.sqrt(len(m))),
+                   mean_blocking_err=float(e.mean()), ratio_scatter_to_blocking=float(m.std(ddof=1) / e.mean()))
+    atomic_write(out, {"L": L, "rows": rows, "summary": summary})
+    print(summary)
+    return rows
+
+
+def point(L=128, gammadot=0.01, strain=4.0, discard=2.0, seed=5, gamma_c=0.01):
+    r = LatticeModel(L, gamma_c).run(gammadot, strain, seed, discard=discard)
+    out = os.path.join(RESULTS, f"lattice_point_L{L}_gd{gammadot:g}_gc{gamma_c:g}.json")
+    atomic_write(out, r.summary())
+    print(json.dumps({k: r[k] for k in ("sigma_M", "sigma_M_err", "plastic_fraction_mean", "steps", "wall_s")}))
+    return r
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("what", choices=["bench", "dt", "reference", "fig3", "fig4", "point"])
+    p.add_argument("--L", type=int, default=None)
+    p.add_argument("--strain", type=float, default=4.0)
+    p.add_argument("--discard", type=float, default=1.0)
+    p.add_argument("--gammadot", type=float, default=0.01)
+    p.add_argument("--gamma-c", type=float, default=0.01)
+    a = p.parse_args(argv)
+    if a.what == "bench":
+        bench()
+    elif a.what == "dt":
+        dt_study()
+    elif a.what == "reference":
+        reference()
+    elif a.what == "fig3":
+        figure3(os.path.join(RESULTS, "lattice_fig3"), L=a.L or 32, strain=a.strain, discard=a.discard)
+    elif a.what == "fig4":
+        L = a.L or 32
+        f3 = os.path.join(RESULTS, f"lattice_fig3_L{L}.json")
+        base = cal = None
+        if os.path.exists(f3):
+            with open(f3) as fh:
+                d = json.load(fh)
+            base = LatticeFlowCurve(d["curves"][0])
+            for k in ("gammadot", "sigma", "sigma_err", "plastic_fraction", "G0", "gamma_c_eff"):
+                base[k] = np.asarray(base[k], float)
+            cal = [Result(c) for c in d["calibration"]]
+        figure4(os.path.join(RESULTS, "lattice_fig4"), L=L, strain=a.strain, discard=a.discard, base_curve=base,
+                calibration=cal)
+    elif a.what == "point":
+        point(L=a.L or 128, gammadot=a.gammadot, strain=a.strain, discard=a.discard, gamma_c=a.gamma_c)
+
+
+if __name__ == "__main__":
+    main()
