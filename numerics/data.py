@@ -241,6 +241,12 @@ def parse_flow_curves(text, *, where="<text>", default_sample="sample", x_col=No
 
     # header: nearest line above the table with the same width; a units row may sit between
     headers, unit_row, warnings = None, None, []
+    if delim is None:
+        # whitespace tables often have headers with spaces ('Shear rate (1/s)   Stress (Pa)'):
+        # fall back to runs of 2+ blanks for a header line that does not fit the width
+        raw_of = dict(body)
+        rows[:start] = [(ln, f if len(f) == width else re.split(r"\s{2,}|\t", raw_of[ln].strip()))
+                        for ln, f in rows[:start]]
     above = [r for r in rows[:start] if len(r[1]) == width]
     if above:
         last = [_split_unit(f"u ({t})")[1] if t else "" for t in above[-1][1]]

@@ -446,10 +446,11 @@ def fit_hb(gammadot, sigma, sigma_err=None, *, residuals="relative", form="addit
     cov_hb = T @ cov_s @ T.T
 
     # normalised form: tau = (A/sigma_y)**(1/n)
-    if sigma_y > 0 and A > 0 and math.log(A / sigma_y) / n < 700:
-        tau = math.exp(math.log(A / sigma_y) / n)
+    ltau = math.log(A / sigma_y) / n if sigma_y > 0 and A > 0 else math.inf
+    if abs(ltau) < 700:
+        tau = math.exp(ltau)
         Tn = np.array([[1.0, 0.0, 0.0],
-                       [-tau / (n * sigma_y), tau / (n * A), -tau * math.log(tau) / n],
+                       [-tau / (n * sigma_y), tau / (n * A), -tau * ltau / n],
                        [0.0, 0.0, 1.0]])
         with np.errstate(over="ignore", invalid="ignore"):
             cov_norm = Tn @ cov_hb @ Tn.T

@@ -98,6 +98,14 @@ def test_decimal_commas_and_preamble_and_units_row(tmp_path):
     assert t.columns["y"] == "Shear stress"             # not the viscosity
 
 
+def test_whitespace_table_with_spaced_headers():
+    text = "Shear rate (1/s)    Shear stress (kPa)\n" + "".join(
+        f"{x}   {y}\n" for x, y in zip(RATES, STRESS))
+    t = parse_flow_curves(text)
+    assert t.units["y"] == "kPa" and t.delimiter == "whitespace"
+    np.testing.assert_allclose(t.samples[0].sigma, np.array(STRESS) * 1e3)
+
+
 def test_ambiguous_mpa_is_reported(tmp_path):
     t = read_flow_curves(_write(tmp_path, _table("shear_rate,stress_mpa")))
     assert any("ambiguous" in w for w in t.warnings)
