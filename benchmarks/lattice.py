@@ -8,6 +8,7 @@ Run from the repository root with ``PYTHONPATH=.``::
     python benchmarks/lattice.py fig3 --L 32 --strain 4
     python benchmarks/lattice.py fig4 --L 32 --strain 4
     python benchmarks/lattice.py point --L 128 --gammadot 0.01
+    python benchmarks/lattice.py all --strain 3 --discard 1   # every curve above on 2 processes
 
 Results are written atomically under ``benchmarks/results/lattice*``.
 """
@@ -161,16 +162,64 @@ def reference(L=32, seeds=(1, 2, 3, 4, 5), out=os.path.join(RESULTS, "lattice_re
 
 
 def point(L=128, gammadot=0.01, strain=4.0, discard=2.0, seed=5, gamma_c=0.01):
-    r = LatticeModel(L, gamma_c).run(gammadot, strain, seed, discard=discard)
+    r = LatticeModel(L, gamma_c).run(gammadot, strain, seed, discard=discard, progress=False)
     out = os.path.join(RESULTS, f"lattice_point_L{L}_gd{gammadot:g}_gc{gamma_c:g}.json")
     atomic_write(out, r.summary())
     print(json.dumps({k: r[k] for k in ("sigma_M", "sigma_M_err", "plastic_fraction_mean", "steps", "wall_s")}))
     return r
 
 
+def all_figures(workers=2, strain=3.0, discard=1.0, L_fig3=(32, 64), L_fig4=32, L_point=128):
+    """Every Fig. 3 / Fig. 4 flow curve as independent solo sweeps on a process pool, then the analyses.
+
+    Curves are cached as JSON under benchmarks/results/ (same names as
+    ``figure3``/``figure4`` use), so a rerun only analyses.
+    """
+    from concurrent.futures import ProcessPoolExecutor
+    from numerics.lattice_flow import _curve, _sweep_job, _log
+    jobs = []          # (cost guess, cache path, model, seed, name)
+    for L in L_fig3:
+        gcs = (0.01, 0.02, 0.04)
+        seeds = np.random.SeedSequence(1).spawn(len(gcs))
+        for gc, ss in zip(gcs, seeds):
+            path = os.path.join(RESULTS, f"lattice_fig3_L{L}_gc{gc:g}.json")
+            jobs.append((L * L, path, LatticeModel(L, gc), ss, f"fig3 L={L} gc={gc:g}"))
+    variants = [(f"psi1={p:g},{r}", dict(psi1=p, g0_in=r)) for r in ("loading", "full") for p in (0.05, 0.1, 0.15, 0.2)]
+    variants += [(f"psi2={p:g}", dict(psi2=p)) for p in (0.05, 0.1, 0.15)]
+    seeds = np.random.SeedSequence(2).spawn(len(variants))
+    for (name, kw), ss in zip(variants, seeds):
+        path = os.path.join(RESULTS, f"lattice_fig4_L{L_fig4}_{name.replace(',', '_').replace('=', '')}.json")
+        jobs.append((L_fig4 ** 2, path, LatticeModel(L_fig4, 0.01, **kw), ss, f"fig4 {name}"))
+    jobs = [j for j in jobs if not os.path.exists(j[1])]
+    jobs.sort(key=lambda j: -j[0])
+    opts = dict(first_strain=strain + 2, first_discard=discard + 2, sample=1e-3, progress=False, log=None)
+    with ProcessPoolExecutor(workers) as ex:
+        futs = {}
+        if L_point:
+            futs[ex.submit(point, L_point, 0.01, 3.0, 1.0, 5)] = None
+        for cost, path, m, ss, name in jobs:
+            futs[ex.submit(_sweep_job, ([m], DEFAULT_RATES, strain, discard, [ss], opts))] = (path, m, ss, name)
+        from concurrent.futures import as_completed
+        for f in as_completed(futs):
+            info = futs[f]
+            res = f.result()
+            if info is None:
+                _log("L=128 point done")
+                continue
+            path, m, ss, name = info
+            c = _curve(m, res[0], strain, discard, ss, tuple(sorted(DEFAULT_RATES, reverse=True)))
+            atomic_write(path, c.to_json())
+            _log(f"{name}: " + " ".join(f"{s:.5f}" for s in c.sigma) + f"  wall {c.wall_s.sum():.0f}s")
+    out = {}
+    for L in L_fig3:
+        out[f"fig3_L{L}"] = figure3(os.path.join(RESULTS, "lattice_fig3"), L=L, strain=strain, discard=discard)
+    main(["fig4", "--L", str(L_fig4), "--strain", str(strain), "--discard", str(discard)])
+    return out
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("what", choices=["bench", "dt", "reference", "fig3", "fig4", "point"])
+    p.add_argument("what", choices=["bench", "dt", "reference", "fig3", "fig4", "point", "all"])
     p.add_argument("--L", type=int, default=None)
     p.add_argument("--strain", type=float, default=4.0)
     p.add_argument("--discard", type=float, default=1.0)
@@ -198,6 +247,8 @@ def main(argv=None):
             cal = [Result(c) for c in d["calibration"]]
         figure4(os.path.join(RESULTS, "lattice_fig4"), L=L, strain=a.strain, discard=a.discard, base_curve=base,
                 calibration=cal)
+    elif a.what == "all":
+        all_figures(strain=a.strain, discard=a.discard)
     elif a.what == "point":
         point(L=a.L or 128, gammadot=a.gammadot, strain=a.strain, discard=a.discard, gamma_c=a.gamma_c)
 

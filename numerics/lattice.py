@@ -221,21 +221,25 @@ def _seed_record(ss):
 
 # ----------------------------------------------------------------------------- statistics
 
-def blocking_error(x, min_blocks=16):
-    """Mean and Flyvbjerg-Petersen block-averaged standard error of a correlated series.
+def blocking_error(x, min_blocks=4, alpha=0.01):
+    """Mean and block-averaged standard error of a correlated series (Flyvbjerg-Petersen).
 
-    The series is repeatedly halved by averaging neighbouring pairs. At level ``k``
-    the naive error ``s_k = sqrt(var_k / (n_k - 1))`` has its own uncertainty
-    ``s_k / sqrt(2 (n_k - 1))``. The reported error is the first level whose
-    ``s_k`` is consistent (within 2 of its uncertainty bars... of the later
-    levels) with every later level holding at least ``min_blocks`` blocks, i.e.
-    the start of the plateau.
+    The series is repeatedly halved by averaging neighbouring pairs (a trailing
+    odd sample is dropped at each level). At level ``k`` with ``n_k`` blocks the
+    naive error is ``s_k = sqrt(var_k / n_k)``; it grows with ``k`` until the
+    blocks are uncorrelated and then stays on a plateau. The plateau level is
+    chosen automatically with Jonsson's test (Phys. Rev. E 98, 043304, 2018):
+    the first level ``k`` at which ``M_k = sum_{j >= k} n_j (gamma_j / var_j)^2``
+    (``gamma_j`` the lag-1 autocovariance of the blocks) is below the ``1 - alpha``
+    quantile of chi-square with as many degrees of freedom as levels summed.
 
     Parameters
     ----------
     x : array_like, shape (n,)
     min_blocks : int
-        Levels with fewer blocks are not used.
+        Deepest level used has at least this many blocks.
+    alpha : float
+        Level of the decorrelation test.
 
     Returns
     -------
@@ -243,33 +247,37 @@ def blocking_error(x, min_blocks=16):
     err : float
         Standard error of the mean (NaN if ``n < 2``).
     info : dict
-        ``level``, ``plateau`` (bool: a plateau was found), ``errors`` per level,
-        ``tau_int`` (integrated autocorrelation time in samples, ``(err/s_0)^2/2``).
+        ``level``, ``plateau`` (the test passed at some level), ``errors`` per
+        level, ``tau_int`` (integrated autocorrelation time in samples,
+        ``(err / s_0)^2 / 2``).
     """
+    from scipy.stats import chi2
     x = np.asarray(x, dtype=np.float64)
     n = x.size
     if n < 2:
         return (float(x.mean()) if n else float("nan")), float("nan"), {"level": 0, "plateau": False,
                                                                           "errors": [], "tau_int": float("nan")}
     mean = float(x.mean())
-    errs, dErr = [], []
-    y = x.copy()
+    errs, terms = [], []
+    y = x
     while y.size >= max(2, min_blocks):
         m = y.size
-        s = math.sqrt(max(float(y.var()), 0.0) / (m - 1))
-        errs.append(s)
-        dErr.append(s / math.sqrt(2 * (m - 1)))
-        if m < 2 * max(2, min_blocks) and m > 3:
-            pass
+        mu = y.mean()
+        var = float(np.mean((y - mu) ** 2))
+        gam = float(np.sum((y[:-1] - mu) * (y[1:] - mu)) / m)
+        errs.append(math.sqrt(var / m) if var > 0 else 0.0)
+        terms.append(m * (gam / var) ** 2 if var > 0 else 0.0)
         m2 = m // 2
         y = 0.5 * (y[0:2 * m2:2] + y[1:2 * m2:2])
     if not errs:
-        s = math.sqrt(float(x.var()) / (n - 1))
+        s = math.sqrt(float(x.var()) / n)
         return mean, s, {"level": 0, "plateau": False, "errors": [s], "tau_int": 0.5}
-    level, plateau = len(errs) - 1, False
-    for k in range(len(errs)):
-        if all(errs[k] >= errs[j] - 2 * dErr[j] for j in range(k + 1, len(errs))):
-            level, plateau = k, len(errs) - k >= 2
+    d = len(errs)
+    M = np.cumsum(np.asarray(terms)[::-1])[::-1]
+    level, plateau = d - 1, False
+    for k in range(d):
+        if M[k] < chi2.ppf(1 - alpha, d - k):
+            level, plateau = k, True
             break
     err = errs[level]
     tau = 0.5 * (err / errs[0]) ** 2 if errs[0] > 0 else float("nan")
@@ -681,7 +689,7 @@ class _Engine:
             {"model": m.params(), "p": p, "seed": _seed_record(ss)} for m, p, _, ss in self.members],
             "strain": self.strain, "discard": self.discard, "sample": self.sample}, sort_keys=True, default=float)
 
-    def save(self, path, wall):
+    def save_checkpoint(self, path, wall):
         buf = io.BytesIO()
         np.savez(buf, key=np.array(self._key()), sig=self.sig, nmask=self.nmask, sc_eff=self.sc_eff,
                  sc_next=self.sc_next, rec_thr=self.rec_thr, acc=self.acc, k=self.k, jumped=self.jumped,
@@ -689,7 +697,7 @@ class _Engine:
                  rec=np.array(json.dumps([self.rec_k, self.rec_s, self.rec_pf])), wall=np.array(wall))
         atomic_write(path, buf.getvalue(), mode="wb")
 
-    def load(self, path):
+    def load_checkpoint(self, path):
         with np.load(path) as z:
             if str(z["key"]) != self._key():
                 raise ValueError(f"checkpoint {path} was written for other parameters or seeds")
@@ -806,7 +814,7 @@ class _Engine:
     def run(self, checkpoint, checkpoint_every, resume, max_wall_s, show):
         t_start = _now()
         if checkpoint is not None and resume and os.path.exists(checkpoint):
-            self.load(checkpoint)
+            self.load_checkpoint(checkpoint)
         B, N, L = self.B, self.N, self.L
         cdt = np.complex64 if self.dtype == np.float32 else np.complex128
         self.P = np.empty((B, L, L // 2 + 1), cdt)
@@ -858,7 +866,7 @@ class _Engine:
                     done_prev = done
                     now = _now()
                     if checkpoint is not None and now - last_ck >= checkpoint_every:
-                        self.save(checkpoint, self.wall_before + now - t_start)
+                        self.save_checkpoint(checkpoint, self.wall_before + now - t_start)
                         last_ck = now
                     if max_wall_s is not None and now - t_start >= max_wall_s:
                         status, message = 1, "stopped by max_wall_s; resume from the checkpoint"
@@ -866,7 +874,7 @@ class _Engine:
             bar.update(int(self.k.sum()) - done_prev)
         wall = self.wall_before + _now() - t_start
         if checkpoint is not None:
-            self.save(checkpoint, wall)
+            self.save_checkpoint(checkpoint, wall)
         return [self._result(b, wall, status, message) for b in range(B)]
 
     def _result(self, b, wall, status, message):

@@ -75,21 +75,28 @@ class LatticeFlowCurve(Result):
 
 
 def flow_curves(models, gammadot=DEFAULT_RATES, strain=3.0, discard=1.0, seed=0, *, first_strain=None,
-                first_discard=None, sample=1e-3, progress=None, log=None):
-    """Downward sweeps for several models at once (one batch member per model).
+                first_discard=None, sample=1e-3, progress=None, log=None, batch=False, pool=None):
+    """Downward sweeps for several models (one independent stream per model).
 
     Parameters
     ----------
     models : sequence of LatticeModel
-        Same ``L``, ``dt``, dtype and wavevector form.
+        Same ``L``, ``dt``, dtype and wavevector form when ``batch=True``.
     gammadot : sequence of float
-        Rates, swept in decreasing order.
+        Rates, swept in decreasing order; each rate starts from the previous
+        rate's final configuration and generator state.
     strain, discard : float
-        Strain per rate and its discarded transient (each rate starts from the
-        previous configuration). ``first_strain``/``first_discard`` apply to the
-        first (highest) rate, which starts from sigma = 0.
+        Strain per rate and its discarded transient. ``first_strain`` and
+        ``first_discard`` apply to the first (highest) rate, which starts from
+        sigma = 0.
     seed : int or SeedSequence
-        Spawned into one stream per model; each stream continues across rates.
+        Spawned into one stream per model.
+    batch : bool
+        Advance all models in one (B, L, L) array. Results are bitwise the same
+        either way; batching pays at high rates and small L, but at low rates the
+        members' elastic jumps desynchronise them and solo sweeps are faster.
+    pool : Executor or map-like, optional
+        Distributes solo sweeps (``batch=False``) over processes.
     log : callable, optional
         Called with a one-line message after each rate.
 
@@ -98,9 +105,27 @@ def flow_curves(models, gammadot=DEFAULT_RATES, strain=3.0, discard=1.0, seed=0,
     list of LatticeFlowCurve
     """
     models = list(models)
-    gds = sorted((float(g) for g in gammadot), reverse=True)
+    gds = tuple(sorted((float(g) for g in gammadot), reverse=True))
     ss = _seed_sequence(seed)
     seeds = ss.spawn(len(models)) if len(models) > 1 else [ss]
+    opts = dict(first_strain=first_strain, first_discard=first_discard, sample=sample, progress=progress, log=log)
+    if batch or len(models) == 1:
+        per = _sweep(models, gds, strain, discard, seeds, **opts)
+    else:
+        from .progress import get_map
+        opts["log"] = None if pool is not None else log
+        jobs = [([m], gds, strain, discard, [s], opts) for m, s in zip(models, seeds)]
+        per = [p[0] for p in get_map(pool)(_sweep_job, jobs)]
+    return [_curve(m, per[b], strain, discard, seeds[b], gds) for b, m in enumerate(models)]
+
+
+def _sweep_job(job):
+    models, gds, strain, discard, seeds, opts = job
+    return _sweep(models, gds, strain, discard, seeds, **opts)
+
+
+def _sweep(models, gds, strain, discard, seeds, first_strain=None, first_discard=None, sample=1e-3,
+           progress=None, log=None):
     states = None
     per = [[] for _ in models]
     for j, gd in enumerate(gds):
@@ -111,25 +136,26 @@ def flow_curves(models, gammadot=DEFAULT_RATES, strain=3.0, discard=1.0, seed=0,
                            progress=progress)
         states = [r.final_state for r in runs]
         for b, r in enumerate(runs):
+            r.pop("transient", None)
             per[b].append(r)
         if log is not None:
             log(f"gammadot={gd:g} " + " ".join(f"{r.sigma_M:.6f}+-{r.sigma_M_err:.1e}" for r in runs)
                 + f"  ({time.perf_counter() - t0:.1f}s)")
-    out = []
-    for b, m in enumerate(models):
-        rs = per[b]
-        out.append(LatticeFlowCurve(
-            gammadot=np.array(gds), sigma=np.array([r.sigma_M for r in rs]),
-            sigma_err=np.array([r.sigma_M_err for r in rs]),
-            plastic_fraction=np.array([r.plastic_fraction_mean for r in rs]),
-            G0=np.array([r.params["G0"] for r in rs]), gamma_c_eff=np.array([r.params["gamma_c_eff"] for r in rs]),
-            steps=np.array([r.steps for r in rs]), wall_s=np.array([r.wall_s for r in rs]),
-            plateau=np.array([r.blocking["plateau"] for r in rs]),
-            success=all(r.success for r in rs), message="; ".join(sorted({r.message for r in rs})),
-            method="lattice", params=m.params(), strain=strain, discard=discard, seed=_seed_record(seeds[b]),
-            version=__version__, error_estimate=float(np.max([r.sigma_M_err for r in rs])),
-            final_state=rs[-1].final_state))
-    return out
+    return per
+
+
+def _curve(m, rs, strain, discard, seed, gds):
+    return LatticeFlowCurve(
+        gammadot=np.array(gds), sigma=np.array([r.sigma_M for r in rs]),
+        sigma_err=np.array([r.sigma_M_err for r in rs]),
+        plastic_fraction=np.array([r.plastic_fraction_mean for r in rs]),
+        G0=np.array([r.params["G0"] for r in rs]), gamma_c_eff=np.array([r.params["gamma_c_eff"] for r in rs]),
+        steps=np.array([r.steps for r in rs]), wall_s=np.array([r.wall_s for r in rs]),
+        plateau=np.array([r.blocking["plateau"] for r in rs]),
+        success=all(r.success for r in rs), message="; ".join(sorted({r.message for r in rs})),
+        method="lattice", params=m.params(), strain=strain, discard=discard, seed=_seed_record(seed),
+        version=__version__, error_estimate=float(np.max([r.sigma_M_err for r in rs])),
+        final_state=rs[-1].final_state)
 
 
 def flow_curve(model, gammadot=DEFAULT_RATES, strain=3.0, discard=1.0, seed=0, **kw):
@@ -270,7 +296,7 @@ def _curve_cached(path, make):
 
 
 def figure3(out="benchmarks/results/lattice_fig3", L=32, gamma_cs=(0.01, 0.02, 0.04), rates=DEFAULT_RATES,
-            strain=3.0, discard=1.0, seed=1, window=(5e-4, 2e-2), log=_log):
+            strain=3.0, discard=1.0, seed=1, window=(5e-4, 2e-2), log=_log, pool=None):
     """Fig. 3 data: flow curves for each gamma_c (one batch), HB fits, calibration, collapse, tau(gamma_c).
 
     Writes ``{out}_L{L}.json`` and ``{out}_L{L}.csv``; cached per curve so a
@@ -281,7 +307,7 @@ def figure3(out="benchmarks/results/lattice_fig3", L=32, gamma_cs=(0.01, 0.02, 0
     if any(c is None for c in curves):           # the batch is recomputed whole (same seeds)
         models = [LatticeModel(L, gc) for gc in gamma_cs]
         curves = flow_curves(models, rates, strain, discard, seed, first_strain=strain + 2,
-                             first_discard=discard + 2, log=log, progress=False)
+                             first_discard=discard + 2, log=log, progress=False, pool=pool)
         for gc, c in zip(gamma_cs, curves):
             atomic_write(f"{tag}_gc{gc:g}.json", c.to_json())
     return analyse_fig3(curves, window, tag)
@@ -319,7 +345,7 @@ def analyse_fig3(curves, window, tag=None):
 
 def figure4(out="benchmarks/results/lattice_fig4", L=32, psi1s=(0.05, 0.1, 0.15, 0.2), psi2s=(0.05, 0.1, 0.15),
             readings=("loading", "full"), gamma_c0=0.01, rates=DEFAULT_RATES, strain=3.0, discard=1.0, seed=2,
-            window=(5e-4, 2e-2), base_curve=None, calibration=None, log=_log):
+            window=(5e-4, 2e-2), base_curve=None, calibration=None, log=_log, pool=None):
     """Fig. 4 data: psi1 series (for each G0 reading) and psi2 series, free HB exponents vs (1+psi1-psi2)/2.
 
     ``base_curve`` is the psi1 = psi2 = 0 curve (gamma_c = gamma_c0), e.g. from
@@ -339,7 +365,7 @@ def figure4(out="benchmarks/results/lattice_fig4", L=32, psi1s=(0.05, 0.1, 0.15,
         todo = variants
         models = [LatticeModel(L, gamma_c0, **kw) for _, kw in todo]
         new = flow_curves(models, rates, strain, discard, seed, first_strain=strain + 2,
-                          first_discard=discard + 2, log=log, progress=False)
+                          first_discard=discard + 2, log=log, progress=False, pool=pool)
         for (name, _), c in zip(todo, new):
             atomic_write(f"{tag}_{name.replace(',', '_').replace('=', '')}.json", c.to_json())
             curves[name] = c

@@ -1,0 +1,360 @@
+"""Tests of the embedded elasto-plastic lattice model (numerics.lattice, numerics.lattice_flow).
+
+Statistical checks state their tolerance in units of the (block-averaged)
+standard error. Long flow curves are marked slow (run with ``-m slow``).
+"""
+import json
+import math
+import os
+
+import numpy as np
+import pytest
+
+from numerics.lattice import (LatticeModel, LatticeState, blocking_error, propagator, real_space_propagator,
+                              run_members)
+from numerics.lattice_flow import calibrate, collapse, flow_curve, hb_fit, LatticeFlowCurve
+
+
+# ----------------------------------------------------------------------------- propagator conventions
+
+@pytest.mark.parametrize("L", [4, 7, 16, 33])
+@pytest.mark.parametrize("form", ["continuum", "discrete"])
+def test_propagator_sums_to_minus_one_under_strain_control(L, form):
+    G = real_space_propagator(L, form, "strain")
+    assert G.sum() == pytest.approx(-1.0, abs=1e-12)
+    assert real_space_propagator(L, form, "stress").sum() == pytest.approx(0.0, abs=1e-12)
+
+
+def test_propagator_fourier_form_and_range():
+    L = 16
+    G = propagator(L)
+    assert G.shape == (L, L // 2 + 1)
+    q = 2 * np.pi * np.fft.fftfreq(L, 1 / L) / L
+    qr = 2 * np.pi * np.fft.rfftfreq(L, 1 / L) / L
+    kx, ky = 3, 5
+    qx, qy = q[kx], qr[ky]
+    assert G[kx, ky] == pytest.approx(-4 * qx**2 * qy**2 / (qx**2 + qy**2) ** 2, rel=1e-14)
+    assert G[0, 0] == -1.0 and propagator(L, control="stress")[0, 0] == 0.0
+    assert G.min() >= -1.0 and G.max() <= 0.0
+    assert np.all(G[0, 1:] == 0) and np.all(G[1:, 0] == 0)        # pure x or y modes do not couple
+    # discrete-Laplacian form uses 2 sin(pi k / L)
+    Gd = propagator(L, "discrete")
+    sx, sy = 2 * np.sin(np.pi * kx / L), 2 * np.sin(np.pi * ky / L)
+    assert Gd[kx, ky] == pytest.approx(-4 * sx**2 * sy**2 / (sx**2 + sy**2) ** 2, rel=1e-14)
+    # real-space kernel: symmetric under x <-> y and x -> -x
+    R = real_space_propagator(L)
+    assert np.allclose(R, R.T, atol=1e-15) and np.allclose(R, np.roll(R[::-1], 1, axis=0), atol=1e-15)
+
+
+def test_self_term_tends_to_one_minus_pi_over_two():
+    errs = []
+    for L in (16, 32, 64, 128):
+        g00 = real_space_propagator(L)[0, 0]
+        errs.append(abs(g00 - (1 - math.pi / 2)))
+        assert errs[-1] < 1.0 / L**2
+    ratios = np.array(errs[:-1]) / np.array(errs[1:])
+    assert np.all((ratios > 3.5) & (ratios < 4.5))                 # O(1/L^2) approach
+
+
+# ----------------------------------------------------------------------------- validation
+
+@pytest.mark.parametrize("kw, word", [
+    (dict(L=3), "L must be an integer >= 4"), (dict(L=8.0), "L must be an integer >= 4"),
+    (dict(gamma_c=0.0), "gamma_c must be > 0"), (dict(gamma_c=-1), "gamma_c must be > 0"),
+    (dict(gamma_c=float("nan")), "gamma_c must be finite"), (dict(dt=2.0), "dt must satisfy 0 < dt < 2"),
+    (dict(dt=5.0), "2*tau_f/max|Ghat| = 2"), (dict(dt=0.0), "dt must be > 0"), (dict(E_mean=0), "E_mean"),
+    (dict(g0_in="nowhere"), "g0_in"), (dict(psi1=float("inf")), "psi1 must be finite"),
+    (dict(preset="nope"), "preset"), (dict(tau_f=0.5, dt=1.0), "= 1 for a stable"),
+])
+def test_validation_errors(kw, word):
+    args = dict(L=8, gamma_c=0.01)
+    args.update(kw)
+    L = args.pop("L")
+    with pytest.raises(ValueError, match=word.replace("|", r"\|").replace("*", r"\*")):
+        LatticeModel(L, **args)
+
+
+@pytest.mark.parametrize("call, word", [
+    (lambda m: m.run(0.0, 1, 1), "gammadot must be > 0"), (lambda m: m.run(-1e-3, 1, 1), "gammadot must be > 0"),
+    (lambda m: m.run(float("nan"), 1, 1), "gammadot must be finite"),
+    (lambda m: m.run(0.01, 1, 1, discard=2), "discard must satisfy"),
+    (lambda m: m.run(0.01, 1, None), "seed is required"), (lambda m: m.run(0.01, -1, 1), "strain must be > 0"),
+])
+def test_run_validation_errors(call, word):
+    with pytest.raises(ValueError, match=word):
+        call(LatticeModel(8))
+
+
+# ----------------------------------------------------------------------------- single site
+
+def _one_site_state(model, L, sigma_y=0.05):
+    sig = np.full((L, L), sigma_y)
+    thr = np.full((L, L), 100.0)
+    thr[0, 0] = sigma_y                                 # site (0,0) is exactly at threshold
+    rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(0)))
+    return LatticeState(sigma=sig, plastic=np.zeros((L, L), bool), threshold=thr,
+                        strain_since_yield=np.zeros((L, L)), rng=rng.bit_generator.state, strain=0.0, time=0.0)
+
+
+def test_single_site_yields_relaxes_and_recovers_as_the_equations_say():
+    L, dt, gc, gd, G0 = 8, 0.01, 0.01, 1e-4, 1.0
+    m = LatticeModel(L, gc, dt=dt, E_min=10.0)          # redrawn thresholds >= sqrt(40): no second yield
+    G = real_space_propagator(L)
+    G00 = G[0, 0]
+    n_steps = 300
+    r = m.run(gd, n_steps * dt * gd, 0, discard=0.0, state=_one_site_state(m, L), progress=False, sample=dt * gd)
+    # the explicit-Euler recursion written out for one plastic site at the origin
+    sig = np.full((L, L), 0.05)
+    acc, plastic, k_rec, gpl = 0.0, True, None, 0.0
+    load = dt * G0 * gd
+    for k in range(n_steps):
+        if plastic and acc >= gc * G0:                   # decided from the state before the step
+            plastic, k_rec = False, k
+        s0 = sig[0, 0] if plastic else 0.0
+        ds = load + G * s0 * dt                          # G[i] = G(r_i - r_0)
+        acc += abs(ds[0, 0] + s0 * dt) if plastic else 0.0
+        gpl += s0 * dt / (G0 * L * L)
+        sig = sig + ds
+    assert k_rec is not None and 10 < k_rec < n_steps
+    assert not r.final_state.plastic.any()
+    np.testing.assert_allclose(r.final_state.sigma, sig, rtol=0, atol=1e-12)
+    # <sigma> = G0 (gamma - <gamma_pl>) + initial stress, exactly
+    assert r.final_state.sigma.mean() == pytest.approx(0.05 + G0 * (n_steps * dt * gd - gpl), abs=1e-13)
+    # continuum solution: sigma0 decays like exp(G00 t); recovery when (1+G00)/(-G00) (sy - s) = gc G0
+    s_rec = 0.05 - gc * G0 * (-G00) / (1 + G00)
+    t_rec = math.log(0.05 / s_rec) / (-G00)
+    assert k_rec * dt == pytest.approx(t_rec, rel=0.03)
+    # the plastic-fraction series shows exactly k_rec plastic steps of one site
+    assert np.sum(r.plastic_fraction > 0) == k_rec
+    assert r.final_state.threshold[0, 0] >= math.sqrt(4 * 10.0)   # a fresh threshold was drawn at yield
+
+
+def test_all_elastic_jump_is_exact_linear_loading():
+    L = 8
+    m = LatticeModel(L, E_min=10.0)                      # thresholds >= 6.3: nothing yields
+    r = m.run(1e-3, 2.0, 3, discard=0.5, progress=False, sample=0.01)
+    assert r.steps == 200000 and r.steps_jumped == r.steps
+    np.testing.assert_allclose(r.stress, r.strain, rtol=0, atol=1e-13)     # sigma = G0 gamma
+    np.testing.assert_allclose(np.diff(r.strain), 0.01, rtol=1e-9)
+    np.testing.assert_allclose(r.final_state.sigma, 2.0, rtol=1e-13)
+
+
+# ----------------------------------------------------------------------------- reproducibility
+
+def test_bitwise_reproducible_and_seed_dependent():
+    m = LatticeModel(16)
+    a = m.run(0.02, 0.5, 5, discard=0.2, progress=False)
+    b = LatticeModel(16).run(0.02, 0.5, 5, discard=0.2, progress=False)
+    c = m.run(0.02, 0.5, 6, discard=0.2, progress=False)
+    assert np.array_equal(a.stress, b.stress) and np.array_equal(a.final_state.sigma, b.final_state.sigma)
+    assert a.sigma_M == b.sigma_M
+    assert not np.array_equal(a.stress, c.stress)
+    assert a.method == "lattice" and a.params["L"] == 16 and a.seed["entropy"] == 5 and a.version
+
+
+def test_seeded_regression_value():
+    r = LatticeModel(16).run(0.02, 1.0, 42, discard=0.5, progress=False)
+    assert r.steps == 5000 and r.steps_jumped == 104
+    assert r.sigma_M == pytest.approx(0.09093012896501056, rel=1e-12)
+    assert r.sigma_M_err == pytest.approx(0.000465138674748669, rel=1e-9)
+    assert r.final_state.sigma[3, 5] == pytest.approx(0.08816831927977509, rel=1e-12)
+
+
+def test_batch_member_equals_the_same_run_alone():
+    m = LatticeModel(16)
+    gds, gcs = [0.02, 0.02, 0.003], [0.01, 0.03, 0.01]
+    runs = m.run_batch(gds, 0.4, 9, discard=0.1, gamma_c=gcs, progress=False)
+    children = np.random.SeedSequence(9).spawn(3)
+    for b in range(3):
+        solo = LatticeModel(16, gcs[b]).run(gds[b], 0.4, children[b], discard=0.1, progress=False)
+        assert np.array_equal(runs[b].stress, solo.stress)
+        assert np.array_equal(runs[b].final_state.sigma, solo.final_state.sigma)
+        assert runs[b].steps_jumped == solo.steps_jumped
+        assert runs[b].sigma_M == solo.sigma_M
+    assert runs[2].steps_jumped > 0                         # the low-rate member used elastic jumps
+    # members with different models (psi variants) in one batch
+    ms = [LatticeModel(16, psi1=0.1, g0_in="loading"), LatticeModel(16, psi2=0.1)]
+    rr = run_members(ms, [0.01, 0.01], 0.3, [1, 2], 0.1, progress=False)
+    solo = ms[1].run(0.01, 0.3, 2, discard=0.1, progress=False)
+    assert np.array_equal(rr[1].stress, solo.stress)
+
+
+def test_checkpoint_resume_is_bitwise(tmp_path):
+    m = LatticeModel(16)
+    full = m.run(0.01, 0.6, 4, discard=0.2, progress=False)
+    ck = tmp_path / "ck.npz"
+    part = m.run(0.01, 0.6, 4, discard=0.2, progress=False, checkpoint=ck, max_wall_s=0.0)
+    assert part.status == 1 and not part.success and ck.exists() and part.steps < full.steps
+    rest = m.run(0.01, 0.6, 4, discard=0.2, progress=False, checkpoint=ck)
+    assert rest.status == 0 and rest.steps == full.steps
+    assert np.array_equal(rest.stress, full.stress) and rest.sigma_M == full.sigma_M
+    with pytest.raises(ValueError, match="other parameters"):
+        m.run(0.01, 0.6, 5, discard=0.2, progress=False, checkpoint=ck)
+
+
+def test_sweep_continues_from_previous_configuration():
+    m = LatticeModel(16)
+    c = flow_curve(m, [0.05, 0.02], strain=0.4, discard=0.2, seed=3, progress=False)
+    a = m.run(0.05, 0.4, 3, discard=0.2, progress=False)
+    b = m.run(0.02, 0.4, 3, discard=0.2, state=a.final_state, progress=False)
+    assert c.sigma[0] == a.sigma_M and c.sigma[1] == b.sigma_M
+    assert b.strain[0] > 0.4                                # strain continues from the first rate
+    assert isinstance(c, LatticeFlowCurve) and c.method == "lattice"
+    assert "gammadot" in c.to_csv().splitlines()[0]
+
+
+# ----------------------------------------------------------------------------- symmetries and physics
+
+def test_stress_scaling_symmetry_is_exact():
+    """(E s^2, gamma_c, gammadot) is exactly s x (E, gamma_c/s, gammadot/s); s = 2 keeps it bitwise."""
+    s = 2.0
+    A = LatticeModel(16, 0.01, E_mean=1e-3 * s**2, E_min=1e-4 * s**2)
+    B = LatticeModel(16, 0.01 / s, E_mean=1e-3, E_min=1e-4)
+    ra = A.run(0.02, 0.5, 8, discard=0.2, sample=1e-3, progress=False)
+    rb = B.run(0.02 / s, 0.5 / s, 8, discard=0.2 / s, sample=1e-3 / s, progress=False)
+    assert ra.steps == rb.steps
+    np.testing.assert_array_equal(ra.stress, s * rb.stress)
+    np.testing.assert_array_equal(ra.final_state.sigma, s * rb.final_state.sigma)
+    assert np.array_equal(ra.plastic_fraction, rb.plastic_fraction)
+
+
+def test_mean_stress_identity_under_strain_control():
+    """<sigma> = G0 (gamma - <gamma_pl>): with no plastic strain in the jumps, stress follows G0*strain in them."""
+    m = LatticeModel(16)
+    r = m.run(0.01, 0.3, 2, discard=0.1, progress=False)
+    # before the first yield (all sites elastic from sigma=0) stress == G0 * strain exactly
+    first = r.plastic_fraction > 0
+    k = np.argmax(first)
+    np.testing.assert_allclose(r.stress[:k], r.strain[:k], atol=1e-14)
+
+
+def test_rate_dependent_parameter_placement():
+    m_full = LatticeModel(8, 0.01, g0=2.0, psi1=0.2, psi2=0.1, g0_in="full")
+    p = m_full.at_rate(1e-2)
+    G0 = 2.0 * 1e-2 ** 0.2
+    assert p["G0"] == pytest.approx(G0) and p["G0_load"] == p["G0_rec"] == p["G0"]
+    assert p["G_thr_eff"] == pytest.approx(1e-2 ** 0.2) and p["gamma_c_eff"] == pytest.approx(0.01 * 1e-2 ** -0.1)
+    q = LatticeModel(8, 0.01, g0=2.0, psi1=0.2, g0_in="loading").at_rate(1e-2)
+    assert q["G0_load"] == pytest.approx(G0) and q["G0_rec"] == 2.0 and q["G_thr_eff"] == 1.0
+    assert LatticeModel(8, g0_in=("recovery",)).g0_in == ("recovery",)
+
+
+def test_loading_reading_equals_base_model_at_rescaled_rate():
+    """g0_in='loading': G0 only in the drive, so the run is the psi1=0 run at rate G0*gammadot (to rounding)."""
+    gd, psi1 = 0.01, 0.2
+    G0 = gd**psi1
+    a = LatticeModel(16, psi1=psi1, g0_in="loading").run(gd, 0.05, 3, discard=0.01, progress=False)
+    b = LatticeModel(16).run(G0 * gd, 0.05 * G0, 3, discard=0.01 * G0, progress=False, sample=1e-3 * G0)
+    assert a.steps == b.steps
+    k = min(len(a.stress), len(b.stress), 10)        # chaotic amplification: compare the early records only
+    np.testing.assert_allclose(a.stress[:k], b.stress[:k], rtol=1e-9)
+
+
+def test_stress_control_conserves_mean_stress_and_flows_above_yield():
+    m = LatticeModel(16, control="stress")
+    r = m.run_stress(0.12, 20.0, 1)
+    assert r.gammadot > 0
+    lo = m.run_stress(0.02, 20.0, 1)                   # far below the yield stress: arrests
+    assert lo.gammadot == pytest.approx(0.0, abs=1e-12)
+    with pytest.raises(ValueError, match="control='stress'"):
+        LatticeModel(8).run_stress(0.1, 1.0, 1)
+
+
+# ----------------------------------------------------------------------------- statistics
+
+def test_blocking_error_iid_and_correlated():
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=2**14)
+    mean, err, info = blocking_error(x)
+    assert err == pytest.approx(1 / math.sqrt(x.size), rel=0.15)
+    # AR(1) with phi = 0.9: SE = sigma_x sqrt((1+phi)/(1-phi) / n)
+    phi, n = 0.9, 2**16
+    e = rng.normal(size=n)
+    y = np.empty(n)
+    y[0] = e[0] / math.sqrt(1 - phi**2)
+    for i in range(1, n):
+        y[i] = phi * y[i - 1] + e[i]
+    _, err_y, info_y = blocking_error(y)
+    true = math.sqrt(1 / (1 - phi**2)) * math.sqrt((1 + phi) / (1 - phi) / n)
+    assert err_y == pytest.approx(true, rel=0.25) and info_y["plateau"]
+    assert err_y > 3 * math.sqrt(y.var() / n)           # the naive error would be far too small
+
+
+def test_dt_convergence_short_run():
+    """At gammadot = 0.1 the dt bias is large; sigma_M(dt) converges to first order (bands in SE units)."""
+    s = {}
+    for dt in (0.04, 0.02, 0.01):
+        r = LatticeModel(16, dt=dt).run(0.1, 6.0, 1, discard=2.0, progress=False)
+        s[dt] = (r.sigma_M, r.sigma_M_err)
+    d1 = s[0.04][0] - s[0.02][0]
+    d2 = s[0.02][0] - s[0.01][0]
+    e1 = math.hypot(s[0.04][1], s[0.02][1])
+    e2 = math.hypot(s[0.02][1], s[0.01][1])
+    assert d1 > 5 * e1 and d2 > 3 * e2                   # sigma_M rises with dt, resolved beyond noise
+    assert abs(d1 / d2 - 2.0) < 4 * (d1 / d2) * math.hypot(e1 / d1, e2 / d2) + 0.3
+
+
+def test_reference_run_done_means():
+    """The issue's reference: gamma_c = gammadot = 0.01, L = 32, strain 6, discard 3, from sigma = 0."""
+    r = LatticeModel(32).run(0.01, 6.0, 1, discard=3.0, progress=False)
+    assert r.success and r.steps == 60000
+    # sigma_M ~ 0.085 (issue); multi-seed mean measured 0.08502 (benchmarks/results/lattice_reference.json)
+    assert abs(r.sigma_M - 0.0850) < 4 * r.sigma_M_err + 2e-4
+    assert 0.1 < r.plastic_fraction_mean < 0.15
+
+
+def test_float32_mode_accuracy():
+    a = LatticeModel(16).run(0.02, 2.0, 1, discard=1.0, progress=False)
+    b = LatticeModel(16, dtype=np.float32).run(0.02, 2.0, 1, discard=1.0, progress=False)
+    assert b.final_state.sigma.dtype == np.float64      # exported in float64
+    assert abs(a.sigma_M - b.sigma_M) < 5 * math.hypot(a.sigma_M_err, b.sigma_M_err)
+
+
+# ----------------------------------------------------------------------------- fits
+
+def test_hb_fit_recovers_synthetic_parameters():
+    rng = np.random.default_rng(1)
+    g = np.logspace(-4, -1, 10)
+    s = 0.07 + 0.3 * g**0.5
+    e = np.full_like(g, 2e-4)
+    f = hb_fit(g, s + rng.normal(scale=2e-4, size=g.size), e)
+    assert abs(f.n - 0.5) < 3 * f.n_err and abs(f.sigma_y - 0.07) < 3 * f.sigma_y_err
+    c = calibrate(Result_curve(g, s, e), n=0.5)
+    assert c.tau == pytest.approx((0.3 / 0.07) ** 2, rel=1e-6)
+    col = collapse([Result_curve(g, s, e)], [c])
+    assert col.slope == pytest.approx(0.5, abs=1e-6)
+
+
+def Result_curve(g, s, e):
+    return LatticeFlowCurve(gammadot=g, sigma=s, sigma_err=e, G0=np.ones_like(g), params={"gamma_c": 0.01})
+
+
+# ----------------------------------------------------------------------------- CLI
+
+def test_cli_json(capsys):
+    from numerics.cli import main
+    assert main(["lattice", "--L", "8", "--strain", "0.2", "--discard", "0.1", "--seed", "3", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    for k in ("sigma_M", "sigma_M_err", "plastic_fraction", "steps", "wall_s", "seed", "params"):
+        assert k in d
+    assert d["seed"] == 3 and d["params"]["L"] == 8 and d["params"]["gammadot"] == 0.01
+    assert main(["lattice", "--L", "2"]) == 2
+
+
+# ----------------------------------------------------------------------------- slow
+
+@pytest.mark.slow
+def test_flow_curve_is_monotonic_and_hb_like():
+    c = flow_curve(LatticeModel(32), (0.05, 0.02, 0.01, 0.005, 0.002, 0.001), strain=3.0, discard=1.0, seed=7,
+                   progress=False)
+    assert np.all(np.diff(c.sigma) < 0)                  # rates are decreasing
+    f = hb_fit(c.gammadot, c.sigma, c.sigma_err)
+    assert 0.3 < f.n < 0.8 and 0.06 < f.sigma_y < 0.08
+
+
+@pytest.mark.slow
+def test_reference_value_over_seeds():
+    vals = [LatticeModel(32).run(0.01, 6.0, s, discard=3.0, progress=False) for s in (2, 3, 4)]
+    m = np.mean([v.sigma_M for v in vals])
+    e = math.sqrt(sum(v.sigma_M_err**2 for v in vals)) / 3
+    assert abs(m - 0.0850) < 4 * e + 2e-4
