@@ -407,3 +407,287 @@ class Model:
             "thresholds": self.thresholds.spec(), "residual": self.residual.spec(),
             "g0": str(law.g0), "psi1": str(law.psi1), "tau0": str(law.tau0), "psi2": str(law.psi2),
         }
+
+
+# =====================================================================================
+# Continuous distributions for the boundary-value solver (numerics/bvp.py, issue 4).
+# Appended section: the classes above are unchanged.
+# =====================================================================================
+
+def _finite_bounds(a, b, what):
+    a, b = exact(a, f"{what} lower bound a"), exact(b, f"{what} upper bound b")
+    if not a < b:
+        raise ValueError(f"{what} bounds must satisfy a < b, got a={a}, b={b}")
+    return a, b
+
+
+def _weighted_legendre(lo, hi, density, n, dps):
+    """``n``-point Gauss-Legendre rule on ``[lo, hi]`` weighted by ``density``.
+
+    The weights are renormalised to sum to 1, which makes the rule exact for constants
+    (a probability distribution stays one after quadrature).
+    """
+    n = 32 if n is None else int(n)
+    if n < 1:
+        raise ValueError(f"quadrature nodes n must be >= 1, got {n}")
+    x, w = _gauss_legendre(n, dps)
+    if dps is None:
+        pts = 0.5 * (hi - lo) * x + 0.5 * (hi + lo)
+        wts = 0.5 * (hi - lo) * w * density(pts)
+        return pts, wts / wts.sum()
+    with mpmath.workdps(dps):
+        lo, hi = mpmath.mpf(lo), mpmath.mpf(hi)
+        pts = [(hi - lo) / 2 * xi + (hi + lo) / 2 for xi in x]
+        wts = [(hi - lo) / 2 * wi * density(p) for p, wi in zip(pts, w)]
+        total = mpmath.fsum(wts)
+        return pts, [wi / total for wi in wts]
+
+
+@dataclass(frozen=True)
+class Gaussian(Distribution):
+    """Normal density of mean ``mu`` and standard deviation ``sd`` truncated to ``[a, b]``.
+
+    Parameters
+    ----------
+    mu : number
+        Mean of the untruncated normal.
+    sd : number
+        Standard deviation of the untruncated normal, ``sd > 0``.
+    a, b : number
+        Truncation interval, ``a < b``; it must carry a representable mass
+        (``Phi((b-mu)/sd) - Phi((a-mu)/sd) > 1e-300``).
+
+    Notes
+    -----
+    The density is ``phi((x - mu)/sd) / (sd Z)`` on ``[a, b]`` with the exact mass ``Z``,
+    so it is normalised by construction. Quadrature nodes are Gauss-Legendre on
+    ``[a, b]`` clipped to ``mu +- k sd`` (``k`` such that the neglected mass is below
+    the working precision), with weights renormalised to sum to 1.
+    """
+
+    mu: object = 0
+    sd: object = 1
+    a: object = -1
+    b: object = 1
+    atomic = False
+
+    def __post_init__(self):
+        mu, sd = exact(self.mu, "Gaussian mean mu"), exact(self.sd, "Gaussian sd")
+        if not sd > 0:
+            raise ValueError(f"Gaussian sd must be > 0, got {sd}")
+        a, b = _finite_bounds(self.a, self.b, "Gaussian")
+        for name, value in (("mu", mu), ("sd", sd), ("a", a), ("b", b)):
+            object.__setattr__(self, name, value)
+        if not self._mass(30) > mpmath.mpf("1e-300"):
+            raise ValueError(f"Gaussian truncation [a, b] = [{a}, {b}] carries no representable "
+                             f"mass for mu={mu}, sd={sd}")
+
+    def _mass(self, dps):
+        with mpmath.workdps(dps):
+            mu, sd = _mp(self.mu), _mp(self.sd)
+            za, zb = (_mp(self.a) - mu) / sd, (_mp(self.b) - mu) / sd
+            return mpmath.ncdf(zb) - mpmath.ncdf(za) if za < 0 else mpmath.ncdf(-za) - mpmath.ncdf(-zb)
+
+    @property
+    def support(self):
+        return (self.a, self.b)
+
+    def pdf(self, x):
+        """float64 density on the support (0 outside), vectorised."""
+        x = np.asarray(x, dtype=float)
+        mu, sd = float(self.mu), float(self.sd)
+        z = float(self._mass(30))
+        inside = (x >= float(self.a)) & (x <= float(self.b))
+        val = np.exp(-0.5 * ((x - mu) / sd) ** 2) / (sd * math.sqrt(2 * math.pi) * z)
+        return np.where(inside, val, 0.0)
+
+    def _window(self, dps):
+        k = math.sqrt(2 * math.log(10) * ((dps or 16) + 4)) + 1
+        mu, sd = float(self.mu), float(self.sd)
+        lo, hi = max(float(self.a), mu - k * sd), min(float(self.b), mu + k * sd)
+        return (lo, hi) if lo < hi else (float(self.a), float(self.b))
+
+    def nodes(self, n=None, dps=None):
+        lo, hi = self._window(dps)
+        if dps is None:
+            return _weighted_legendre(lo, hi, self.pdf, n, None)
+        with mpmath.workdps(dps):
+            mu, sd = _mp(self.mu), _mp(self.sd)
+            return _weighted_legendre(lo, hi, lambda x: mpmath.exp(-((x - mu) / sd) ** 2 / 2), n, dps)
+
+    def expect(self, f):
+        z = sp.Dummy("z", real=True)
+        za, zb = (self.a - self.mu) / self.sd, (self.b - self.mu) / self.sd
+        weight = sp.exp(-z ** 2 / 2)
+        norm = sp.integrate(weight, (z, za, zb), conds="none")
+        return sp.integrate(sp.expand(f(self.mu + self.sd * z)) * weight, (z, za, zb),
+                            conds="none") / norm
+
+    def mirror(self):
+        return Gaussian(-self.mu, self.sd, -self.b, -self.a)
+
+    def spec(self):
+        return f"gaussian:{_fmt(self.mu)},{_fmt(self.sd)},{_fmt(self.a)},{_fmt(self.b)}"
+
+
+def _parse_gaussian(body):
+    parts = body.split(",")
+    if len(parts) != 4:
+        raise ValueError("gaussian needs MU,SD,A,B")
+    return Gaussian(*parts)
+
+
+_EXTRA_SPECS["gaussian"] = _parse_gaussian
+
+
+@dataclass(frozen=True)
+class Density(Distribution):
+    """Any user density on a finite ``support``, given as a SymPy expression or a callable.
+
+    Parameters
+    ----------
+    expr : sympy expression, str or callable
+        Non-negative density up to a constant factor. An expression (or a string SymPy
+        can parse) has one free symbol; a callable takes a float array (or an mpmath
+        number with ``dps``) and returns values of the same shape. A callable that
+        accepts a SymPy symbol is read as an expression. At ``dps`` a numpy-only
+        callable is evaluated in float64 (its accuracy limits the rule).
+    support : (lo, hi)
+        Finite interval, ``lo < hi``.
+
+    Notes
+    -----
+    Normalisation rule: the density is divided by its integral over the support
+    (exact for expressions SymPy integrates, else adaptive mpmath quadrature at 30
+    digits), so an unnormalised non-negative function is accepted. A density that is
+    negative or non-finite at any of 257 probe points, or whose integral is not
+    positive and finite, is rejected with ValueError.
+    """
+
+    expr: object = None
+    bounds: tuple = (0, 1)
+    atomic = False
+
+    def __init__(self, expr, support):
+        object.__setattr__(self, "expr", _as_expression(expr))
+        if not (isinstance(support, (tuple, list)) and len(support) == 2):
+            raise ValueError(f"Density support must be a pair (lo, hi), got {support!r}")
+        lo, hi = _finite_bounds(support[0], support[1], "Density support")
+        object.__setattr__(self, "bounds", (lo, hi))
+        self.__post_init__()
+
+    def __post_init__(self):
+        lo, hi = self.bounds
+        probe = np.linspace(float(lo), float(hi), 257)
+        values = self._raw(probe)
+        if not np.all(np.isfinite(values)):
+            raise ValueError("Density values must be finite on the support")
+        if (values < 0).any():
+            bad = probe[values < 0][0]
+            raise ValueError(f"Density must be >= 0 on the support, got {values[values < 0][0]:g} "
+                             f"at sigma={bad:g}")
+        norm = self._norm()
+        if not (mpmath.isfinite(norm) and norm > 0):
+            raise ValueError(f"Density integral over the support must be positive and finite, got {norm}")
+        object.__setattr__(self, "_norm_value", norm)
+
+    @property
+    def support(self):
+        return self.bounds
+
+    def _symbol(self):
+        free = sorted(self.expr.free_symbols, key=str)
+        return free[0] if free else sp.Symbol("x")
+
+    def _raw(self, x, dps=None):
+        """Unnormalised values: float arrays, or one mpmath number with ``dps``."""
+        if isinstance(self.expr, sp.Basic):
+            if dps is None:
+                f = sp.lambdify(self._symbol(), self.expr, "numpy")
+                return np.broadcast_to(np.asarray(f(np.asarray(x, float)), float), np.shape(x)).copy()
+            return mpmath.mpf(sp.N(self.expr.subs(self._symbol(), sp.Float(str(x), dps + 5)), dps + 5))
+        out = self.expr(x)
+        return out if dps is not None else np.asarray(out, float)
+
+    def _norm(self):
+        lo, hi = self.bounds
+        if isinstance(self.expr, sp.Basic):
+            exact_norm = sp.integrate(self.expr, (self._symbol(), lo, hi), conds="none")
+            if exact_norm.is_number and not exact_norm.has(sp.Integral):
+                with mpmath.workdps(30):
+                    return mpmath.mpf(str(sp.N(exact_norm, 30)))
+        if isinstance(self.expr, sp.Basic):
+            integrand = lambda t: self._raw(t, 30)   # noqa: E731
+        else:
+            integrand = lambda t: mpmath.mpf(float(self._raw(np.array([float(t)]))[0]))   # noqa: E731
+        with mpmath.workdps(30):
+            return mpmath.quad(integrand, [_mp(lo), _mp(hi)])
+
+    def pdf(self, x):
+        """float64 normalised density on the support (0 outside), vectorised."""
+        x = np.asarray(x, dtype=float)
+        lo, hi = float(self.bounds[0]), float(self.bounds[1])
+        inside = (x >= lo) & (x <= hi)
+        return np.where(inside, self._raw(np.clip(x, lo, hi)) / float(self._norm_value), 0.0)
+
+    def nodes(self, n=None, dps=None):
+        lo, hi = float(self.bounds[0]), float(self.bounds[1])
+        if dps is None:
+            return _weighted_legendre(lo, hi, self.pdf, n, None)
+        if isinstance(self.expr, sp.Basic):
+            return _weighted_legendre(lo, hi, lambda t: self._raw(t, dps), n, dps)
+        return _weighted_legendre(lo, hi, self._mp_callable, n, dps)
+
+    def _mp_callable(self, t):
+        """A numeric callable at an mpmath point (float accuracy if it is numpy-only)."""
+        try:
+            return mpmath.mpf(self.expr(t))
+        except TypeError:
+            return mpmath.mpf(float(self._raw(np.array([float(t)]))[0]))
+
+    def expect(self, f):
+        if not isinstance(self.expr, sp.Basic):
+            raise TypeError("Density.expect needs a SymPy expression, not a numeric callable")
+        x, (lo, hi) = self._symbol(), self.bounds
+        norm = sp.integrate(self.expr, (x, lo, hi), conds="none")
+        return sp.integrate(f(x) * self.expr, (x, lo, hi), conds="none") / norm
+
+    def mirror(self):
+        lo, hi = self.bounds
+        if isinstance(self.expr, sp.Basic):
+            x = self._symbol()
+            return Density(self.expr.subs(x, -x), (-hi, -lo))
+        f = self.expr
+        return Density(lambda t: f(-t), (-hi, -lo))
+
+    def spec(self):
+        lo, hi = self.bounds
+        body = str(self.expr) if isinstance(self.expr, sp.Basic) else \
+            getattr(self.expr, "__qualname__", type(self.expr).__name__)
+        return f"density:{body}@{_fmt(lo)},{_fmt(hi)}"
+
+
+def _as_expression(expr):
+    """A SymPy expression in one symbol, or the numeric callable itself."""
+    if isinstance(expr, str):
+        try:
+            expr = sp.sympify(expr)
+        except (sp.SympifyError, SyntaxError, TypeError):
+            raise ValueError(f"Density expression {expr!r} cannot be parsed") from None
+    if callable(expr) and not isinstance(expr, sp.Basic):
+        try:
+            trial = expr(sp.Symbol("x", real=True))
+        except Exception:   # numeric-only callables (numpy ufuncs, branches) land here
+            return expr
+        if isinstance(trial, sp.Basic):
+            expr = trial
+        else:
+            return expr
+    if not isinstance(expr, sp.Basic):
+        raise ValueError(f"Density expr must be a SymPy expression, string or callable, got {expr!r}")
+    if len(expr.free_symbols) > 1:
+        raise ValueError(f"Density expression must have one free symbol, got {sorted(map(str, expr.free_symbols))}")
+    return expr
+
+
+__all__ += ["Gaussian", "Density"]
