@@ -26,7 +26,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(HERE))
 
 from numerics.lattice import LatticeModel, propagator  # noqa: E402
-from numerics.lattice_flow import (DEFAULT_RATES, LatticeFlowCurve, figure3, figure4)  # noqa: E402
+from numerics.lattice_flow import (DEFAULT_RATES, FIG4_RATES, LatticeFlowCurve, figure3, figure4)  # noqa: E402
 from numerics.result import Result, atomic_write  # noqa: E402
 
 RESULTS = os.path.join(HERE, "results")
@@ -183,13 +183,13 @@ def all_figures(workers=2, strain=3.0, discard=1.0, L_fig3=(32, 64), L_fig4=32, 
         seeds = np.random.SeedSequence(1).spawn(len(gcs))
         for gc, ss in zip(gcs, seeds):
             path = os.path.join(RESULTS, f"lattice_fig3_L{L}_gc{gc:g}.json")
-            jobs.append((L * L, path, LatticeModel(L, gc), ss, f"fig3 L={L} gc={gc:g}"))
+            jobs.append((L * L, path, LatticeModel(L, gc), ss, f"fig3 L={L} gc={gc:g}", DEFAULT_RATES))
     variants = [(f"psi1={p:g},{r}", dict(psi1=p, g0_in=r)) for r in ("loading", "full") for p in (0.05, 0.1, 0.15, 0.2)]
     variants += [(f"psi2={p:g}", dict(psi2=p)) for p in (0.05, 0.1, 0.15)]
     seeds = np.random.SeedSequence(2).spawn(len(variants))
     for (name, kw), ss in zip(variants, seeds):
         path = os.path.join(RESULTS, f"lattice_fig4_L{L_fig4}_{name.replace(',', '_').replace('=', '')}.json")
-        jobs.append((L_fig4 ** 2, path, LatticeModel(L_fig4, 0.01, **kw), ss, f"fig4 {name}"))
+        jobs.append((L_fig4 ** 2 / 3, path, LatticeModel(L_fig4, 0.01, **kw), ss, f"fig4 {name}", FIG4_RATES))
     jobs = [j for j in jobs if not os.path.exists(j[1])]
     jobs.sort(key=lambda j: -j[0])
     opts = dict(first_strain=strain + 2, first_discard=discard + 2, sample=1e-3, progress=False, log=None)
@@ -197,8 +197,8 @@ def all_figures(workers=2, strain=3.0, discard=1.0, L_fig3=(32, 64), L_fig4=32, 
         futs = {}
         if L_point:
             futs[ex.submit(point, L_point, 0.01, 3.0, 1.0, 5)] = None
-        for cost, path, m, ss, name in jobs:
-            futs[ex.submit(_sweep_job, ([m], DEFAULT_RATES, strain, discard, [ss], opts))] = (path, m, ss, name)
+        for cost, path, m, ss, name, rates in jobs:
+            futs[ex.submit(_sweep_job, ([m], rates, strain, discard, [ss], opts))] = (path, m, ss, name, rates)
         from concurrent.futures import as_completed
         for f in as_completed(futs):
             info = futs[f]
@@ -206,8 +206,8 @@ def all_figures(workers=2, strain=3.0, discard=1.0, L_fig3=(32, 64), L_fig4=32, 
             if info is None:
                 _log("L=128 point done")
                 continue
-            path, m, ss, name = info
-            c = _curve(m, res[0], strain, discard, ss, tuple(sorted(DEFAULT_RATES, reverse=True)))
+            path, m, ss, name, rates = info
+            c = _curve(m, res[0], strain, discard, ss, tuple(sorted(rates, reverse=True)))
             atomic_write(path, c.to_json())
             _log(f"{name}: " + " ".join(f"{s:.5f}" for s in c.sigma) + f"  wall {c.wall_s.sum():.0f}s")
     out = {}
@@ -225,6 +225,7 @@ def main(argv=None):
     p.add_argument("--discard", type=float, default=1.0)
     p.add_argument("--gammadot", type=float, default=0.01)
     p.add_argument("--gamma-c", type=float, default=0.01)
+    p.add_argument("--workers", type=int, default=1, help="processes for independent sweeps")
     a = p.parse_args(argv)
     if a.what == "bench":
         bench()
@@ -245,8 +246,12 @@ def main(argv=None):
             for k in ("gammadot", "sigma", "sigma_err", "plastic_fraction", "G0", "gamma_c_eff"):
                 base[k] = np.asarray(base[k], float)
             cal = [Result(c) for c in d["calibration"]]
+        pool = None
+        if a.workers > 1:
+            from concurrent.futures import ProcessPoolExecutor
+            pool = ProcessPoolExecutor(a.workers)
         figure4(os.path.join(RESULTS, "lattice_fig4"), L=L, strain=a.strain, discard=a.discard, base_curve=base,
-                calibration=cal)
+                calibration=cal, pool=pool)
     elif a.what == "all":
         all_figures(strain=a.strain, discard=a.discard)
     elif a.what == "point":

@@ -782,7 +782,7 @@ class _Engine:
         """ds = irfft2(K * rfft2(p) + loading on q = 0), into self.ds (buffers reused)."""
         if _r2c is not None:
             _r2c(self.tmp, (1, 2), True, 0, self.P, 1)
-            self.P *= self.K
+            np.multiply(self.Pv, self.K2, out=self.Pv)          # real view: no complex*real casting
             self.P[:, 0, 0] += self.load_arr
             _c2r(self.P, (1, 2), self.L, False, 0, self.ds, 1)
         else:  # public scipy.fft API (allocates)
@@ -819,6 +819,8 @@ class _Engine:
         cdt = np.complex64 if self.dtype == np.float32 else np.complex128
         self.P = np.empty((B, L, L // 2 + 1), cdt)
         self.ds = np.empty((B, L, L), self.dtype)
+        self.Pv = self.P.view(self.dtype)
+        self.K2 = np.repeat(self.K, 2, axis=-1)
         self.f_nmask, self.f_sc_eff, self.f_sc_next, self.f_rec_thr, self.f_acc = (
             a.reshape(-1) for a in (self.nmask, self.sc_eff, self.sc_next, self.rec_thr, self.acc))
         self.rec_arr = np.asarray(self.rec, dtype=float)
@@ -840,6 +842,20 @@ class _Engine:
                 all_active = bool(self.active.all())
                 if not all_active and not self.active.any():
                     break
+                # fast lockstep stretch: every member plastic somewhere, no record or end within reach
+                if all_active and not (self.nplastic == 0).any():
+                    free = min(int((np.minimum(next_rec, total) - self.k).min()) - 1, 512)
+                    while free > 0:
+                        self._transitions(True)
+                        if self.B == 1:
+                            if self.nplastic[0] == 0:
+                                break
+                        elif (self.nplastic == 0).any():
+                            break
+                        self._step(all_idx, True)
+                        free -= 1
+                        it += 1
+                # one general iteration: transitions, jumps of all-elastic members, step, records
                 self._transitions(all_active)
                 elastic = self.nplastic == 0
                 if all_active and not elastic.any():
@@ -860,7 +876,8 @@ class _Engine:
                                 self._record(b, self.k[b], self.sig[b].mean(), pf[b])
                 next_rec = (self.k // every + 1) * every
                 it += 1
-                if it % 512 == 0:
+                if it >= 512:
+                    it = 0
                     done = int(self.k.sum())
                     bar.update(done - done_prev)
                     done_prev = done

@@ -26,11 +26,13 @@ from .lattice import LatticeModel, _seed_record, _seed_sequence, run_members
 from .result import Result, atomic_write, to_jsonable
 
 __all__ = ["LatticeFlowCurve", "flow_curves", "flow_curve", "hb_fit", "calibrate", "collapse", "figures",
-           "figure3", "figure4", "analyse_fig3", "analyse_fig4", "Result",
+           "figure3", "figure4", "FIG4_RATES", "analyse_fig3", "analyse_fig4", "Result",
            "DEFAULT_RATES"]
 
 #: Default sweep, downward. Rates >= 0.05 carry a few-percent dt = 0.01 bias (see the dt study).
 DEFAULT_RATES = (0.1, 0.05, 0.02, 0.01, 0.005, 0.002, 0.001, 5e-4, 2e-4, 1e-4)
+#: Fig. 4 sweep: down to the bottom of the default HB window (the two lowest rates cost 2/3 of a sweep).
+FIG4_RATES = DEFAULT_RATES[:8]
 
 
 class LatticeFlowCurve(Result):
@@ -344,7 +346,7 @@ def analyse_fig3(curves, window, tag=None):
 
 
 def figure4(out="benchmarks/results/lattice_fig4", L=32, psi1s=(0.05, 0.1, 0.15, 0.2), psi2s=(0.05, 0.1, 0.15),
-            readings=("loading", "full"), gamma_c0=0.01, rates=DEFAULT_RATES, strain=3.0, discard=1.0, seed=2,
+            readings=("loading", "full"), gamma_c0=0.01, rates=FIG4_RATES, strain=3.0, discard=1.0, seed=2,
             window=(5e-4, 2e-2), base_curve=None, calibration=None, log=_log, pool=None):
     """Fig. 4 data: psi1 series (for each G0 reading) and psi2 series, free HB exponents vs (1+psi1-psi2)/2.
 
@@ -387,8 +389,8 @@ def analyse_fig4(curves, variants, window, base_curve=None, calibration=None, ta
                "sigma_y_err": f.sigma_y_err, "redchi": f.redchi,
                "deviation_in_err": (f.n - (1 + p1 - p2) / 2) / f.n_err if f.n_err > 0 else float("nan"),
                "monotonic": bool(np.all(np.diff(c.sigma[::-1]) > -2 * np.hypot(c.sigma_err[1:], c.sigma_err[:-1])[::-1]))}
-        if calibration is not None and p2 != 0:
-            row.update(_calibrated_test(c, calibration))
+        if calibration is not None:
+            row.update(_calibrated_test(c, calibration, window))
         rows.append(row)
     for name, kw in variants:
         c = curves[name]
@@ -404,23 +406,36 @@ def analyse_fig4(curves, variants, window, base_curve=None, calibration=None, ta
     return Result(out)
 
 
-def _calibrated_test(curve, calibration):
-    """psi2 curves: Delta sigma/sigma_y(gamma_c) vs G0 gammadot tau(gamma_c), with sigma_y, tau interpolated."""
-    gc = np.array([c.gamma_c for c in calibration])
-    sy = np.array([c.sigma_y for c in calibration])
-    lin = _linear_fit(gc, [c.tau for c in calibration], [c.tau_err for c in calibration])
-    g = curve.gamma_c_eff
+def _calibrated_test(curve, calibration, window=None):
+    """Delta sigma/sigma_y(gamma_c) against G0 gammadot tau(gamma_c) and against gammadot.
+
+    ``sigma_y`` and ``tau`` come from the constant-gamma_c calibration (Fig. 3),
+    interpolated at the curve's ``gamma_c(gammadot)`` (log-linear for sigma_y, the
+    linear fit for tau). Returns the log-log slope against ``x = G0 gammadot tau``
+    (mean-field: 1/2) and against ``gammadot`` (prediction: (1+psi1-psi2)/2), on
+    points inside the calibrated gamma_c range, the window, and with y > 3 dy.
+    """
+    gc = np.array([c["gamma_c"] if isinstance(c, dict) else c.gamma_c for c in calibration])
+    sy = np.array([c["sigma_y"] for c in calibration])
+    lin = _linear_fit(gc, [c["tau"] for c in calibration], [c["tau_err"] for c in calibration])
+    g = np.asarray(curve.gamma_c_eff, float)
     inside = (g >= gc.min() * 0.999) & (g <= gc.max() * 1.001)
+    if window is not None:
+        inside &= (curve.gammadot >= window[0] * 0.999) & (curve.gammadot <= window[1] * 1.001)
     sy_i = np.interp(np.log(g), np.log(gc), sy)
     tau_i = lin.intercept + lin.slope * g
     x = curve.G0 * curve.gammadot * tau_i
     y = (curve.sigma - sy_i) / sy_i
     dy = curve.sigma_err / sy_i
     ok = inside & (y > 3 * dy)
+    out = {"calibrated_points": int(ok.sum())}
     if ok.sum() < 3:
-        return {"calibrated_slope": float("nan"), "calibrated_slope_err": float("nan"), "calibrated_points": int(ok.sum())}
+        return out | {"slope_vs_G0_gd_tau": float("nan"), "slope_vs_G0_gd_tau_err": float("nan"),
+                      "slope_vs_gd": float("nan"), "slope_vs_gd_err": float("nan")}
     f = _linear_fit(np.log(x[ok]), np.log(y[ok]), dy[ok] / y[ok])
-    return {"calibrated_slope": f.slope, "calibrated_slope_err": f.slope_err, "calibrated_points": int(ok.sum())}
+    h = _linear_fit(np.log(curve.gammadot[ok]), np.log(y[ok]), dy[ok] / y[ok])
+    return out | {"slope_vs_G0_gd_tau": f.slope, "slope_vs_G0_gd_tau_err": f.slope_err,
+                  "slope_vs_gd": h.slope, "slope_vs_gd_err": h.slope_err}
 
 
 def figures(out_dir="benchmarks/results", L=(32, 64), strain=3.0, discard=1.0, window=(5e-4, 2e-2), log=_log):
