@@ -1,0 +1,316 @@
+"""The steady state as a renewal process, solved slice by slice in a truncated expansion.
+
+A site is reset at ``y ~ Delta_+`` (after a yield at ``+sigma_c``) or ``-y`` (after one at
+``-sigma_c``) with a fresh threshold ``c ~ rho``; it drifts (``Sigma``) and diffuses (``d``)
+and is killed at rate ``1/tau`` once ``|s| > c``. In units of ``tau`` and with
+``u = Sigma/d``, three backward functionals of the slice operator give everything:
+
+* ``phi = d * (mean lifetime)``:        ``phi'' + u phi' = -1``,
+* ``psi = d * (mean integral of s)``:   ``psi'' + u psi' = -s``,
+* ``p   = P(killed beyond +c)``:         ``p'' + u p' = 0``,
+
+inside ``|s| < c``, with the Robin conditions of :mod:`asymptotics.layer` at ``+-c``.
+Renewal-reward then gives ``g = Gamma tau = d/<phi>``, so the closure ``d = alpha g`` is
+``alpha = <phi>`` and ``sigma_M = <psi>/<phi>``; the yield-side fractions ``pi_+-`` are the
+stationary vector of the column-stochastic matrix of ``<p>`` (``<.>_+-`` averages over
+``rho`` and ``Delta_+-``). This is the adjoint of the paper's forward problem (eq. 6): the
+interior terms of ``<phi>`` are the masses of ``Q^(k)``, the boundary terms those of ``R^(k)``.
+
+Two interiors are used:
+
+``exponential``
+    ``u`` exact (homogeneous basis ``1, exp(-u s)``), series in ``eps``: alpha < alpha_c.
+``polynomial``
+    series in ``u`` (basis ``1, s``; each order integrates the previous one), with
+    ``eps`` exact (alpha > alpha_c) or also a series variable (alpha = alpha_c).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+from .layer import penetration_depths
+from .series import Series
+
+__all__ = ["Frame", "FUNCTIONALS", "solve_slice", "renewal_relations", "u", "eps", "s", "y", "c"]
+
+u, eps = sp.symbols("u epsilon", positive=True)
+s, y, c, x_ = sp.symbols("s y c x", real=True)
+
+
+@dataclass(frozen=True)
+class Functional:
+    """A backward functional: interior source ``q``, outside value/slope on each side."""
+
+    name: str
+    source: object          # q(s) in f'' + u f' = -q
+    exact_particular: object  # solves the exponential interior exactly (u symbolic)
+    right: tuple            # (value(s), slope) of the outside particular solution beyond +c
+    left: tuple
+
+
+def _functionals():
+    e2 = eps ** 2
+    return {
+        "phi": Functional("phi", sp.Integer(1), -s / u, (e2, 0), (e2, 0)),
+        "psi": Functional("psi", s, -s ** 2 / (2 * u) + s / u ** 2,
+                          (e2 * s + u * e2 ** 2, e2), (e2 * s + u * e2 ** 2, e2)),
+        "p": Functional("p", sp.Integer(0), sp.Integer(0), (1, 0), (0, 0)),
+    }
+
+
+FUNCTIONALS = _functionals()
+
+
+@dataclass(frozen=True)
+class Frame:
+    """Where the expansion is taken: which variables are series and how the interior is solved.
+
+    Parameters
+    ----------
+    name : {'below', 'critical', 'above'}
+    weights, order
+        Series variables' weights and truncation weight.
+    interior : {'exponential', 'polynomial'}
+    """
+
+    name: str
+    weights: tuple
+    order: int
+    interior: str
+
+    def algebra(self):
+        return Series({}, self.weights, self.order)
+
+    def U(self):
+        """``u`` in this frame (a series variable unless the interior is exact in u)."""
+        if self.interior == "exponential":
+            return self.algebra().const(u)
+        return Series.variable(0, self.weights, self.order)
+
+    def E(self):
+        """``eps = sqrt(d)`` in this frame."""
+        if self.name == "below":
+            return Series.variable(0, self.weights, self.order)
+        if self.name == "critical":
+            return Series.variable(1, self.weights, self.order)
+        return self.algebra().const(eps)
+
+    @classmethod
+    def make(cls, name, order):
+        if name == "below":
+            return cls(name, (1,), order, "exponential")
+        if name == "critical":
+            return cls(name, (1, 2), order, "polynomial")
+        if name == "above":
+            return cls(name, (1,), order, "polynomial")
+        raise ValueError(f"unknown frame {name!r}")
+
+
+def _outside(frame, side, fun, rho):
+    """Series of the right-hand side ``f_out(+-c) +- rho f_out'(+-c)`` of a Robin row."""
+    value, slope = fun.right if side > 0 else fun.left
+    sc = side * c
+    val = frame.algebra() + _lift(frame, sp.sympify(value).subs(s, sc))
+    slo = _lift(frame, sp.sympify(slope))
+    return val + rho * slo * side
+
+
+def _lift(frame, expr):
+    """A SymPy expression in ``u``/``eps`` as a series of the frame."""
+    if frame.name == "below":
+        U, E = frame.algebra().const(u), frame.E()
+    elif frame.name == "critical":
+        U, E = frame.U(), frame.E()
+    else:
+        U, E = frame.U(), frame.algebra().const(eps)
+    poly = sp.Poly(sp.expand(expr), u, eps)
+    out = frame.algebra()
+    for (i, j), coef in poly.terms():
+        out = out + (U ** i) * (E ** j) * coef
+    return out
+
+
+def solve_slice(frame, fun, cval):
+    """Solve one functional on one slice ``c = cval``, order by order.
+
+    Returns
+    -------
+    Series
+        Coefficients are functions of the start point ``y`` (and of ``u`` or ``eps``).
+    list
+        Derivation notes ``(monomial, interior solution)`` for the record.
+    """
+    alg = frame.algebra()
+    rho_p, rho_m = penetration_depths(frame.U(), frame.E())
+    out_r = _outside(frame, +1, fun, rho_p).subs(c, cval)
+    out_l = _outside(frame, -1, fun, rho_m).subs(c, cval)
+    if frame.interior == "exponential":
+        basis = (sp.Integer(1), sp.exp(-u * s))
+    else:
+        basis = (sp.Integer(1), s)
+    d_basis = tuple(sp.diff(b, s) for b in basis)
+    r0p, r0m = rho_p.constant, rho_m.constant
+
+    def at(expr, point):
+        return expr.subs(s, point)
+
+    ccv = sp.sympify(cval)
+    M = sp.Matrix([[at(b, ccv) + r0p * at(db, ccv) for b, db in zip(basis, d_basis)],
+                   [at(b, -ccv) - r0m * at(db, -ccv) for b, db in zip(basis, d_basis)]])
+    det = sp.cancel(M.det())
+    solved = {}                                         # monomial -> f_m(s)
+    for m in alg.monomials():
+        if frame.interior == "exponential":
+            P = fun.exact_particular if not any(m) else sp.Integer(0)
+        elif m[0] == 0:
+            P = -sp.integrate(sp.integrate(fun.source, (s, 0, x_)).subs(x_, s), (s, 0, s)) \
+                if not any(m) else sp.Integer(0)
+        else:
+            prev = solved.get((m[0] - 1,) + m[1:], sp.Integer(0))
+            P = -sp.integrate(prev.subs(s, x_), (x_, 0, s))
+        dP = sp.diff(P, s)
+        rhs_r = out_r[m] - at(P, ccv) - r0p * at(dP, ccv)
+        rhs_l = out_l[m] - at(P, -ccv) + r0m * at(dP, -ccv)
+        for beta, rb in rho_p.terms.items():
+            gamma = tuple(a - b for a, b in zip(m, beta))
+            if any(beta) and min(gamma) >= 0 and gamma in solved:
+                rhs_r -= rb * at(sp.diff(solved[gamma], s), ccv)
+        for beta, rb in rho_m.terms.items():
+            gamma = tuple(a - b for a, b in zip(m, beta))
+            if any(beta) and min(gamma) >= 0 and gamma in solved:
+                rhs_l += rb * at(sp.diff(solved[gamma], s), -ccv)
+        a = sp.cancel((rhs_r * M[1, 1] - rhs_l * M[0, 1]) / det)
+        b = sp.cancel((M[0, 0] * rhs_l - M[1, 0] * rhs_r) / det)
+        f = P + a * basis[0] + b * basis[1]
+        if f != 0:
+            solved[m] = sp.expand(f) if frame.interior == "polynomial" else f
+    return Series({m: f.subs(s, y) for m, f in solved.items()}, alg.weights, alg.order)
+
+
+class Exponentials:
+    """Names the exponentials ``exp(u x)`` of the atoms ``x`` (thresholds, residual stresses).
+
+    Slices are solved with symbolic ``c`` and ``y``; each ``exp(u (a c + b y))`` then
+    becomes the monomial ``Z_c**a * Z_y**b`` of independent symbols before the numbers are
+    substituted. Coefficients stay rational functions of low degree, which ``cancel``
+    handles quickly (``exp(u/10)`` as a common base would give degrees of tens), and
+    ``d/du`` follows from ``dZ_x/du = x Z_x`` (:meth:`diff`).
+    """
+
+    def __init__(self):
+        self.symbols = {}                  # value -> Z symbol, for values x > 0
+
+    def monomial(self, value):
+        value = sp.nsimplify(value)
+        if value == 0:
+            return sp.Integer(1)
+        key = abs(value)
+        if key not in self.symbols:
+            self.symbols[key] = sp.Symbol(f"Z_{len(self.symbols)}", positive=True)
+        return self.symbols[key] ** sp.sign(value)
+
+    def rationalize(self, expr, values):
+        """Replace ``exp(u * linear form)`` by Z monomials, then substitute ``values``."""
+        names = list(values)
+        reps = {}
+        for atom in expr.atoms(sp.exp):
+            form = sp.expand(atom.args[0] / u)
+            poly = sp.Poly(form, *names)
+            if poly.total_degree() > 1 or form.has(u) or poly.coeff_monomial(1) != 0:
+                raise ValueError(f"exponential {atom} is not exp(u * linear form in {names})")
+            mono = sp.Integer(1)
+            for name in names:
+                mono = mono * self.monomial(values[name]) ** poly.coeff_monomial(name)
+            reps[atom] = mono
+        return expr.xreplace(reps).subs(values)
+
+    def diff(self, expr, order=1):
+        """``d^order/du^order`` with ``dZ_x/du = x Z_x``."""
+        for _ in range(order):
+            expr = sp.diff(expr, u) + sp.Add(*[x * Z * sp.diff(expr, Z) for x, Z in self.symbols.items()])
+        return expr
+
+    def restore(self, expr):
+        """Back to ``exp(u x)`` for display and mpmath evaluation."""
+        return expr.xreplace({Z: sp.exp(u * x) for x, Z in self.symbols.items()})
+
+
+ya, yb = sp.symbols("y_a y_b", real=True)
+
+
+def _average_residual(series, residual, exps, cval):
+    """Average the start point ``y`` over ``residual`` (atoms, or an exact SymPy integral)."""
+    if residual.atomic:
+        vals, wts = residual.atoms()
+        return series.map(lambda e: sp.cancel(sp.Add(*[
+            w * exps.rationalize(e, {c: cval, y: v}) for v, w in zip(vals, wts)])))
+    a, b = residual.support
+
+    def integral(e):
+        val = sp.integrate(sp.expand(e), (y, ya, yb), conds="none") / (yb - ya)
+        return sp.cancel(exps.rationalize(val, {c: cval, ya: a, yb: b}))
+    return series.map(integral)
+
+
+def _average_thresholds(frame, per_slice, thresholds, notes):
+    """Average slice series over ``rho``; continuous rho stays an integral where needed."""
+    if thresholds.atomic:
+        vals, wts = thresholds.atoms()
+        out = None
+        for v, w in zip(vals, wts):
+            term = per_slice(v) * w
+            out = term if out is None else out + term
+        return out
+    a, b = thresholds.support
+    ser = per_slice(c)
+    if frame.interior == "polynomial":
+        notes.add("thresholds: exact SymPy integrals over Uniform rho")
+        return ser.map(lambda e: sp.cancel(sp.integrate(sp.apart(sp.cancel(e), c), (c, a, b),
+                                                        conds="none") / (b - a)))
+    notes.add("thresholds: integrals over Uniform rho left unevaluated (evaluated by quadrature)")
+    return ser.map(lambda e: sp.Integral(e, (c, a, b)) / (b - a))
+
+
+def renewal_relations(model, frame):
+    """The closure relation and the mean stress as series of ``frame``.
+
+    Returns
+    -------
+    dict
+        ``alpha`` (the series of ``<phi>``, equal to alpha on the steady branch),
+        ``stress`` (``<psi>``; ``sigma_M = <psi>/<phi> = <psi>/alpha`` on the branch),
+        ``pi_plus``,
+        ``exponentials`` (the :class:`Exponentials` naming ``exp(u x)``) and ``notes``.
+    """
+    notes = set()
+    exps = Exponentials()
+    res_p, res_m = model.residual, model.residual.mirror()
+    symmetric = res_p == res_m
+    if not model.thresholds.atomic and frame.interior == "exponential":
+        raise NotImplementedError("Uniform rho below alpha_c: unevaluated integrals not supported yet")
+    slices = {}
+
+    def averaged(name, residual):
+        if name not in slices:
+            slices[name] = solve_slice(frame, FUNCTIONALS[name], c)
+        return _average_thresholds(
+            frame, lambda cv: _average_residual(slices[name], residual, exps, cv),
+            model.thresholds, notes)
+
+    phi_p, psi_p = averaged("phi", res_p), averaged("psi", res_p)
+    if symmetric:
+        pi_plus = frame.algebra().const(sp.Rational(1, 2))
+        phi, psi = phi_p, psi_p
+    else:
+        phi_m, psi_m = averaged("phi", res_m), averaged("psi", res_m)
+        p_pp, p_pm = averaged("p", res_p), averaged("p", res_m)
+        pi_plus = p_pm / (1 - p_pp + p_pm)
+        pi_minus = 1 - pi_plus
+        phi = pi_plus * phi_p + pi_minus * phi_m
+        psi = pi_plus * psi_p + pi_minus * psi_m
+    if not model.residual.atomic:
+        notes.add("residual: exact SymPy integrals over Uniform Delta")
+    return {"alpha": phi, "stress": psi, "pi_plus": pi_plus,
+            "exponentials": exps, "notes": sorted(notes)}
