@@ -21,7 +21,6 @@ and ``PYTHONPATH`` pointing at the alys source tree.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import statistics

@@ -69,6 +69,19 @@ def _as_1d(values, name):
     return arr
 
 
+def _unpack(gammadot, sigma, sigma_err):
+    """Accept a flow-curve object (``.gammadot``, ``.sigma``, optional ``.sigma_err``)."""
+    if sigma is None and hasattr(gammadot, "sigma") and hasattr(gammadot, "gammadot"):
+        curve = gammadot
+        err = getattr(curve, "sigma_err", None) if sigma_err is None else sigma_err
+        if err is not None and not np.any(np.asarray(err, dtype=float) > 0):
+            err = None                                       # exact solvers report zero errors
+        return curve.gammadot, curve.sigma, err
+    if sigma is None:
+        raise ValueError("sigma is required (or pass a flow curve with .gammadot and .sigma)")
+    return gammadot, sigma, sigma_err
+
+
 def _check(gammadot, sigma, sigma_err, residuals):
     """Validate and return float arrays; every failure is one ValueError naming the problem."""
     if residuals not in _RESIDUALS:
@@ -369,14 +382,16 @@ def _bootstrap(prob, theta, r, err, residuals, n_bounds, grid, nboot, seed):
                   nboot=nboot, nfail=nfail, seed=seed if not isinstance(seed, np.random.SeedSequence) else entropy)
 
 
-def fit_hb(gammadot, sigma, sigma_err=None, *, residuals="relative", form="additive",
+def fit_hb(gammadot, sigma=None, sigma_err=None, *, residuals="relative", form="additive",
            n_bounds=N_BOUNDS, scale_covar=None, bootstrap=0, seed=0, grid=_GRID):
     """Fit a Herschel–Bulkley law to a flow curve, without an initial guess.
 
     Parameters
     ----------
-    gammadot : array_like, shape (N,)
-        Shear rates, > 0. Order does not matter.
+    gammadot : array_like, shape (N,), or flow curve
+        Shear rates, > 0. Order does not matter. A flow-curve object with ``.gammadot``,
+        ``.sigma`` and optional ``.sigma_err`` may be passed instead, with ``sigma`` omitted
+        (all-zero ``sigma_err``, as exact solvers report, counts as no errors).
     sigma : array_like, shape (N,)
         Stresses (> 0 for relative residuals).
     sigma_err : array_like, shape (N,), optional
@@ -427,7 +442,7 @@ def fit_hb(gammadot, sigma, sigma_err=None, *, residuals="relative", form="addit
     lo, hi = float(n_bounds[0]), float(n_bounds[1])
     if not (0 < lo < hi):
         raise ValueError(f"n_bounds must satisfy 0 < low < high, got {n_bounds!r}")
-    x, y, err = _check(gammadot, sigma, sigma_err, residuals)
+    x, y, err = _check(*_unpack(gammadot, sigma, sigma_err), residuals)
     prob, theta, r, cost = _solve(x, y, err, residuals, (lo, hi), int(grid))
     sigma_y, A, n = prob.to_physical(theta)
 
@@ -509,9 +524,10 @@ class WindowScan(Result):
     ``stop`` (point indices in rate order, ``stop`` exclusive), ``gmin``, ``gmax``,
     ``npoints``, ``n``, ``n_err``, ``sigma_y``, ``A``, ``redchi``, ``ok``.
 
-    Summary: ``n`` is not here (it would clash); see ``n_ref``, ``n_stat``, ``n_sys``,
-    ``n_total_err``, ``n_range`` and ``reference`` (the :class:`HBFit` of the reference
-    window, by default all points).
+    These arrays live in ``windows`` (a dict). The summary is ``n_ref`` (exponent of the
+    reference fit, by default all points), ``n_stat`` (its covariance error), ``n_sys``
+    (drift over windows), ``n_total_err = hypot(n_stat, n_sys)``, ``n_range`` (smallest
+    and largest window exponent) and ``reference`` (the reference :class:`HBFit`).
     """
 
     def records(self):
@@ -526,7 +542,7 @@ class WindowScan(Result):
         return plot_windows(self, ax=ax, **kw)
 
 
-def window_scan(gammadot, sigma, sigma_err=None, *, min_points=5, residuals="relative",
+def window_scan(gammadot, sigma=None, sigma_err=None, *, min_points=5, residuals="relative",
                 n_bounds=N_BOUNDS, max_span=None, reference=None, grid=81):
     """Fit every contiguous window of at least ``min_points`` points.
 
@@ -565,7 +581,7 @@ def window_scan(gammadot, sigma, sigma_err=None, *, min_points=5, residuals="rel
     k = int(min_points)
     if k < _NPARAMS + 1:
         raise ValueError(f"min_points must be >= {_NPARAMS + 1} (one degree of freedom), got {k}")
-    x, y, err = _check(gammadot, sigma, sigma_err, residuals)
+    x, y, err = _check(*_unpack(gammadot, sigma, sigma_err), residuals)
     order = np.argsort(x, kind="stable")
     x, y = x[order], y[order]
     err = None if err is None else err[order]

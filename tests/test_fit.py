@@ -310,3 +310,17 @@ def test_plots_return_axes():
     fig, ax2 = plt.subplots()
     assert plot_windows(window_scan(X[:12], f.sigma[:12]), ax=ax2) is ax2
     plt.close("all")
+
+
+def test_accepts_a_flow_curve_object():
+    class Curve:
+        gammadot = X
+        sigma = hb(X, 10, 3, 0.5)
+        sigma_err = np.zeros(X.size)      # exact solvers report zero errors: ignored
+    f = fit_hb(Curve())
+    assert f.n == pytest.approx(0.5, abs=1e-10) and f.residual_kind == "relative"
+    Curve.sigma_err = 0.01 * Curve.sigma
+    assert fit_hb(Curve()).residual_kind == "errors"
+    assert window_scan(Curve(), min_points=20).nwindows == 66
+    with pytest.raises(ValueError, match="sigma is required"):
+        fit_hb(X)
