@@ -22,6 +22,8 @@ from __future__ import annotations
 
 import sympy as sp
 
+from .record import Eq as _Eq
+
 __all__ = ["balance_exponents", "layer_terms"]
 
 k0, l, s = sp.symbols("k_0 ell s", positive=True)
@@ -75,16 +77,16 @@ def balance_exponents(regime, m=None, record=None):
                        result={sp.Symbol("exponent"): sp.Integer(1)})
         return {"l": None, "s": None, "k0": None, "exponent": sp.Integer(1),
                 "D_exponent": sp.Integer(0)}
-    conditions = [sp.Eq(T["layer diffusion d R''"], T["layer killing R"]),
-                  sp.Eq(T["layer flux d R'/Sigma^(l/s)"], T["interior flux d Q'"])]
+    conditions = [_Eq(T["layer diffusion d R''"], T["layer killing R"]),
+                  _Eq(T["layer flux d R'/Sigma^(l/s)"], T["interior flux d Q'"])]
     if regime == "below":
-        conditions.append(sp.Eq(T["interior diffusion d Q''"], T["interior drift Sigma Q'"]))
+        conditions.append(_Eq(T["interior diffusion d Q''"], T["interior drift Sigma Q'"]))
         title, how = "dominant balance below alpha_c", "interior drift ~ interior diffusion"
     elif regime == "critical":
         if m is None:
             raise ValueError("the critical balance needs the order m of the solvability defect")
         u_order = T["interior drift Sigma Q'"] - T["interior diffusion d Q''"]   # u = Sigma/d
-        conditions.append(sp.Eq(m * u_order, l / s))
+        conditions.append(_Eq(m * u_order, l / s))
         title, how = "dominant balance at alpha_c", f"defect F_{m} u^{m} ~ layer correction eps"
     else:
         raise ValueError(f"unknown regime {regime!r}")
@@ -96,7 +98,7 @@ def balance_exponents(regime, m=None, record=None):
     exponent = sp.Rational(1, ss)                        # first correction ~ Sigma^(1/s)
     D_exp = sp.Rational(2 * ell, ss)
     if record is not None:
-        record.add(title, equations=tuple(sp.Eq(sp.Symbol(k), sp.Pow(Sig, v, evaluate=False))
+        record.add(title, equations=tuple(_Eq(sp.Symbol(k), sp.Pow(Sig, v, evaluate=False))
                                           for k, v in T.items()),
                    action=f"balance: layer diffusion ~ killing, flux matching, {how}; "
                           "solved for k0 and l/s, smallest integers",

@@ -21,6 +21,7 @@ from __future__ import annotations
 import sympy as sp
 
 from .balance import balance_exponents
+from .record import Eq as _Eq
 from .renewal import Frame, eps, renewal_relations, u
 from .series import Series
 
@@ -50,10 +51,10 @@ def critical_alpha(model, record=None):
     a_c = sp.nsimplify(rel["alpha"].constant)
     if record is not None:
         record.add("zero-shear limit (alpha_c)",
-                   equations=(sp.Eq(sp.Function("phi")(sp.Symbol("y")).diff(sp.Symbol("y"), 2), -1),),
+                   equations=(_Eq(sp.Function("phi")(sp.Symbol("y")).diff(sp.Symbol("y"), 2), -1),),
                    action="pure diffusion inside, phi(+-sigma_c) = 0 (layer of zero width); "
                           "alpha_c = <phi>_(rho, Delta), i.e. (<sigma_c^2> - <y^2>)/2",
-                   result=sp.Eq(sp.Symbol("alpha_c"), a_c), note="; ".join(rel["notes"]))
+                   result=_Eq(sp.Symbol("alpha_c"), a_c), note="; ".join(rel["notes"]))
     return a_c
 
 
@@ -76,8 +77,8 @@ def derive_below(model, order, record):
     rel = renewal_relations(model, frame)
     F, G, exps = rel["alpha"], rel["stress"], rel["exponentials"]
     record.add("closure and mean stress in the layer expansion",
-               equations=tuple(sp.Eq(sp.Symbol(f"F_{k}"), exps.restore(F[k])) for k in range(order + 1))
-               + tuple(sp.Eq(sp.Symbol(f"G_{k}"), exps.restore(G[k])) for k in range(order + 1)),
+               equations=tuple(_Eq(sp.Symbol(f"F_{k}"), exps.restore(F[k])) for k in range(order + 1))
+               + tuple(_Eq(sp.Symbol(f"G_{k}"), exps.restore(G[k])) for k in range(order + 1)),
                action="Robin conditions expanded in eps, 2x2 solve per order and slice; "
                       "alpha = F(u, eps) = <phi>, sigma_M = G(u, eps)/alpha with G = <psi>",
                note="; ".join(rel["notes"]))
@@ -117,7 +118,7 @@ def derive_below(model, order, record):
     C2 = -u_terms[0] / u if order >= 1 else None
     shown = exps.restore
     record.add("coefficients below alpha_c",
-               equations=(sp.Eq(alpha_, shown(F[0])),),
+               equations=(_Eq(alpha_, shown(F[0])),),
                action="alpha = F_0(u) is transcendental: u = Sigma/(D tau) at Sigma -> 0 is the "
                       "auxiliary parameter",
                result={sp.Symbol("sigma_Y"): shown(sigma_terms[0]),
@@ -139,7 +140,7 @@ def derive_critical(model, order, record):
         raise NotImplementedError(f"solvability defect at alpha_c starts at another order: {defect}")
     F_m0, F_01 = F[(m, 0)], F[(0, 1)]
     record.add("solvability defect at alpha_c",
-               equations=(sp.Eq(alpha_ - sp.Symbol("alpha_c"),
+               equations=(_Eq(alpha_ - sp.Symbol("alpha_c"),
                                 F_m0 * u ** m + F_01 * eps + sp.Symbol("O(u^3, u eps, eps^2)")),),
                action="pure-diffusion closure expanded in u = Sigma/(D tau) and eps = sqrt(D tau); "
                       f"first non-zero u-order m = {m}",
@@ -165,8 +166,8 @@ def derive_critical(model, order, record):
 
     alpha_series = composed(F)
     lowest = sp.expand(alpha_series[m])
-    record.add("leading balance at alpha_c", equations=(sp.Eq(lowest, 0),),
-               action="solved for v_0 = lim u/Sigma^(1/s)", result=sp.Eq(v, v0))
+    record.add("leading balance at alpha_c", equations=(_Eq(lowest, 0),),
+               action="solved for v_0 = lim u/Sigma^(1/s)", result=_Eq(v, v0))
     # order t^(m+n) fixes v_n
     shifted = {n: alpha_series[m + n] for n in range(1, N - m + 1)}
     values = {}
@@ -189,16 +190,16 @@ def derive_above(model, order, record):
     frame = Frame.make("above", max(order, 1))
     rel = renewal_relations(model, frame)
     F, G = rel["alpha"], rel["stress"]
-    closure = sp.Eq(model.alpha, F[0])
+    closure = _Eq(model.alpha, F[0])
     roots = [r for r in sp.solve(closure, eps) if r.is_positive]
     if len(roots) != 1:
         raise ValueError(f"no unique positive root of the zero-shear closure {closure}: {roots}")
     e0 = sp.radsimp(roots[0])
     viscosity = sp.nsimplify(sp.radsimp(sp.cancel(G[1] / (model.alpha * eps ** 2)).subs(eps, e0)))
     record.add("zero-shear closure above alpha_c", equations=(closure,),
-               action="solved for eps_0 = sqrt(D tau) at Sigma = 0", result=sp.Eq(eps, e0),
+               action="solved for eps_0 = sqrt(D tau) at Sigma = 0", result=_Eq(eps, e0),
                note="; ".join(rel["notes"]))
-    record.add("Newtonian viscosity", equations=(sp.Eq(sp.Symbol("G_1"), G[1]),),
+    record.add("Newtonian viscosity", equations=(_Eq(sp.Symbol("G_1"), G[1]),),
                action="sigma_M = G_1(eps_0) u / alpha + O(u^3), u = Sigma/eps_0^2",
-               result=sp.Eq(sp.Symbol("eta"), viscosity))
+               result=_Eq(sp.Symbol("eta"), viscosity))
     return {"eps0": e0, "D0": sp.radsimp(e0 ** 2), "viscosity": viscosity, "notes": rel["notes"]}

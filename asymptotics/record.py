@@ -10,7 +10,12 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-__all__ = ["Step", "Record"]
+__all__ = ["Step", "Record", "Eq"]
+
+
+def Eq(lhs, rhs):
+    """An unevaluated ``sympy.Eq`` (evaluating one asks SymPy to decide equality: slow)."""
+    return sp.Eq(lhs, rhs, evaluate=False)
 
 
 @dataclass

@@ -203,9 +203,52 @@ def _run_lattice(args):
     return 0 if r.success else 3
 
 
+# --- coefficients ----------------------------------------------------------------------
+
+def _add_coefficients(sub):
+    p = sub.add_parser("coefficients",
+                       help="closed-form low-rate coefficients (matched asymptotics) of an ALYS model")
+    _model_args(p)
+    p.add_argument("--order", type=int, default=2,
+                   help="highest power k of Sigma^(k/s) in sigma_M (default 2: the O(Sigma) term)")
+    p.add_argument("--symbolic", action="store_true", help="print the closed forms (SymPy and LaTeX)")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=_run_coefficients)
+
+
+def _run_coefficients(args):
+    import sympy as sp
+    from asymptotics import expand
+    if args.order < 0:
+        raise UsageError(f"--order must be >= 0, got {args.order}")
+    model = _model(args)
+    ex = expand(model, order=args.order)
+    values = ex.evaluate()
+    keep = ["regime", "alpha", "alpha_c", "l", "s", "exponent", "parameter", "sigma_Y", "A", "C1",
+            "C2", "prefactor", "D_prefactor", "viscosity", "D0", "sigma_M_terms"]
+    payload = {k: values[k] for k in keep if k in values}
+    payload["D_exponent"] = float(ex.D_exponent)
+    rates = ex.rates
+    payload["rate_law"] = ({"valid": True, "n": values.get("rate_exponent"),
+                            "amplitude": values.get("rate_amplitude")} if rates["valid"]
+                           else {"valid": False, "reason": rates["reason"]})
+    if args.symbolic:
+        payload["symbolic"] = {k: {"sympy": sp.sstr(v), "latex": sp.latex(v)}
+                               for k, v in ex.closed_forms().items()}
+    lines = [f"# {model.key()}", f"regime      {ex.regime}", f"alpha_c     {ex.alpha_c}  ({float(ex.alpha_c):.12g})",
+             f"l, s        {ex.l}, {ex.s}", f"exponent    {ex.exponent}   (D tau ~ Sigma^{ex.D_exponent})"]
+    lines += [f"{k:<11} {payload[k]:.12g}" for k in keep[6:15] if k in payload]
+    lines.append("rate law    " + (f"sigma_M - sigma_M(0) ~ {payload['rate_law']['amplitude']:.12g} "
+                                   f"gammadot^{float(payload['rate_law']['n']):g}" if rates["valid"]
+                                   else rates["reason"]))
+    if args.symbolic:
+        lines += ["", ex.summary(), "", ex.latex()]
+    _emit(args, payload, "\n".join(lines))
+
+
 # --- registry --------------------------------------------------------------------------
 
-COMMANDS = [_add_flowcurve, _add_fit, _add_lattice]
+COMMANDS = [_add_flowcurve, _add_fit, _add_lattice, _add_coefficients]
 
 
 def build_parser():

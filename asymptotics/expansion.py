@@ -1,0 +1,290 @@
+"""Public facade: ``expand(model)`` -> :class:`Expansion`, the low-rate flow curve in closed form.
+
+Examples
+--------
+>>> from asymptotics import Model, expand
+>>> ex = expand(Model("0.3"))                     # HL, sigma_c = 1, full relaxation
+>>> ex.regime, ex.alpha_c, (ex.l, ex.s)
+('below', 1/2, (1, 2))
+>>> round(ex.evaluate()["sigma_Y"], 10)
+0.2204264042
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import mpmath
+import numpy as np
+import sympy as sp
+
+from numerics.result import Result
+
+from . import cache
+from .balance import balance_exponents
+from .coefficients import critical_alpha, derive_above, derive_below, derive_critical
+from .rates import rate_law
+from .record import Eq as _Eq, Record
+from .renewal import u
+
+__all__ = ["expand", "Expansion"]
+
+#: Fields that carry closed forms (SymPy) in an Expansion, by regime.
+CLOSED_FORMS = {
+    "below": ("sigma_Y", "A", "C1", "C2"),
+    "critical": ("prefactor", "D_prefactor"),
+    "above": ("viscosity", "D0"),
+}
+
+
+class Expansion(Result):
+    """The matched asymptotic expansion of one model as ``Sigma -> 0``.
+
+    Fields (SymPy objects unless said otherwise)
+    ---------------------------------------------
+    regime : str
+        ``'below'``, ``'critical'`` or ``'above'`` (alpha vs alpha_c).
+    alpha_c : sympy number
+        Edge of the yield-stress branch, ``(<sigma_c^2>_rho - <y^2>_Delta)/2``.
+    l, s : int or None
+        Layer exponents of the ansatz (None above alpha_c).
+    exponent : sympy.Rational
+        Flow-curve exponent: ``sigma_M - sigma_M(0) ~ Sigma^exponent``.
+    D_exponent : sympy.Rational
+        ``D tau ~ Sigma^D_exponent``.
+    parameter : Symbol or None
+        The auxiliary parameter ``u = lim Sigma/(D tau)`` below alpha_c, with
+        ``parameter_relation`` the equation ``alpha = F_0(u)``.
+    sigma_Y, A, C1, C2
+        Below alpha_c, functions of ``u``: ``sigma_M = sigma_Y + A Sigma^(1/2) + ...`` and
+        ``D tau = C1 Sigma (1 + C2 Sigma^(1/2) + ...)``.
+    sigma_M_terms : list
+        Coefficients of ``Sigma^(k/s)``, k = 0..order (below: k = 2 is the O(Sigma) term).
+    prefactor, D_prefactor
+        At alpha_c: ``sigma_M ~ prefactor Sigma^(1/s)``, ``D tau ~ D_prefactor Sigma^(2l/s)``.
+    viscosity, D0
+        Above alpha_c: ``sigma_M ~ viscosity Sigma``, ``D tau -> D0``.
+    rates : dict
+        The law in ``gammadot`` for the model's ``Laws`` (see :func:`asymptotics.rates.rate_law`).
+    record : Record
+        Ordered derivation record (``record.text()`` prints it).
+    notes : list of str
+        How averages were evaluated (exact integrals or quadrature).
+    """
+
+    def _exps(self):
+        return self["_exponentials"]
+
+    # -- auxiliary parameter ---------------------------------------------------------
+    def alpha_of_parameter(self, backend="mpmath"):
+        """``alpha = F_0(u)`` as a callable (below alpha_c)."""
+        return self.evaluator("_alpha_of_u", backend)
+
+    def parameter_of_alpha(self, alpha=None, dps=None):
+        """Invert ``alpha = F_0(u)`` for ``u`` (below alpha_c).
+
+        ``F_0`` decreases from ``alpha_c`` at ``u = 0`` to 0, so the root is bracketed by
+        doubling and polished by mpmath's ``findroot``. ``alpha`` may be an array (float64
+        results), a scalar, or None for the model's alpha; with ``dps`` an mpf is returned.
+        """
+        if self.regime != "below":
+            raise ValueError(f"no auxiliary parameter in the {self.regime!r} regime")
+        if alpha is None:
+            alpha = self.alpha
+        if np.ndim(alpha) > 0:
+            return np.array([float(self.parameter_of_alpha(a, dps=dps)) for a in np.ravel(alpha)]).reshape(np.shape(alpha))
+        work = 30 if dps is None else dps + 10
+        with mpmath.workdps(work):
+            F0 = self.evaluator("_alpha_of_u", "mpmath")
+            a = mpmath.mpf(sp.Rational(alpha).p) / sp.Rational(alpha).q if isinstance(alpha, (sp.Rational, int)) \
+                else mpmath.mpf(alpha)
+            if not 0 < a < mpmath.mpf(float(self.alpha_c)):
+                raise ValueError(f"alpha = {alpha} is not in (0, alpha_c = {self.alpha_c})")
+            lo, hi = mpmath.mpf(1), mpmath.mpf(1)
+            while F0(hi) > a:
+                hi *= 2
+            while F0(lo) < a:
+                lo /= 2
+            root = mpmath.findroot(lambda x: F0(x) - a, (lo, hi), solver="anderson")
+        if dps is None:
+            return float(root)
+        with mpmath.workdps(dps):
+            return +root
+
+    # -- evaluators ----------------------------------------------------------------
+    def evaluator(self, name, backend="numpy"):
+        """A callable of the parameter ``u`` for closed form ``name`` (below alpha_c).
+
+        ``backend='numpy'`` lambdifies for arrays; entries that overflow float64 (``exp(u c)``
+        for very small alpha) are recomputed with mpmath. ``backend='mpmath'`` works at the
+        current ``mpmath.mp.dps``.
+        """
+        key = (name, backend)
+        store = self.setdefault("_evaluators", {})
+        if key in store:
+            return store[key]
+        expr = self["_rational"][name]
+        exps = self._exps()
+        restored = exps.restore(expr)
+        mp_fn = sp.lambdify(u, restored, "mpmath")
+        if backend == "mpmath":
+            fn = mp_fn
+        elif backend == "numpy":
+            np_fn = sp.lambdify(u, restored, "numpy")
+
+            def fn(x, _np=np_fn, _mp=mp_fn):
+                x = np.asarray(x, dtype=float)
+                with np.errstate(all="ignore"):
+                    out = np.asarray(_np(x), dtype=float) * np.ones_like(x)
+                bad = ~np.isfinite(out)
+                if bad.any():
+                    with mpmath.workdps(30):
+                        out[bad] = [float(_mp(mpmath.mpf(float(xi)))) for xi in x[bad]]
+                return out if out.ndim else float(out)
+        else:
+            raise ValueError(f"backend must be 'numpy' or 'mpmath', got {backend!r}")
+        store[key] = fn
+        return fn
+
+    def evaluate(self, dps=None):
+        """Float values (mpf with ``dps``) of every coefficient that applies."""
+        out = {"regime": self.regime, "alpha": self.alpha, "alpha_c": self.alpha_c,
+               "l": self.l, "s": self.s, "exponent": self.exponent}
+        ctx = mpmath.workdps(dps if dps else 30)
+        with ctx:
+            conv = (lambda z: +z) if dps else float
+            if self.regime == "below":
+                uu = self.parameter_of_alpha(dps=dps if dps else 30)
+                out["parameter"] = conv(uu)
+                for name in ("sigma_Y", "A", "C1", "C2"):
+                    if self.get(name) is not None:
+                        out[name] = conv(self.evaluator(name, "mpmath")(uu))
+                out["sigma_M_terms"] = [conv(self.evaluator(f"_sigma_{k}", "mpmath")(uu))
+                                        for k in range(len(self.sigma_M_terms))]
+            else:
+                for name in CLOSED_FORMS[self.regime]:
+                    out[name] = conv(_mpf(self[name]))
+                out["sigma_M_terms"] = [conv(_mpf(x)) for x in self.get("sigma_M_terms", [])]
+            if self.rates.get("valid"):
+                base = {"below": out.get("A"), "critical": out.get("prefactor"),
+                        "above": out.get("viscosity")}[self.regime]
+                out["rate_exponent"] = conv(_mpf(self.rates["n"]))
+                if base is not None:
+                    out["rate_amplitude"] = conv(_mpf(base) * _mpf(self.rates["scale"]))
+        for k in ("alpha", "alpha_c", "exponent"):
+            out[k] = conv(_mpf(out[k])) if dps else float(out[k])
+        return out
+
+    # -- rendering -----------------------------------------------------------------
+    def closed_forms(self):
+        """``{name: expression}`` of the closed forms of this regime (exp restored)."""
+        out = {"alpha_c": self.alpha_c}
+        if self.regime == "below":
+            out["alpha"] = self.parameter_relation.rhs
+        for name in CLOSED_FORMS[self.regime]:
+            if self.get(name) is not None:
+                out[name] = self[name]
+        return out
+
+    def latex(self):
+        """LaTeX of the closed forms derived so far (one ``align*`` line each)."""
+        lines = [f"{_TEX.get(k, k)} &= {sp.latex(v)}" for k, v in self.closed_forms().items()]
+        return "\\begin{align*}\n" + " \\\\\n".join(lines) + "\n\\end{align*}"
+
+    def summary(self):
+        """Plain-text summary: regime, exponents and closed forms."""
+        head = [f"model: {self.model.key()}", f"regime: {self.regime}  alpha_c = {self.alpha_c}",
+                f"l = {self.l}, s = {self.s}, exponent = {self.exponent}, D tau ~ Sigma^{self.D_exponent}"]
+        if self.regime == "below":
+            head.append(f"parameter u = lim Sigma/(D tau): {sp.sstr(self.parameter_relation)}")
+        return "\n".join(head + [f"{k} = {sp.sstr(v)}" for k, v in self.closed_forms().items()])
+
+
+_TEX = {"alpha_c": r"\alpha_c", "alpha": r"\alpha", "sigma_Y": r"\sigma_Y", "A": "A",
+        "C1": "C_1", "C2": "C_2", "prefactor": r"\sigma_M/\Sigma^{1/s}",
+        "D_prefactor": r"D\tau/\Sigma^{2\ell/s}", "viscosity": r"\eta", "D0": r"D\tau|_{\Sigma=0}"}
+
+
+def _mpf(x):
+    x = sp.sympify(x)
+    if x.is_Rational:
+        return mpmath.mpf(int(x.p)) / int(x.q)
+    return mpmath.mpf(str(sp.N(x, mpmath.mp.dps + 5)))
+
+
+def _derive(model, order):
+    """Run the derivation (no cache)."""
+    rec = Record(f"Matched asymptotic expansion of {model.key()}")
+    alpha_c = critical_alpha(model, rec)
+    regime = "below" if model.alpha < alpha_c else "critical" if model.alpha == alpha_c else "above"
+    rec.add("regime", equations=(_Eq(sp.Symbol("alpha"), model.alpha),),
+            action="compared with alpha_c", result=sp.Symbol(regime))
+    data = {"regime": regime, "alpha": model.alpha, "alpha_c": alpha_c, "order": order,
+            "parameter": None, "parameter_relation": None}
+    if regime == "below":
+        bal = balance_exponents("below", record=rec)
+        d = derive_below(model, order, rec)
+        exps = d["exponentials"]
+        rational = {"_alpha_of_u": d["alpha_of_parameter"], "C1": d["C1"]}
+        rational["sigma_Y"] = d["sigma_terms"][0]
+        if order >= 1:
+            rational["A"], rational["C2"] = d["sigma_terms"][1], d["C2"]
+        for k, term in enumerate(d["sigma_terms"]):
+            rational[f"_sigma_{k}"] = term
+        data.update(parameter=u, parameter_relation=_Eq(sp.Symbol("alpha"), exps.restore(d["alpha_of_parameter"])),
+                    sigma_Y=exps.restore(rational["sigma_Y"]), A=exps.restore(rational.get("A")) if order >= 1 else None,
+                    C1=d["C1"], C2=exps.restore(d["C2"]) if order >= 1 else None,
+                    sigma_M_terms=[exps.restore(x) for x in d["sigma_terms"]],
+                    u_terms=[exps.restore(x) for x in d["u_terms"]],
+                    _rational=rational, _exponentials=exps, notes=d["notes"])
+        amplitude = data["A"]
+    elif regime == "critical":
+        d = derive_critical(model, order, rec)
+        bal = d["balance"]
+        data.update(prefactor=d["prefactor"], D_prefactor=d["D_prefactor"], v0=d["v0"],
+                    sigma_M_terms=d["sigma_terms"], notes=d["notes"])
+        amplitude = d["prefactor"]
+    else:
+        bal = balance_exponents("above", record=rec)
+        d = derive_above(model, order, rec)
+        data.update(viscosity=d["viscosity"], D0=d["D0"], eps0=d["eps0"], notes=d["notes"])
+        amplitude = d["viscosity"]
+    data.update(l=bal["l"], s=bal["s"], exponent=bal["exponent"], D_exponent=bal["D_exponent"])
+    data["rates"] = rate_law(model.laws, bal["exponent"], amplitude)
+    rec.add("shear-rate dependent G0 and tau", equations=(data["rates"]["Sigma"],),
+            action="Sigma = g0 tau0 gammadot^(1 + psi1 - psi2) substituted in the leading law",
+            result=data["rates"].get("law", sp.Symbol("invalid")),
+            note=data["rates"].get("reason", ""))
+    data["record"] = rec
+    return data
+
+
+def expand(model, order=2, cache_on_disk=True):
+    """The matched asymptotic expansion of ``model`` as ``Sigma -> 0``.
+
+    Parameters
+    ----------
+    model : Model
+    order : int
+        Highest power ``k`` of ``Sigma^(k/s)`` in ``sigma_M`` (2: the O(Sigma) term below
+        alpha_c). C2 needs ``order >= 1``.
+    cache_on_disk : bool
+        Also read/write the disk cache (see :mod:`asymptotics.cache`).
+
+    Returns
+    -------
+    Expansion
+    """
+    order = int(order)
+    if order < 0:
+        raise ValueError(f"order must be >= 0, got {order}")
+    t0 = time.perf_counter()
+    data = cache.load(model.key(), order, disk=cache_on_disk)
+    cached = data is not None
+    if data is None:
+        data = cache.store(model.key(), order, _derive(model, order), disk=cache_on_disk)
+    ex = Expansion(model=model, **data)
+    ex["cached"], ex["wall_s"] = cached, time.perf_counter() - t0
+    ex["success"], ex["message"], ex["method"] = True, "derived" if not cached else "from cache", "matched asymptotics"
+    ex["error_estimate"] = math.nan
+    return ex
