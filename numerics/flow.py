@@ -1,0 +1,145 @@
+"""Flow curves: steady states over shear rate, through one interface for every solver.
+
+``flow_curve(model, gammadot=...)`` maps shear rates through the model's laws,
+``Sigma = G0(gammadot) gammadot tau(gammadot)``, solves the steady state with the chosen
+``method`` and returns a :class:`FlowCurve` in physical units (``D`` and ``Gamma``
+per unit time, using ``tau(gammadot)``).
+"""
+from __future__ import annotations
+
+import io
+import json
+
+import numpy as np
+
+from . import __version__
+from .result import Result, atomic_write, to_jsonable
+
+__all__ = ["flow_curve", "FlowCurve", "METHODS", "solver"]
+
+
+def _exact(model, Sigma, **options):
+    from .exact import steady_state
+    return steady_state(model, Sigma, **options)
+
+
+def _bvp(model, Sigma, **options):
+    from .bvp import steady_state
+    return steady_state(model, Sigma, **options)
+
+
+#: Steady-state solvers by name; each is ``f(model, Sigma, **options) -> SteadyState``.
+METHODS = {"exact": _exact, "bvp": _bvp}
+
+
+def solver(method):
+    """The steady-state solver registered as ``method``."""
+    try:
+        return METHODS[method]
+    except KeyError:
+        raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}") from None
+
+
+class FlowCurve(Result):
+    """Steady-state stress against shear rate, array-backed.
+
+    Attributes
+    ----------
+    gammadot, Sigma, sigma, sigma_err : ndarray, shape (N,)
+        Shear rate, effective rate ``G0 gammadot tau``, stress ``sigma_M`` and its
+        estimated absolute error.
+    D, Gamma, Gamma_plus, Gamma_minus : ndarray, shape (N,)
+        Diffusion coefficient and plastic activities per unit time.
+    method : str
+    steady : SteadyState
+        The solver's full result (``tau`` units).
+    """
+
+    def records(self):
+        """One JSON-ready dict per point."""
+        keys = ["gammadot", "Sigma", "sigma_M", "sigma_err", "D", "Gamma", "Gamma_plus",
+                "Gamma_minus", "error_estimate"]
+        extra = [k for k in ("nodes",) if k in self.steady]
+        out = []
+        for n in range(len(self.Sigma)):
+            row = {k: float(self[k if k != "sigma_M" else "sigma"][n]) for k in keys}
+            row.update({k: to_jsonable(np.asarray(self.steady[k])[n]) for k in extra})
+            row["method"] = self.method
+            out.append(row)
+        return out
+
+    def provenance(self):
+        """Parameters, method, tolerance and version: what reproduces this curve."""
+        return {"model": self.model.to_dict(), "method": self.method,
+                "precision": self.steady.get("precision"), "tol": self.steady.get("tol"),
+                "version": __version__, "seed": None}
+
+    def to_csv(self, path=None):
+        """Write the curve as CSV (atomically) with a provenance header; return the text."""
+        buf = io.StringIO()
+        buf.write(f"# alys flow curve {json.dumps(to_jsonable(self.provenance()))}\n")
+        rows = self.records()
+        cols = [k for k in rows[0] if k != "method"]
+        buf.write(",".join(cols) + "\n")
+        for r in rows:
+            buf.write(",".join(repr(r[k]) for k in cols) + "\n")
+        text = buf.getvalue()
+        if path is not None:
+            atomic_write(path, text)
+        return text
+
+    def plot(self, ax=None, **kwargs):
+        """Log-log plot of ``sigma_M`` against ``gammadot``; returns the Axes."""
+        if ax is None:
+            import matplotlib.pyplot as plt
+            ax = plt.gca()
+        kwargs.setdefault("marker", "o")
+        kwargs.setdefault("label", self.method)
+        ax.errorbar(self.gammadot, self.sigma, yerr=self.sigma_err, **kwargs)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel(r"$\dot\gamma$")
+        ax.set_ylabel(r"$\sigma_M$")
+        return ax
+
+
+def flow_curve(model, gammadot=None, Sigma=None, method="exact", **options):
+    """Flow curve of ``model`` at shear rates ``gammadot`` or effective rates ``Sigma``.
+
+    Parameters
+    ----------
+    model : asymptotics.model.Model
+    gammadot, Sigma : array_like
+        Exactly one: shear rates (> 0), or effective rates ``Sigma`` (> 0), from which
+        ``gammadot`` is recovered by inverting the laws.
+    method : {"exact", "bvp"}
+    **options
+        Passed to the solver (``dps``, ``nodes``, ``tol``, ...).
+
+    Returns
+    -------
+    FlowCurve
+    """
+    if (gammadot is None) == (Sigma is None):
+        raise ValueError("give exactly one of gammadot or Sigma")
+    run = solver(method)
+    laws = model.laws
+    if gammadot is not None:
+        gammadot = np.atleast_1d(np.asarray(gammadot, float))
+        Sigma = laws.Sigma(gammadot)
+    else:
+        Sigma = np.atleast_1d(np.asarray(Sigma, float))
+        gammadot = laws.gammadot(Sigma)
+    ss = run(model, Sigma, **options)
+    tau = laws.tau(gammadot)
+    sigma = np.asarray(ss.sigma_M, float)
+    err = np.asarray(ss.error_estimate, float)
+    return FlowCurve(
+        gammadot=gammadot, Sigma=Sigma, sigma=sigma, sigma_err=err * np.abs(sigma),
+        error_estimate=err,
+        D=np.asarray(ss.D, float) / tau, Gamma=np.asarray(ss.Gamma, float) / tau,
+        Gamma_plus=np.asarray(ss.Gamma_plus, float) / tau,
+        Gamma_minus=np.asarray(ss.Gamma_minus, float) / tau,
+        method=ss.method, model=model, steady=ss, success=ss.success, message=ss.message,
+        wall_s=ss.wall_s,
+    )
