@@ -171,8 +171,8 @@ class Expansion(Result):
                 out["rate_exponent"] = conv(_mpf(self.rates["n"]))
                 if base is not None:
                     out["rate_amplitude"] = conv(_mpf(base) * _mpf(self.rates["scale"]))
-        for k in ("alpha", "alpha_c", "exponent"):
-            out[k] = conv(_mpf(out[k])) if dps else float(out[k])
+            for k in ("alpha", "alpha_c", "exponent"):
+                out[k] = conv(_mpf(out[k]))
         return out
 
     # -- rendering -----------------------------------------------------------------
