@@ -564,7 +564,8 @@ def window_scan(gammadot, sigma=None, sigma_err=None, *, min_points=5, residuals
     -------
     WindowScan
         ``n_ref`` and ``n_stat``: exponent and covariance error of the reference fit.
-        ``n_sys``: systematic drift over the windows that converged, the random-effects
+        ``n_sys``: systematic drift over the windows that converged (errors rescaled to
+        one noise level pooled from the smallest windows), the random-effects
         (Paule–Mandel) spread ``s`` solving ``mean_w[(n_w - n_ref)**2 / (v_w + s**2)] = 1``
         with ``v_w = err_w**2 - err_ref**2`` (see Notes); 0 when noise explains the drift.
         ``n_total_err = hypot(n_stat, n_sys)`` is the error bar to quote.
@@ -617,7 +618,8 @@ def window_scan(gammadot, sigma=None, sigma_err=None, *, min_points=5, residuals
                  n_bounds=(lo, hi))
     ok = windows["ok"]
     if ok.any():
-        n_sys = _excess_scatter(windows["n"][ok] - ref.n, windows["n_err"][ok], ref.n_err)
+        e_w, e_ref, noise = _pooled_errors(windows, ok, ref, k, scaled=err is None)
+        n_sys = _excess_scatter(windows["n"][ok] - ref.n, e_w, e_ref)
         n_range = (float(windows["n"][ok].min()), float(windows["n"][ok].max()))
     else:
         n_sys, n_range = math.nan, (math.nan, math.nan)
@@ -630,6 +632,29 @@ def window_scan(gammadot, sigma=None, sigma_err=None, *, min_points=5, residuals
         message=ref.message if ref.success else f"reference fit: {ref.message}",
         method="window-scan", error_estimate=total, wall_s=time.perf_counter() - t0,
     )
+
+
+def _pooled_errors(windows, ok, ref, k, scaled):
+    """Window errors of n with one shared noise level, for the drift test.
+
+    A window's own rescaled error uses its own reduced chi-square, which for a 5-point
+    window has 2 degrees of freedom and is often far too small; the drift test then
+    mistakes noise for drift. The noise level is pooled instead: the mean reduced
+    chi-square of the smallest windows, which follow the data locally and so measure
+    scatter rather than model misfit. With given stress errors nothing is rescaled.
+    """
+    e = windows["n_err"][ok]
+    if not scaled:
+        return e, ref.n_err, None
+    rc = windows["redchi"][ok]
+    small = ok & (windows["npoints"] == k) & np.isfinite(windows["redchi"])
+    noise = float(np.mean(windows["redchi"][small])) if small.any() else float("nan")
+    if not (np.isfinite(noise) and noise > 0):
+        return e, ref.n_err, None
+    good = np.isfinite(rc) & (rc > 0)
+    e = np.where(good, e * np.sqrt(noise / np.where(good, rc, 1.0)), e)
+    e_ref = ref.n_err * math.sqrt(noise / ref.redchi) if ref.redchi > 0 else ref.n_err
+    return e, e_ref, noise
 
 
 def _excess_scatter(d, err, err_ref):
