@@ -82,6 +82,17 @@ References
 .. [3] C. Liu, E. E. Ferrero, F. Puosi, J.-L. Barrat, K. Martens,
        Phys. Rev. Lett. 116, 065501 (2016).
 .. [4] H. Flyvbjerg, H. G. Petersen, J. Chem. Phys. 91, 461 (1989).
+.. [5] M. Jonsson, Phys. Rev. E 98, 043304 (2018) (automatic choice of the blocking level).
+
+Performance notes
+-----------------
+One step is a forward real FFT of ``p = n sigma dt / tau_f``, a multiplication by
+the precomputed ``Ghat / N`` (done on the real view of the complex buffer), the
+drive added to the q = 0 mode, an unnormalised inverse real FFT, and four
+in-place passes; the yield test is a single comparison because plastic sites
+carry an infinite threshold (and elastic sites an infinite recovery bound).
+The FFTs are pocketfft's ``r2c``/``c2r`` with ``out=`` buffers and one thread
+(two threads are slower at these sizes). Memory is O(B L^2).
 """
 from __future__ import annotations
 
