@@ -773,7 +773,7 @@ def plot_fit(fit, ax=None, band=2.0, show_yield=True):
     return ax
 
 
-def plot_windows(scan, ax=None, cmap="viridis", colorbar=True):
+def plot_windows(scan, ax=None, cmap="viridis", colorbar=True, vmin=None, vmax=None):
     """Map of the fitted exponent over windows: ``gammadot_min`` vs ``gammadot_max``.
 
     Parameters
@@ -782,6 +782,9 @@ def plot_windows(scan, ax=None, cmap="viridis", colorbar=True):
     ax : matplotlib Axes, optional
     cmap : str
     colorbar : bool
+    vmin, vmax : float, optional
+        Colour range; default the 5th and 95th percentiles of n, so that a few short
+        windows on the yield plateau (n poorly defined there) do not wash out the map.
 
     Returns
     -------
@@ -790,7 +793,12 @@ def plot_windows(scan, ax=None, cmap="viridis", colorbar=True):
     ax = _axes(ax)
     w = scan.windows
     ok = w["ok"]
-    sc = ax.scatter(w["gmin"][ok], w["gmax"][ok], c=w["n"][ok], cmap=cmap, s=18, marker="s")
+    if ok.any():
+        lo, hi = np.percentile(w["n"][ok], [5, 95])
+        vmin = lo if vmin is None else vmin
+        vmax = hi if vmax is None else vmax
+    sc = ax.scatter(w["gmin"][ok], w["gmax"][ok], c=w["n"][ok], cmap=cmap, s=18, marker="s",
+                    vmin=vmin, vmax=vmax)
     if (~ok).any():
         ax.scatter(w["gmin"][~ok], w["gmax"][~ok], c="none", edgecolors="r", s=18, marker="s",
                    label="failed fit")
