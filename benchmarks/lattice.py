@@ -8,7 +8,9 @@ Run from the repository root with ``PYTHONPATH=.``::
     python benchmarks/lattice.py fig3 --L 32 --strain 4
     python benchmarks/lattice.py fig4 --L 32 --strain 4
     python benchmarks/lattice.py point --L 128 --gammadot 0.01
-    python benchmarks/lattice.py all --strain 3 --discard 1   # every curve above on 2 processes
+    python benchmarks/lattice.py all --strain 3 --discard 1 --workers 2   # Fig. 3 (L=32) + Fig. 4, 2 processes
+    python benchmarks/lattice.py fig4lr --strain 3 --discard 1 --workers 2   # third G0 reading
+    python benchmarks/lattice.py summary          # markdown digest -> benchmarks/results/lattice_summary.md
 
 Results are written atomically under ``benchmarks/results/lattice*``.
 """
@@ -281,19 +283,21 @@ def summary(out=os.path.join(RESULTS, "lattice_summary.md")):
                      if r["window"] == w]
             L.append(f"| {w[0]:g}-{w[1]:g} | " + " | ".join(cells) + " |")
         L.append("")
-    f4 = _load("lattice_fig4_L32.json")
-    if f4:
-        L += [f"## Fig. 4, L = 32 (HB window {f4['window']})", "",
-              "| variant | predicted (1+psi1-psi2)/2 | free HB n | (n - pred)/err | slope vs G0 gd tau (calibrated) "
-              "| slope vs gd (calibrated) | sigma_y (free) | monotonic |", "|---|---|---|---|---|---|---|---|"]
-        for r in f4["table"]:
-            dev = r.get("deviation_in_err", float("nan"))
-            L.append(f"| {r['variant']} | {r['predicted_n']:.3f} | {r['n']:.3f} +- {r['n_err']:.3f} | "
-                     f"{dev if isinstance(dev, str) else f'{dev:+.1f}'} | "
-                     f"{r.get('slope_vs_G0_gd_tau', float('nan')):.3f} +- {r.get('slope_vs_G0_gd_tau_err', float('nan')):.3f} | "
-                     f"{r.get('slope_vs_gd', float('nan')):.3f} +- {r.get('slope_vs_gd_err', float('nan')):.3f} | "
-                     f"{r['sigma_y']:.5f} | {r.get('monotonic', '')} |")
-        L.append("")
+    for f4name, title in (("lattice_fig4_L32.json", "Fig. 4"), ("lattice_fig4lr_L32.json",
+                                                                   "Fig. 4, reading loading+recovery")):
+        f4 = _load(f4name)
+        if f4:
+            L += [f"## {title}, L = 32 (HB window {f4['window']})", "",
+                  "| variant | predicted (1+psi1-psi2)/2 | free HB n | (n - pred)/err | slope vs G0 gd tau (calibrated) "
+                  "| slope vs gd (calibrated) | sigma_y (free) | monotonic |", "|---|---|---|---|---|---|---|---|"]
+            for r in f4["table"]:
+                dev = r.get("deviation_in_err", float("nan"))
+                L.append(f"| {r['variant']} | {r['predicted_n']:.3f} | {r['n']:.3f} +- {r['n_err']:.3f} | "
+                         f"{dev if isinstance(dev, str) else f'{dev:+.1f}'} | "
+                         f"{r.get('slope_vs_G0_gd_tau', float('nan')):.3f} +- {r.get('slope_vs_G0_gd_tau_err', float('nan')):.3f} | "
+                         f"{r.get('slope_vs_gd', float('nan')):.3f} +- {r.get('slope_vs_gd_err', float('nan')):.3f} | "
+                         f"{r['sigma_y']:.5f} | {r.get('monotonic', '')} |")
+            L.append("")
     text = "\n".join(L) + "\n"
     atomic_write(out, text)
     print(text)
@@ -301,7 +305,7 @@ def summary(out=os.path.join(RESULTS, "lattice_summary.md")):
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("what", choices=["bench", "dt", "reference", "fig3", "fig4", "point", "all", "summary"])
+    p.add_argument("what", choices=["bench", "dt", "reference", "fig3", "fig4", "fig4lr", "point", "all", "summary"])
     p.add_argument("--L", type=int, default=None)
     p.add_argument("--strain", type=float, default=4.0)
     p.add_argument("--discard", type=float, default=1.0)
@@ -317,7 +321,7 @@ def main(argv=None):
         reference()
     elif a.what == "fig3":
         figure3(os.path.join(RESULTS, "lattice_fig3"), L=a.L or 32, strain=a.strain, discard=a.discard)
-    elif a.what == "fig4":
+    elif a.what in ("fig4", "fig4lr"):
         L = a.L or 32
         f3 = os.path.join(RESULTS, f"lattice_fig3_L{L}.json")
         base = cal = None
@@ -332,8 +336,12 @@ def main(argv=None):
         if a.workers > 1:
             from concurrent.futures import ProcessPoolExecutor
             pool = ProcessPoolExecutor(a.workers)
-        figure4(os.path.join(RESULTS, "lattice_fig4"), L=L, strain=a.strain, discard=a.discard, base_curve=base,
-                calibration=cal, pool=pool)
+        if a.what == "fig4":
+            figure4(os.path.join(RESULTS, "lattice_fig4"), L=L, strain=a.strain, discard=a.discard,
+                    base_curve=base, calibration=cal, pool=pool)
+        else:   # the third G0 reading: G0(gammadot) in the drive and the recovery criterion, not the thresholds
+            figure4(os.path.join(RESULTS, "lattice_fig4lr"), L=L, strain=a.strain, discard=a.discard,
+                    readings=("loading+recovery",), psi2s=(), base_curve=base, calibration=cal, pool=pool)
     elif a.what == "summary":
         summary()
     elif a.what == "all":
