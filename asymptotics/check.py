@@ -40,8 +40,23 @@ def _grid(regime, t0, points):
     return ts, list(ts)                            # above: t = Sigma
 
 
-def measure(expansion, dps=40, t0=None, points=8):
+def _default_t0(regime, closed):
+    """Largest grid point, well inside the radius of convergence in ``t``.
+
+    Near alpha_c the series crosses over to the critical one: below, its coefficients grow
+    like ``(12/u^(5/2))^k`` (HL), above like powers of ``1/D0``.
+    """
+    if regime == "below":
+        return mpmath.mpf("1e-4") * min(1, closed["parameter"] ** 2.5)
+    if regime == "above":
+        return mpmath.mpf("1e-2") * min(1, closed["D0"] ** 2)
+    return mpmath.mpf("1e-2")
+
+
+def measure(expansion, dps=40, t0=None, points=8, nodes=64):
     """Coefficients measured on the exact solver, given the closed forms of lower orders.
+
+    ``nodes`` is the Gauss-Legendre rule of the exact solver for continuous rho or Delta.
 
     Returns
     -------
@@ -50,11 +65,13 @@ def measure(expansion, dps=40, t0=None, points=8):
     """
     from numerics.exact import steady_state
     regime = expansion.regime
-    t0 = t0 if t0 is not None else {"below": "1e-2", "critical": "1e-2", "above": "1e-2"}[regime]
     with mpmath.workdps(dps):
         closed = expansion.evaluate(dps=dps)
+        if t0 is None:
+            t0 = _default_t0(regime, closed)
         ts, Sigmas = _grid(regime, t0, points)
-        ss = [steady_state(expansion.model, mpmath.nstr(S, dps + 5), dps=dps + 10) for S in Sigmas]
+        ss = [steady_state(expansion.model, mpmath.nstr(S, dps + 5), dps=dps + 10, nodes=nodes)
+              for S in Sigmas]
         sig = [mpmath.mpf(x.sigma_M[0]) for x in ss]
         D = [mpmath.mpf(x.D[0]) for x in ss]
         out = {}

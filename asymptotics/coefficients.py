@@ -25,7 +25,7 @@ from .record import Eq as _Eq
 from .renewal import Frame, eps, renewal_relations, u
 from .series import Series
 
-__all__ = ["critical_alpha", "derive_below", "derive_critical", "derive_above", "t"]
+__all__ = ["critical_alpha", "derive_below", "derive_critical", "derive_above", "t", "alpha_"]
 
 #: ``Sigma^(1/s)``, the expansion variable of the flow curve.
 t = sp.Symbol("t", positive=True)
@@ -186,20 +186,27 @@ def derive_critical(model, order, record):
 
 
 def derive_above(model, order, record):
-    """Newtonian viscosity above alpha_c, with ``eps_0 = sqrt(D tau)`` at zero shear."""
-    frame = Frame.make("above", max(order, 1))
+    """Newtonian viscosity above alpha_c, with ``eps_0 = sqrt(D tau)`` at zero shear.
+
+    ``order`` is accepted for symmetry; the O(Sigma) viscosity needs the first u-order only
+    (sigma_M is odd in Sigma). The closed forms are kept as functions of alpha too.
+    """
+    frame = Frame.make("above", 1)
     rel = renewal_relations(model, frame)
     F, G = rel["alpha"], rel["stress"]
-    closure = _Eq(model.alpha, F[0])
-    roots = [r for r in sp.solve(closure, eps) if r.is_positive]
+    closure = _Eq(alpha_, F[0])
+    roots = [r for r in sp.solve(closure, eps) if r.subs(alpha_, model.alpha).is_positive]
     if len(roots) != 1:
         raise ValueError(f"no unique positive root of the zero-shear closure {closure}: {roots}")
-    e0 = sp.radsimp(roots[0])
-    viscosity = sp.nsimplify(sp.radsimp(sp.cancel(G[1] / (model.alpha * eps ** 2)).subs(eps, e0)))
+    e0_of_alpha = roots[0]
+    eta_of_alpha = sp.cancel(G[1] / (alpha_ * eps ** 2)).subs(eps, e0_of_alpha)
+    e0 = sp.radsimp(e0_of_alpha.subs(alpha_, model.alpha))
+    viscosity = sp.nsimplify(sp.radsimp(eta_of_alpha.subs(alpha_, model.alpha)))
     record.add("zero-shear closure above alpha_c", equations=(closure,),
-               action="solved for eps_0 = sqrt(D tau) at Sigma = 0", result=_Eq(eps, e0),
+               action="solved for eps_0 = sqrt(D tau) at Sigma = 0", result=_Eq(eps, e0_of_alpha),
                note="; ".join(rel["notes"]))
     record.add("Newtonian viscosity", equations=(_Eq(sp.Symbol("G_1"), G[1]),),
                action="sigma_M = G_1(eps_0) u / alpha + O(u^3), u = Sigma/eps_0^2",
-               result=_Eq(sp.Symbol("eta"), viscosity))
-    return {"eps0": e0, "D0": sp.radsimp(e0 ** 2), "viscosity": viscosity, "notes": rel["notes"]}
+               result={sp.Symbol("eta"): eta_of_alpha, sp.Symbol("eta(alpha)"): viscosity})
+    return {"eps0": e0, "D0": sp.radsimp(e0 ** 2), "viscosity": viscosity,
+            "of_alpha": {"viscosity": eta_of_alpha, "D0": e0_of_alpha ** 2}, "notes": rel["notes"]}

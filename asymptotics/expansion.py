@@ -22,7 +22,7 @@ from numerics.result import Result
 
 from . import cache
 from .balance import balance_exponents
-from .coefficients import critical_alpha, derive_above, derive_below, derive_critical
+from .coefficients import alpha_, critical_alpha, derive_above, derive_below, derive_critical
 from .rates import rate_law
 from .record import Eq as _Eq, Record
 from .renewal import u
@@ -111,6 +111,25 @@ class Expansion(Result):
         with mpmath.workdps(dps):
             return +root
 
+    def at_alpha(self, alpha):
+        """The same family at another ``alpha`` in the same regime, without re-deriving.
+
+        Below alpha_c the closed forms are functions of ``u`` only, so only the inversion
+        ``alpha -> u`` changes; above alpha_c they are kept as functions of alpha.
+        """
+        model = self.model.replace(alpha=alpha)
+        regime = "below" if model.alpha < self.alpha_c else "critical" if model.alpha == self.alpha_c else "above"
+        if regime != self.regime or regime == "critical":
+            raise ValueError(f"alpha = {model.alpha} is not in the {self.regime!r} regime of this expansion")
+        out = Expansion(self)
+        out["model"], out["alpha"] = model, model.alpha
+        if regime == "above":
+            for name, expr in self["_of_alpha"].items():
+                out[name] = sp.radsimp(sp.expand(expr.subs(alpha_, model.alpha)))
+        amplitude = out["A"] if regime == "below" else out["viscosity"]
+        out["rates"] = rate_law(model.laws, self.exponent, amplitude)
+        return out
+
     # -- evaluators ----------------------------------------------------------------
     def evaluator(self, name, backend="numpy"):
         """A callable of the parameter ``u`` for closed form ``name`` (below alpha_c).
@@ -133,14 +152,15 @@ class Expansion(Result):
             np_fn = sp.lambdify(u, restored, "numpy")
 
             def fn(x, _np=np_fn, _mp=mp_fn):
-                x = np.asarray(x, dtype=float)
+                scalar = np.ndim(x) == 0
+                x = np.atleast_1d(np.asarray(x, dtype=float))
                 with np.errstate(all="ignore"):
                     out = np.asarray(_np(x), dtype=float) * np.ones_like(x)
                 bad = ~np.isfinite(out)
                 if bad.any():
                     with mpmath.workdps(30):
                         out[bad] = [float(_mp(mpmath.mpf(float(xi)))) for xi in x[bad]]
-                return out if out.ndim else float(out)
+                return float(out[0]) if scalar else out
         else:
             raise ValueError(f"backend must be 'numpy' or 'mpmath', got {backend!r}")
         store[key] = fn
@@ -247,7 +267,8 @@ def _derive(model, order):
     else:
         bal = balance_exponents("above", record=rec)
         d = derive_above(model, order, rec)
-        data.update(viscosity=d["viscosity"], D0=d["D0"], eps0=d["eps0"], notes=d["notes"])
+        data.update(viscosity=d["viscosity"], D0=d["D0"], eps0=d["eps0"], notes=d["notes"],
+                    _of_alpha=d["of_alpha"])
         amplitude = d["viscosity"]
     data.update(l=bal["l"], s=bal["s"], exponent=bal["exponent"], D_exponent=bal["D_exponent"])
     data["rates"] = rate_law(model.laws, bal["exponent"], amplitude)

@@ -218,9 +218,10 @@ class Exponentials:
         for atom in expr.atoms(sp.exp):
             form = sp.expand(atom.args[0] / u)
             poly = sp.Poly(form, *names)
-            if poly.total_degree() > 1 or form.has(u) or poly.coeff_monomial(1) != 0:
+            if poly.total_degree() > 1 or form.has(u):
                 raise ValueError(f"exponential {atom} is not exp(u * linear form in {names})")
-            mono = sp.Integer(1)
+            rest = poly.coeff_monomial(1)          # a continuous threshold c stays exp(u c)
+            mono = sp.exp(u * rest) if rest != 0 else sp.Integer(1)
             for name in names:
                 mono = mono * self.monomial(values[name]) ** poly.coeff_monomial(name)
             reps[atom] = mono
@@ -242,15 +243,16 @@ ya, yb = sp.symbols("y_a y_b", real=True)
 
 def _average_residual(series, residual, exps, cval):
     """Average the start point ``y`` over ``residual`` (atoms, or an exact SymPy integral)."""
+    at_c = {c: cval} if cval != c else {}
     if residual.atomic:
         vals, wts = residual.atoms()
         return series.map(lambda e: sp.cancel(sp.Add(*[
-            w * exps.rationalize(e, {c: cval, y: v}) for v, w in zip(vals, wts)])))
+            w * exps.rationalize(e, {**at_c, y: v}) for v, w in zip(vals, wts)])))
     a, b = residual.support
 
     def integral(e):
         val = sp.integrate(sp.expand(e), (y, ya, yb), conds="none") / (yb - ya)
-        return sp.cancel(exps.rationalize(val, {c: cval, ya: a, yb: b}))
+        return sp.cancel(exps.rationalize(val, {**at_c, ya: a, yb: b}))
     return series.map(integral)
 
 
@@ -288,8 +290,6 @@ def renewal_relations(model, frame):
     exps = Exponentials()
     res_p, res_m = model.residual, model.residual.mirror()
     symmetric = res_p == res_m
-    if not model.thresholds.atomic and frame.interior == "exponential":
-        raise NotImplementedError("Uniform rho below alpha_c: unevaluated integrals not supported yet")
     slices = {}
 
     def averaged(name, residual):

@@ -1,0 +1,224 @@
+"""Symbolic side: alpha_c, regimes, dominant balance, series, rate laws, cache, record, CLI."""
+import json
+import pickle
+
+import mpmath
+import numpy as np
+import pytest
+import sympy as sp
+
+from asymptotics import Dirac, Discrete, Laws, Model, Uniform, expand
+from asymptotics import cache
+from asymptotics.balance import balance_exponents
+from asymptotics.coefficients import critical_alpha
+from asymptotics.layer import RHO_MINUS, RHO_PLUS, penetration_depths
+from asymptotics.rates import rate_law
+from asymptotics.series import Series
+
+hypothesis = pytest.importorskip("hypothesis")
+from hypothesis import given, strategies as st  # noqa: E402
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _private_cache(tmp_path_factory):
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("ALYS_CACHE_DIR", str(tmp_path_factory.mktemp("alys-cache")))
+        yield
+
+
+FAMILIES = {
+    "HL": Model("0.3"),
+    "HL sigma_c=2": Model("1", thresholds=Dirac(2)),
+    "partial dirac": Model("0.2", residual=Dirac("0.3")),
+    "two thresholds": Model("0.5", thresholds=Discrete([1, 2], ["0.5", "0.5"])),
+    "uniform residual": Model("0.25", residual=Uniform("-0.5", "0.5")),
+    "uniform thresholds": Model("0.3", thresholds=Uniform(1, 2)),
+}
+
+
+@pytest.mark.parametrize("name", FAMILIES)
+def test_alpha_c_is_half_the_variance_gap(name):
+    """alpha_c = (<sigma_c^2>_rho - <y^2>_Delta)/2, derived from the zero-shear closure."""
+    m = FAMILIES[name]
+    expected = (m.thresholds.expect(lambda c: c ** 2) - m.residual.expect(lambda y: y ** 2)) / 2
+    assert sp.nsimplify(critical_alpha(m) - expected) == 0
+
+
+def test_alpha_c_hl_values():
+    assert critical_alpha(Model("0.1")) == sp.Rational(1, 2)
+    assert critical_alpha(Model("0.1", thresholds=Dirac("1.5"))) == sp.Rational(9, 8)
+
+
+@pytest.mark.parametrize("alpha, regime", [("0.3", "below"), ("0.5", "critical"), ("0.7", "above")])
+def test_regime_classification(alpha, regime):
+    ex = expand(Model(alpha), order=1)
+    assert ex.regime == regime
+    assert ex.alpha_c == sp.Rational(1, 2)
+
+
+def test_dominant_balance_exponents():
+    assert (balance_exponents("below")["l"], balance_exponents("below")["s"]) == (1, 2)
+    crit = balance_exponents("critical", m=2)
+    assert (crit["l"], crit["s"], crit["exponent"], crit["D_exponent"]) == (2, 5, sp.Rational(1, 5), sp.Rational(4, 5))
+    # a defect linear in u (absent by the Sigma -> -Sigma symmetry) would give the 1/3 law
+    assert (balance_exponents("critical", m=1)["l"], balance_exponents("critical", m=1)["s"]) == (1, 3)
+    assert balance_exponents("above")["exponent"] == 1
+
+
+def test_partial_relaxation_keeps_the_critical_exponents():
+    """Dirac partial relaxation: the defect is still quadratic in u and of the right sign."""
+    for y in ("0.3", "-0.4", "0.7"):
+        m = Model("1", residual=Dirac(y))
+        ex = expand(m.replace(alpha=critical_alpha(m)), order=1)
+        assert (ex.regime, ex.l, ex.s, ex.exponent) == ("critical", 2, 5, sp.Rational(1, 5))
+        assert float(ex.prefactor) > 0 and float(ex.D_prefactor) > 0
+
+
+def test_series_division_matches_sympy():
+    x = sp.Symbol("x")
+    X = Series.variable(0, (1,), 6)
+    q = (X.const(1) + X * 2) / (X.const(1) - X - X * X)
+    ref = sp.series((1 + 2 * x) / (1 - x - x ** 2), x, 0, 7).removeO()
+    assert sp.expand(q.as_expr([x]) - ref) == 0
+
+
+def test_penetration_depths_match_the_exact_roots():
+    u, e = sp.symbols("u epsilon", positive=True)
+    E = Series.variable(0, (1,), 5)
+    rp, rm = penetration_depths(E.const(u), E)
+    assert sp.expand(rp.as_expr([e]) - sp.series(RHO_PLUS, e, 0, 6).removeO()) == 0
+    assert sp.expand(rm.as_expr([e]) - sp.series(RHO_MINUS, e, 0, 6).removeO()) == 0
+
+
+def test_hl_leading_order_relation_is_tanh():
+    """HL: alpha = (sigma_c/u) tanh(u sigma_c/2) at leading order."""
+    ex = expand(Model("0.3", thresholds=Dirac(2)), order=1)
+    f = ex.alpha_of_parameter("mpmath")
+    for uu in ("0.1", "1", "3.5"):
+        uu = mpmath.mpf(uu)
+        assert abs(f(uu) - 2 / uu * mpmath.tanh(uu)) < 1e-14
+
+
+@given(st.floats(1e-3, 0.499))
+def test_parameter_inversion_roundtrip(alpha):
+    ex = expand(Model("0.3"), order=1)
+    uu = ex.parameter_of_alpha(alpha)
+    assert abs(ex.alpha_of_parameter("numpy")(uu) - alpha) < 1e-9 * max(1, alpha / 1e-3)
+    with mpmath.workdps(30):
+        uu = ex.parameter_of_alpha(alpha, dps=30)
+        assert abs(ex.alpha_of_parameter("mpmath")(uu) - mpmath.mpf(alpha)) < mpmath.mpf(10) ** -25
+
+
+def test_small_alpha_evaluates_without_overflow():
+    ex = expand(Model("0.3"), order=1).at_alpha("0.001")
+    uu = ex.parameter_of_alpha()
+    assert uu > 700                                  # exp(u) overflows float64 here
+    vals = ex.evaluate()
+    assert all(np.isfinite(vals[k]) for k in ("sigma_Y", "A", "C1", "C2"))
+    assert np.isfinite(ex.evaluator("A", "numpy")(np.array([uu, 3.0]))).all()
+    assert abs(vals["sigma_Y"] - 0.5) < 0.01         # pure drift from 0 to sigma_c: mean sigma_c/2
+
+
+def test_rate_law_exponent_and_amplitude():
+    laws = Laws(g0=4, psi1="0.1", tau0=9, psi2="0.3")
+    A = sp.Symbol("A")
+    out = rate_law(laws, sp.Rational(1, 2), A)
+    assert out["valid"] and out["n"] == sp.Rational(2, 5)          # (1 + 0.1 - 0.3)/2
+    assert out["amplitude"] == 6 * A                                # A sqrt(g0 tau0)
+    assert out["paper_amplitude"] == 36 * A                          # A g0 tau0 in eq. (5)
+    assert out["in_paper_range"]
+
+
+def test_rate_law_outside_validity():
+    assert rate_law(Laws(psi1=0, psi2=1), sp.Rational(1, 2), 1)["valid"] is False
+    bad = rate_law(Laws(psi1=0, psi2=2), sp.Rational(1, 2), 1)
+    assert not bad["valid"] and "grows without bound" in bad["reason"]
+    faster = rate_law(Laws(psi1="0.2", psi2=0), sp.Rational(1, 2), 1)
+    assert faster["valid"] and not faster["in_paper_range"] and faster["n"] == sp.Rational(3, 5)
+
+
+@given(st.fractions(0, 1, max_denominator=20), st.fractions(0, 1, max_denominator=20))
+def test_rate_exponent_is_half_of_sigma_exponent(psi1, psi2):
+    out = rate_law(Laws(psi1=psi1, psi2=psi2), sp.Rational(1, 2), 1)
+    e = 1 + sp.Rational(psi1.numerator, psi1.denominator) - sp.Rational(psi2.numerator, psi2.denominator)
+    assert out["valid"] == (e > 0)
+    if out["valid"]:
+        assert out["n"] == e / 2
+
+
+def test_cache_memory_disk_and_corrupt_entries(tmp_path, monkeypatch):
+    monkeypatch.setenv("ALYS_CACHE_DIR", str(tmp_path))
+    model = Model("0.35")
+    first = expand(model, order=0)
+    assert not first.cached
+    files = list((tmp_path / "asymptotics").glob("*.pkl"))
+    assert len(files) == 1
+    cache.clear_memory()
+    again = expand(model, order=0)
+    assert again.cached and again.sigma_Y == first.sigma_Y
+    files[0].write_bytes(b"not a pickle")
+    cache.clear_memory()
+    rebuilt = expand(model, order=0)
+    assert not rebuilt.cached and rebuilt.sigma_Y == first.sigma_Y
+    with open(files[0], "rb") as fh:                   # rewritten, readable again
+        assert pickle.load(fh)[0].endswith(model.key())
+
+
+def test_cache_dir_respects_xdg(monkeypatch, tmp_path):
+    monkeypatch.delenv("ALYS_CACHE_DIR", raising=False)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    assert cache.cache_dir() == tmp_path / "alys" / "asymptotics"
+
+
+def test_record_holds_sympy_objects_in_order():
+    ex = expand(Model("0.3"), order=2)
+    titles = [st_.title for st_ in ex.record]
+    assert titles[0].startswith("zero-shear") and "dominant balance below alpha_c" in titles
+    assert titles.index("dominant balance below alpha_c") < titles.index("coefficients below alpha_c")
+    for step in ex.record:
+        assert all(isinstance(eq, sp.Basic) for eq in step.equations)
+    text = ex.record.text()
+    assert "alpha_c" in text and "u_1" in text and "sigma_Y" in text
+
+
+def test_latex_and_summary_render():
+    ex = expand(Model("0.3"), order=1)
+    assert "\\sigma_Y" in ex.latex() and "e^{u}" in ex.latex()
+    assert "regime: below" in ex.summary()
+
+
+def test_uniform_thresholds_leave_quadrature_integrals():
+    ex = expand(FAMILIES["uniform thresholds"], order=1)
+    assert ex.sigma_Y.has(sp.Integral)
+    assert any("quadrature" in n for n in ex.notes)
+    vals = ex.evaluate()
+    assert 0 < vals["sigma_Y"] < 2 and vals["A"] > 0
+
+
+def _cli(*argv):
+    from numerics.cli import main
+    import contextlib
+    import io
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        assert main(list(argv)) == 0
+    return buf.getvalue()
+
+
+def test_cli_coefficients_json_per_regime():
+    below = json.loads(_cli("coefficients", "--alpha", "0.3", "--json"))
+    assert below["regime"] == "below" and below["alpha_c"] == 0.5 and (below["l"], below["s"]) == (1, 2)
+    assert {"sigma_Y", "A", "C1", "C2", "exponent"} <= set(below)
+    crit = json.loads(_cli("coefficients", "--alpha", "0.5", "--json", "--order", "1"))
+    assert crit["regime"] == "critical" and "prefactor" in crit and "sigma_Y" not in crit
+    assert crit["exponent"] == 0.2
+    above = json.loads(_cli("coefficients", "--alpha", "0.7", "--json", "--psi2", "2"))
+    assert above["alpha_c"] == 0.5 and "viscosity" in above and above["rate_law"]["valid"] is False
+
+
+def test_cli_symbolic_prints_sympy_and_latex():
+    out = json.loads(_cli("coefficients", "--alpha", "0.3", "--order", "1", "--symbolic", "--json"))
+    assert "exp(u)" in out["symbolic"]["sigma_Y"]["sympy"] and "e^{u}" in out["symbolic"]["sigma_Y"]["latex"]
+    text = _cli("coefficients", "--alpha", "0.3", "--order", "1", "--symbolic")
+    assert "\\begin{align*}" in text
+
