@@ -75,7 +75,9 @@ class SteadyState(Result):
     def P(self, sigma, point=0, slice=None):
         """Density ``P(sigma, sigma_c)`` on slice ``slice`` (summed over slices if None).
 
-        The slice density integrates to its weight ``rho(sigma_c)``.
+        A slice holds mass ``rho(sigma_c)`` times its mean lifetime over the mean
+        lifetime: thresholds are drawn from ``rho`` at each yield, but high thresholds
+        are kept longer.
         """
         return self._density(sigma, point, slice)
 
@@ -134,6 +136,20 @@ def _series(kind, terms):
     return tuple(rule(j) for j in range(terms))
 
 
+_KINDS = ("phi1", "phi2", "chi1", "chi2", "chi3")
+
+
+@lru_cache(maxsize=None)
+def _coefficients(kinds, terms, dps):
+    """Series coefficients of ``kinds`` as a (terms, len(kinds), 1, ...) array."""
+    rows = [[_series(k, terms)[j] for k in kinds] for j in range(terms)]
+    if dps is None:
+        return np.array([[float(c) for c in row] for row in rows])
+    with mpmath.workdps(dps + 10):
+        return np.array([[mpmath.mpf(c.numerator) / c.denominator for c in row] for row in rows],
+                        dtype=object)
+
+
 @lru_cache(maxsize=None)
 def _terms(dps):
     """Series length whose first neglected term is below 10**-(dps + 12)."""
@@ -144,34 +160,37 @@ def _terms(dps):
     return n
 
 
-def _direct(kind, x, B):
+def _direct(kinds, x, B):
     """Closed forms for ``x >= _SERIES_BELOW`` (no cancellation there)."""
     e = B.exp(-x)
     phi1 = -B.expm1(-x) / x
-    if kind == "phi1":
-        return phi1
-    if kind == "phi2":
-        return (1 - phi1) / x
     chi1 = (phi1 - e) / x
-    if kind == "chi1":
-        return chi1
-    if kind == "chi2":
-        return (chi1 - e / 2) / x
-    return (B.const(0.5) - chi1) / x  # chi3
+    value = {"phi1": lambda: phi1, "phi2": lambda: (1 - phi1) / x, "chi1": lambda: chi1,
+             "chi2": lambda: (chi1 - e / 2) / x, "chi3": lambda: (B.const(0.5) - chi1) / x}
+    return [value[k]() for k in kinds]
 
 
-def _phi(kind, x, B):
+def _phis(x, B, *kinds):
     """``phi1 = (1-e^-x)/x``, ``phi2 = (1-phi1)/x``, ``chi1 = phi1-phi2``,
-    ``chi2 = (chi1 - e^-x/2)/x`` and ``chi3 = (1/2 - chi1)/x`` for ``x >= 0``."""
-    terms = 22 if B.dps is None else _terms(B.dps)
+    ``chi2 = (chi1 - e^-x/2)/x`` and ``chi3 = (1/2 - chi1)/x`` for ``x >= 0``,
+    the requested ``kinds`` at once (one Horner pass over their stacked series)."""
     small = x < _SERIES_BELOW
-    xs = np.where(small, x, 0 * x)
-    coef = [B.const(c.numerator) / c.denominator for c in _series(kind, terms)]
-    series = coef[-1] + 0 * xs
-    for c in reversed(coef[:-1]):
-        series = series * (-xs) + c
-    xd = np.where(small, 1 + 0 * x, x)
-    return np.where(small, series, _direct(kind, xd, B))
+    out_small = out_large = None
+    if small.any():
+        terms = 22 if B.dps is None else _terms(B.dps)
+        coef = _coefficients(kinds, terms, B.dps).reshape((terms, len(kinds)) + (1,) * np.ndim(x))
+        xs = -np.where(small, x, 0 * x)
+        series = coef[-1] + 0 * xs
+        for c in coef[-2::-1]:
+            series = series * xs + c
+        out_small = list(series)
+    if not small.all():
+        out_large = _direct(kinds, np.where(small, 1 + 0 * x, x), B)
+    if out_large is None:
+        return out_small
+    if out_small is None:
+        return out_large
+    return [np.where(small, s, l) for s, l in zip(out_small, out_large)]
 
 
 # ------------------------------------------------------------------ unit-source response
@@ -203,14 +222,13 @@ def unit_source(c, y, Sigma, d, B=_Float, moments=True):
     neg = Sigma < 0
     S = np.where(neg, -Sigma, Sigma)
     y = np.where(neg, -y, y)
-    q = _pieces(c, y, S, d, B)
+    q = _pieces(c, y, S, d, B, moments)
     out = {"aR": np.where(neg, q["aL"], q["aR"]), "aL": np.where(neg, q["aR"], q["aL"]),
            "m": q["mRt"] + q["mRi"] + q["mLi"] + q["mLt"]}
     if moments:
-        L1, L2, k = q["L1"], q["L2"], q["k"]
-        x1, x2 = k * L1, k * L2
-        uG = q["aR"] * ((L1 ** 3 / d) * _phi("chi3", x1, B) + q["lam_m"] * L1 ** 2 * _phi("chi1", x1, B))
-        wG = q["atL"] * (q["lam_p"] * L2 ** 2 * _phi("chi1", x2, B) + (L2 ** 3 / d) * _phi("chi2", x2, B))
+        L1, L2 = q["L1"], q["L2"]
+        uG = q["aR"] * ((L1 ** 3 / d) * q["chi3_1"] + q["lam_m"] * L1 ** 2 * q["chi1_1"])
+        wG = q["atL"] * (q["lam_p"] * L2 ** 2 * q["chi1_2"] + (L2 ** 3 / d) * q["chi2_2"])
         tails_R = q["aR"] * (c + 1 / q["lam_m"])
         tails_L = q["aL"] * (c + 1 / q["lam_p"])
         mu = tails_R - tails_L + (c * q["mRi"] - uG) + (y * q["mLi"] - wG)
@@ -219,7 +237,7 @@ def unit_source(c, y, Sigma, d, B=_Float, moments=True):
     return out
 
 
-def _pieces(c, y, S, d, B):
+def _pieces(c, y, S, d, B, moments=False):
     """Killing probabilities and piece masses for ``S = Sigma >= 0``."""
     s = B.sqrt(S * S + 4 * d)
     lam_p = (S + s) / (2 * d)          # growth rate of the left tail
@@ -228,19 +246,24 @@ def _pieces(c, y, S, d, B):
     L1, L2 = c - y, c + y
     x1, x2 = k * L1, k * L2
     E1, E2 = B.exp(-x1), B.exp(-x2)
-    p1_1, p1_2 = _phi("phi1", x1, B), _phi("phi1", x2, B)
+    at_1 = _phis(x1, B, "phi1", "phi2", *(("chi1", "chi3") if moments else ()))
+    at_2 = _phis(x2, B, "phi1", "chi1", *(("chi2",) if moments else ()))
+    p1_1, p1_2 = at_1[0], at_2[0]
     qR = (L1 / d) * p1_1 + lam_m * E1   # G(y)/aR from the right
     rL = lam_p + (L2 / d) * p1_2        # G(y)/atL from the left
     den = rL + qR * E2
     aR, atL = rL / den, qR / den        # atL = aL * exp(k L2), finite for any k
     aL = atL * E2
-    return {
+    out = {
         "aR": aR, "aL": aL, "atL": atL, "lam_p": lam_p, "lam_m": lam_m, "k": k, "L1": L1, "L2": L2,
         "mRt": aR,
-        "mRi": aR * ((L1 * L1 / d) * _phi("phi2", x1, B) + lam_m * L1 * p1_1),
-        "mLi": atL * (lam_p * L2 * p1_2 + (L2 * L2 / d) * _phi("chi1", x2, B)),
+        "mRi": aR * ((L1 * L1 / d) * at_1[1] + lam_m * L1 * p1_1),
+        "mLi": atL * (lam_p * L2 * p1_2 + (L2 * L2 / d) * at_2[1]),
         "mLt": aL,
     }
+    if moments:
+        out.update(chi1_1=at_1[2], chi3_1=at_1[3], chi1_2=at_2[1], chi2_2=at_2[2])
+    return out
 
 
 def _unit_density(sig, c, y, Sigma, d, B=_Float):
@@ -251,10 +274,10 @@ def _unit_density(sig, c, y, Sigma, d, B=_Float):
     lam_p, lam_m, k, aR, aL, atL, L2 = (q[n] for n in ("lam_p", "lam_m", "k", "aR", "aL", "atL", "L2"))
     sig = B.array(sig)
     u = np.where((sig >= y) & (sig < c), c - sig, 0 * sig)
-    right_in = aR * ((u / d) * _phi("phi1", k * u, B) + lam_m * B.exp(-k * u))
+    right_in = aR * ((u / d) * _phis(k * u, B, "phi1")[0] + lam_m * B.exp(-k * u))
     w = np.where((sig >= -c) & (sig < y), y - sig, 0 * sig)
     v = L2 - w
-    left_in = atL * B.exp(-k * w) * (lam_p + (v / d) * _phi("phi1", k * v, B))
+    left_in = atL * B.exp(-k * w) * (lam_p + (v / d) * _phis(k * v, B, "phi1")[0])
     right_tail = aR * lam_m * B.exp(-lam_m * np.where(sig >= c, sig - c, 0 * sig))
     left_tail = aL * lam_p * B.exp(lam_p * np.where(sig < -c, sig + c, 0 * sig))
     return np.where(sig >= c, right_tail, np.where(sig >= y, right_in,
@@ -262,13 +285,13 @@ def _unit_density(sig, c, y, Sigma, d, B=_Float):
 
 
 def _edge_values(c, y, Sigma, d):
-    """``P(+-c)`` and the inner one-sided ``P'(+-c)`` of a unit source (float64)."""
-    if Sigma < 0:
-        Pc, Pmc, dPc, dPmc = _edge_values(c, -y, -Sigma, d)
-        return Pmc, Pc, -dPmc, -dPc
-    q = _pieces(c, y, Sigma, d, _Float)
+    """``P(+-c)`` and the inner one-sided ``P'(+-c)`` of a unit source (float64, broadcast)."""
+    neg = Sigma < 0
+    q = _pieces(c, np.where(neg, -y, y), np.abs(Sigma), d, _Float)
     aR, aL, lam_p, lam_m, k = q["aR"], q["aL"], q["lam_p"], q["lam_m"], q["k"]
-    return aR * lam_m, aL * lam_p, -aR * lam_m * lam_m, aL * (k * lam_p + 1 / d)
+    Pc, Pmc, dPc, dPmc = aR * lam_m, aL * lam_p, -aR * lam_m * lam_m, aL * (k * lam_p + 1 / d)
+    return (np.where(neg, Pmc, Pc), np.where(neg, Pc, Pmc),
+            np.where(neg, -dPmc, dPc), np.where(neg, -dPc, dPmc))
 
 
 # ------------------------------------------------------------------------ assembly
@@ -467,8 +490,11 @@ def _solve(model, Sigma, S64, dps, nodes, tol):
     if dps is None:
         refined = 8 * _EPS * (1 + cond) > tol
         if refined.any():
+            # Re-solve the root only where it is ill-conditioned; elsewhere the float64 d
+            # is exact enough and only the first moment needs the digits.
             need = int(18 + np.log10(cond[refined].max()) + 4)
-            mp_sol, mp_d, _ = _solve_mp(model, S64[refined], d[refined], need, nodes)
+            polish = bool((8 * _EPS * (1 + cond_d[refined]) > tol).any())
+            mp_sol, mp_d, _ = _solve_mp(model, S64[refined], d[refined], need, nodes, polish)
             sol = {k: v.copy() for k, v in sol.items()}
             d = d.copy()
             for key in sol:
@@ -494,35 +520,33 @@ def _solve(model, Sigma, S64, dps, nodes, tol):
     return ss
 
 
-def _solve_mp(model, Sigma, d64, dps, nodes):
-    """mpmath solve at ``dps`` digits, starting from the float64 roots ``d64``."""
+def _solve_mp(model, Sigma, d64, dps, nodes, polish=True):
+    """mpmath solve at ``dps`` digits from the float64 roots ``d64`` (kept if not ``polish``)."""
     B = _Mp(dps)
     with mpmath.workdps(dps + 10):
         prob = _Problem(model, B, nodes)
         prob.Sigma = B.array([mpmath.mpf(v) if isinstance(v, (str, mpmath.mpf)) else mpmath.mpf(float(v))
                               for v in np.ravel(np.asarray(Sigma, dtype=object))])
-        d, _, _ = _root_d(prob, prob.Sigma, dps=dps, x0=np.log(d64).tolist())
+        if polish:
+            d, _, _ = _root_d(prob, prob.Sigma, dps=dps, x0=np.log(d64).tolist())
+        else:
+            d = B.array(d64.tolist())
         sol = prob.solve(prob.Sigma, d)
     return sol, d, prob
 
 
 def _flux_residual(prob, Sigma, d, g, f_plus, f_minus):
     """Largest relative residual of eq. (7) over slices: ``g w = [Sigma P - d P']_{-c}^{c}``."""
-    c, w = _f(prob.c), _f(prob.w)
-    y, v = _f(prob.y), _f(prob.v)
-    worst = np.zeros(Sigma.shape)
-    for n in range(Sigma.size):
-        for j in range(c.size):
-            lhs = g[n] * w[j]
-            Pc = Pmc = dPc = dPmc = 0.0
-            for i in range(y.size):
-                for frac, yy in ((f_plus[n], y[i]), (f_minus[n], -y[i])):
-                    e = _edge_values(c[j], yy, Sigma[n], d[n])
-                    scale = g[n] * w[j] * v[i] * frac
-                    Pc, Pmc, dPc, dPmc = Pc + scale * e[0], Pmc + scale * e[1], dPc + scale * e[2], dPmc + scale * e[3]
-            rhs = Sigma[n] * (Pc - Pmc) - d[n] * (dPc - dPmc)
-            worst[n] = max(worst[n], abs(rhs / lhs - 1))
-    return worst
+    c, w = _f(prob.c)[None, :, None], _f(prob.w)[None, :]
+    y, v = _f(prob.y)[None, None, :], _f(prob.v)[None, None, :]
+    S, dd = Sigma[:, None, None], d[:, None, None]
+    jump = 0
+    for frac, yy in ((f_plus, y), (f_minus, -y)):
+        Pc, Pmc, dPc, dPmc = _edge_values(c, yy, S, dd)
+        flux = S * (Pc - Pmc) - dd * (dPc - dPmc)
+        jump = jump + (frac[:, None] * (v * flux).sum(axis=2))
+    # jump is per unit g w; eq. (7) says it equals 1 on every slice.
+    return np.abs(jump - 1).max(axis=1)
 
 
 def _make_density(prob, Sigma, d, sol):
