@@ -44,6 +44,7 @@ The problem is linear in ``P`` at fixed ``p``, so Newton converges in a few step
 """
 from __future__ import annotations
 
+import copy
 import math
 import time
 import warnings
@@ -61,9 +62,11 @@ except ImportError:  # pragma: no cover - the exact solver is the reference, nor
 __all__ = ["steady_state", "RHO_NODES"]
 
 #: Gauss-Legendre nodes over a continuous threshold density rho(sigma_c).
-RHO_NODES = 16
+RHO_NODES = 8
 #: Largest mesh solve_bvp may build (the system has 4 K + 2 components for K pieces).
 MAX_NODES = 20000
+#: Above this many threshold slices, slices are solved one by one at fixed d.
+SLICED_ABOVE = 2
 #: Continuation step in log10(Sigma) used when a lone point needs a path from Sigma = 1.
 _PATH_DECADES = 1.0
 
@@ -131,6 +134,29 @@ class _Geometry:
             mid = self.a + self.L / 2
             self.in_plus = (mid > self.lo) & (mid < self.hi)       # piece inside supp Delta+
             self.in_minus = (-mid > self.lo) & (-mid < self.hi)    # mirrored piece inside
+
+    @property
+    def odd_source(self):
+        """Whether the odd part is driven by ``eps`` (a continuous or off-centre source)."""
+        return self.pdf is not None or bool(np.any(self.jdiff != 0))
+
+    @property
+    def sliced(self):
+        """Solve slices one by one at fixed ``d`` (stacking them costs ~ slices**2)."""
+        return self.c.size > SLICED_ABOVE
+
+    def slice(self, j):
+        """The geometry of slice ``j`` alone (same ``cbar``, ``alpha`` and sources)."""
+        part = copy.copy(self)
+        keep = self.slice_of == j
+        part.c, part.w = self.c[j:j + 1], self.w[j:j + 1]
+        for name in ("a", "L", "wk") + (("in_plus", "in_minus") if self.pdf is not None else ()):
+            setattr(part, name, getattr(self, name)[keep])
+        part.slice_of = np.zeros(int(keep.sum()), int)
+        part.first, part.last = np.array([0]), np.array([int(keep.sum()) - 1])
+        part.K = int(keep.sum())
+        part.n = 4 * part.K + 2
+        return part
 
     def sources(self, x):
         """``Delta+(s) + Delta+(-s)`` and ``Delta+(s) - Delta+(-s)`` on every piece, (K, m)."""
@@ -331,6 +357,43 @@ class _System:
 
 # ------------------------------------------------------------------------------ solving
 
+class _Point:
+    """A converged steady state at one ``Sigma``: (system, solution) parts and ``p``."""
+
+    def __init__(self, Sigma, parts, p):
+        self.Sigma, self.parts, self.p = Sigma, parts, np.array(p, float)
+
+    def observables(self):
+        """Additive observables summed over the parts (slices)."""
+        total = {}
+        for system, sol in self.parts:
+            for key, value in system.observables(sol).items():
+                total[key] = total.get(key, 0.0) + value
+        total["D"] = math.exp(self.p[0])
+        total["Gamma"] = total["D"] / self.parts[0][0].g.alpha
+        return total
+
+    @property
+    def nodes(self):
+        return int(sum(sol.x.size for _, sol in self.parts))
+
+    def density(self, sigma, slice=None):
+        if len(self.parts) == 1:
+            system, sol = self.parts[0]
+            return system.density(sol, sigma, slice)
+        chosen = self.parts if slice is None else [self.parts[slice]]
+        return sum(system.density(sol, sigma) for system, sol in chosen)
+
+    def meshes(self, thin=True):
+        """Per-part ``(x, y)`` to seed another solve; solve_bvp only adds nodes, so the
+        mesh is halved to let it follow layers that move with ``Sigma``."""
+        out = []
+        for _, sol in self.parts:
+            x = np.union1d(sol.x[::2], [1.0]) if thin else sol.x
+            out.append((x, sol.sol(x)))
+        return out
+
+
 def _base_mesh(geo, Sigma, d, extra=1):
     """Mesh on [0, 1]: uniform, plus geometric clusters at both ends where the drift
     layer ``exp(+-u s)`` of width ``1/u`` is thin compared with the longest piece."""
@@ -354,74 +417,208 @@ def _initial_profile(geo, x):
     return y
 
 
-def _attempt(system, x, y, p, tol, max_nodes):
+def _fresh_tries(geo, Sigma, parts):
+    """Retry seeds: fresh meshes, refined, with ``ln d`` shifted around the crude guess."""
+    lnd0 = math.log(geo.guess_d(Sigma))
+    for extra, shift in ((1, 0.0), (2, 0.0), (2, 1.0), (2, -1.0), (4, 2.5), (4, -2.5)):
+        meshes = []
+        for part in parts:
+            x = _base_mesh(part, Sigma, math.exp(lnd0 + shift), extra)
+            meshes.append((x, _initial_profile(part, x)))
+        yield meshes, np.array([lnd0 + shift, 0.5])
+
+
+def _bvp(fun, bc, x, y, p, fun_jac, bc_jac, tol, max_nodes):
+    """solve_bvp, with a Newton step out of float range reported as a failure (None)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         try:
-            return solve_bvp(system.fun, system.bc, x, y, p=p, fun_jac=system.fun_jac,
-                             bc_jac=system.bc_jac, tol=tol, bc_tol=tol, max_nodes=max_nodes)
+            return solve_bvp(fun, bc, x, y, p=p, fun_jac=fun_jac, bc_jac=bc_jac, tol=tol,
+                             bc_tol=tol, max_nodes=max_nodes)
         except (OverflowError, ValueError, np.linalg.LinAlgError):
-            return None   # Newton stepped ln d out of range
+            return None
 
 
-def _converged(sol, system, tol):
-    if sol is None or not sol.success or not np.all(np.isfinite(sol.p)) or not np.all(np.isfinite(sol.y)):
-        return False
-    obs = system.observables(sol)
+def _physical(obs, tol):
     floor = -10 * tol * obs["Gamma"]    # a yield side may be exponentially rare
     return abs(obs["mass"] - 1) < 1e-6 and min(obs["Gamma_plus"], obs["Gamma_minus"]) >= floor
 
 
-def _solve_point(geo, Sigma, tol, seed, max_nodes):
-    """Solve at one ``Sigma`` from ``seed = (x, y, p)`` (or None), with retries."""
-    system = _System(geo, Sigma)
-
-    def tries():
-        if seed is not None:
-            yield seed[0], seed[1], np.array(seed[2], float)
-        lnd0 = math.log(geo.guess_d(Sigma))
-        for extra, shift in ((1, 0.0), (2, 0.0), (2, 1.0), (2, -1.0), (4, 2.5), (4, -2.5)):
-            x = _base_mesh(geo, Sigma, math.exp(lnd0 + shift), extra)
-            yield x, _initial_profile(geo, x), np.array([lnd0 + shift, 0.5])
-
-    last = None
-    for x, y, p in tries():
-        sol = _attempt(system, x, y, p, tol, max_nodes)
-        if _converged(sol, system, tol):
-            return system, sol
-        last = sol if sol is not None else last
+def _failure(Sigma, last, what):
     if last is None:
-        raise SolverError("solve_bvp stepped out of range at every retry", Sigma=float(Sigma),
-                          status=-1, residual=float("nan"), nodes=0)
+        return SolverError(f"{what}: stepped out of float range at every retry", Sigma=float(Sigma),
+                           status=-1, residual=float("nan"), nodes=0)
     residual = float(np.max(last.rms_residuals)) if last.rms_residuals.size else float("nan")
     message = last.message if last.status else "converged to an unphysical state"
-    raise SolverError(f"solve_bvp did not converge: {message}", Sigma=float(Sigma),
-                      status=int(last.status), residual=residual, nodes=int(last.x.size))
+    return SolverError(f"{what}: {message}", Sigma=float(Sigma), status=int(last.status),
+                       residual=residual, nodes=int(last.x.size))
+
+
+def _solve_stacked(geo, Sigma, tol, seed, max_nodes):
+    """All pieces of all slices in one solve_bvp, ``p = (ln d, eps)`` unknown."""
+    system = _System(geo, Sigma)
+    tries = ([seed] if seed is not None else [])
+    last = None
+    for meshes, p in (*tries, *_fresh_tries(geo, Sigma, [geo])):
+        (x, y), = meshes
+        sol = _bvp(system.fun, system.bc, x, y, p, system.fun_jac, system.bc_jac, tol, max_nodes)
+        if sol is not None and sol.success and np.all(np.isfinite(sol.y)):
+            point = _Point(Sigma, [(system, sol)], sol.p)
+            if _physical(point.observables(), tol):
+                return point
+        last = sol if sol is not None else last
+    raise _failure(Sigma, last, "solve_bvp did not converge")
+
+
+class _Combined:
+    """The slice solution ``y0 + eps (y1 - y0)`` of the two stacked affine copies."""
+
+    def __init__(self, sol, n, p):
+        self.x, self.p, self.n = sol.x, np.array(p, float), n
+        self.y = self._mix(sol.y)
+        self._sol = sol.sol
+
+    def _mix(self, Y):
+        return Y[:self.n] + self.p[1] * (Y[self.n:] - Y[:self.n])
+
+    def sol(self, x):
+        return self._mix(self._sol(x))
+
+
+def _doubled(interpolant):
+    return lambda x: np.vstack([interpolant(x)] * 2)
+
+
+def _slice_solve(system, lnd, x, Y, tol, max_nodes):
+    """At fixed ``ln d``, one slice for ``eps = 0`` and ``eps = 1`` (the problem is affine in
+    eps): returns the solution and the slice's (mass, eps term) for both copies."""
+    n = system.g.n
+    p0, p1 = np.array([lnd, 0.0]), np.array([lnd, 1.0])
+    if not system.g.odd_source:   # eps enters nowhere: one copy is both
+        sol = _bvp(lambda x, y: system.fun(x, y, p0), lambda ya, yb: system.bc(ya, yb, p0)[:n],
+                   x, Y[:n], None, lambda x, y: system.fun_jac(x, y, p0)[0],
+                   lambda ya, yb: tuple(C[:n] for C in system._bc_matrices(p0)[:2]), tol, max_nodes)
+        if sol is None or not sol.success:
+            return sol, None
+        r = system.bc(sol.y[:, 0], sol.y[:, -1], p0)[n:] + np.array([1.0, 0.0])
+        sol.y = np.vstack([sol.y, sol.y])
+        sol.sol = _doubled(sol.sol)
+        return sol, (r, r)
+
+    def fun(x, Y):
+        return np.vstack([system.fun(x, Y[:n], p0), system.fun(x, Y[n:], p1)])
+
+    def fun_jac(x, Y):
+        J = np.zeros((2 * n, 2 * n, x.size))
+        J[:n, :n] = J[n:, n:] = system.fun_jac(x, Y[:n], p0)[0]
+        return J
+
+    def bc(ya, yb):
+        return np.concatenate([system.bc(ya[:n], yb[:n], p0)[:n], system.bc(ya[n:], yb[n:], p1)[:n]])
+
+    def bc_jac(ya, yb):
+        Ca, Cb, _ = system._bc_matrices(p0)
+        Da, Db = np.zeros((2 * n, 2 * n)), np.zeros((2 * n, 2 * n))
+        Da[:n, :n] = Da[n:, n:] = Ca[:n]
+        Db[:n, :n] = Db[n:, n:] = Cb[:n]
+        return Da, Db
+
+    sol = _bvp(fun, bc, x, Y, None, fun_jac, bc_jac, tol, max_nodes)
+    if sol is None or not sol.success:
+        return sol, None
+    ya, yb = sol.y[:, 0], sol.y[:, -1]
+    r0 = system.bc(ya[:n], yb[:n], p0)[n:] + np.array([1.0, 0.0])
+    r1 = system.bc(ya[n:], yb[n:], p1)[n:] + np.array([1.0, 1.0])
+    return sol, (r0, r1)
+
+
+def _solve_sliced(geo, Sigma, tol, seed, max_nodes, maxiter=40):
+    """Slices solved independently at fixed ``d`` (cost linear in their number); the
+    asymmetry ``eps`` follows linearly and the normalisation is closed by secant in ln d."""
+    parts = [geo.slice(j) for j in range(geo.c.size)]
+    systems = [_System(part, Sigma) for part in parts]
+    tries = ([seed] if seed is not None else [])
+    last = None
+    for meshes, p in (*tries, *_fresh_tries(geo, Sigma, parts)):
+        state = [(x, np.vstack([y, y])) for x, y in meshes]
+
+        def closure(lnd):
+            """Normalisation residual at ``ln d``, with ``eps`` solved; None on failure."""
+            nonlocal last
+            mass, epsterm = np.zeros(2), np.zeros(2)
+            sols = []
+            for k, (system, (x, Y)) in enumerate(zip(systems, state)):
+                sol, terms = _slice_solve(system, lnd, x, Y, tol, max_nodes)
+                if terms is None:
+                    last = sol if sol is not None else last
+                    return None
+                state[k] = (sol.x, sol.y)
+                sols.append(sol)
+                mass += [terms[0][0], terms[1][0]]
+                epsterm += [terms[0][1], terms[1][1]]
+            slope = epsterm[1] - epsterm[0]
+            eps = epsterm[0] / (1.0 - slope)
+            return mass[0] + eps * (mass[1] - mass[0]) - 1.0, eps, sols
+
+        point = _secant(closure, float(p[0]), tol, maxiter)
+        if point is None:
+            continue
+        lnd, eps, sols = point
+        solved = _Point(Sigma, [(s, _Combined(sol, s.g.n, (lnd, eps))) for s, sol in zip(systems, sols)],
+                        (lnd, eps))
+        if _physical(solved.observables(), tol):
+            return solved
+    raise _failure(Sigma, last, "slice solve_bvp or the ln d secant did not converge")
+
+
+def _secant(closure, lnd, tol, maxiter):
+    """Secant on ``closure(ln d)[0] = 0``, steps capped at 2 in ln d; None if it fails."""
+    target = max(1e-3 * tol, 1e-14)
+    a = closure(lnd)
+    if a is None:
+        return None
+    x0, f0 = lnd, a[0]
+    x1 = lnd + (0.01 if f0 < 0 else -0.01)
+    b = closure(x1)
+    for _ in range(maxiter):
+        if b is None:
+            return None
+        if abs(b[0]) < target:
+            return x1, b[1], b[2]
+        if b[0] == f0:
+            return None
+        step = -b[0] * (x1 - x0) / (b[0] - f0)
+        x0, f0 = x1, b[0]
+        x1 = x1 + max(-2.0, min(2.0, step))
+        b = closure(x1)
+    return None
+
+
+def _solve(geo, Sigma, tol, seed, max_nodes):
+    solver = _solve_sliced if geo.sliced else _solve_stacked
+    return solver(geo, Sigma, tol, seed, max_nodes)
 
 
 def _path_to(geo, Sigma, tol, max_nodes):
     """Continuation from ``Sigma = 1`` when a lone point fails from the crude guess."""
     steps = max(1, int(np.ceil(abs(np.log10(Sigma)) / _PATH_DECADES)))
-    seed = None
+    history = []
     for S in np.geomspace(1.0, Sigma, steps + 1):
-        system, sol = _solve_point(geo, S, max(tol, 1e-6), seed, max_nodes)
-        seed = (sol.x, sol.y, sol.p)
-    return seed
+        history = (history + [_solve(geo, S, max(tol, 1e-6), _extrapolate(history, S), max_nodes)])[-2:]
+    return _extrapolate(history, Sigma)
 
 
-def _seed_from(prev, Sigma):
-    """Seed from the previous one or two solutions: ``ln d`` extrapolated in ``ln Sigma``."""
-    (S1, sol1), rest = prev[-1], prev[:-1]
-    p = np.array(sol1.p, float)
-    if rest:
-        S0, sol0 = rest[-1]
-        if S0 != S1:
-            slope = (sol1.p[0] - sol0.p[0]) / (math.log(S1) - math.log(S0))
-            slope = min(max(slope, 0.0), 1.5)
-            p[0] += slope * (math.log(Sigma) - math.log(S1))
-    # solve_bvp only adds nodes: halve the previous mesh so it can follow the layers
-    x = np.union1d(sol1.x[::2], [1.0])
-    return x, sol1.sol(x), p
+def _extrapolate(history, Sigma):
+    """Seed from the last one or two points: ``ln d`` extrapolated in ``ln Sigma``."""
+    if not history:
+        return None
+    last = history[-1]
+    p = last.p.copy()
+    if len(history) > 1 and history[-2].Sigma != last.Sigma:
+        prev = history[-2]
+        slope = (last.p[0] - prev.p[0]) / (math.log(last.Sigma) - math.log(prev.Sigma))
+        p[0] += min(max(slope, 0.0), 1.5) * (math.log(Sigma) - math.log(last.Sigma))
+    return last.meshes(), p
 
 
 def steady_state(model, Sigma, tol=1e-8, guess=None, *, nodes=RHO_NODES, estimate=True,
@@ -492,61 +689,65 @@ def steady_state(model, Sigma, tol=1e-8, guess=None, *, nodes=RHO_NODES, estimat
                                             "error_estimate", "normalization_residual",
                                             "closure_residual", "point_wall_s")}
     mesh = np.empty(S.size, int)
-    history, half_history, solutions = _initial_history(guess, geo, S[0]), [], []
+    history, half_history, points = _initial_history(guess, geo, S[0]), [], []
     for i, Sig in enumerate(S):
         ti = time.perf_counter()
         first_tol = 10 * tol if estimate else tol
-        seed = _seed_from(history, Sig) if history else None
         try:
-            system, sol = _solve_point(geo, Sig, first_tol, seed, max_nodes)
+            point = _solve(geo, Sig, first_tol, _extrapolate(history, Sig), max_nodes)
         except SolverError:
             if history:
                 raise
-            system, sol = _solve_point(geo, Sig, first_tol, _path_to(geo, Sig, tol, max_nodes),
-                                       max_nodes)
-        history = (history + [(Sig, sol)])[-2:]
+            point = _solve(geo, Sig, first_tol, _path_to(geo, Sig, tol, max_nodes), max_nodes)
+        history = (history + [point])[-2:]
         err = tol
         if estimate:
-            loose = system.observables(sol)["sigma_M"]
+            loose = point.observables()["sigma_M"]
             # halve every interval so the two solves never share a discretisation
-            x = np.sort(np.concatenate([sol.x, (sol.x[1:] + sol.x[:-1]) / 2]))
-            system, sol = _solve_point(geo, Sig, tol, (x, sol.sol(x), sol.p), max_nodes)
-            sigma_M = system.observables(sol)["sigma_M"]
+            meshes = []
+            for _, sol in point.parts:
+                x = np.sort(np.concatenate([sol.x, (sol.x[1:] + sol.x[:-1]) / 2]))
+                meshes.append((x, sol.sol(x)))
+            point = _solve(geo, Sig, tol, (meshes, point.p), max_nodes)
+            sigma_M = point.observables()["sigma_M"]
             err = abs(sigma_M - loose) / abs(sigma_M)
             if half is not None:
-                hseed = _seed_from(half_history, Sig) if half_history else _reseed(half, Sig, sol)
-                hsys, hsol = _solve_point(half, Sig, tol, hseed, max_nodes)
-                half_history = (half_history + [(Sig, hsol)])[-2:]
-                err = max(err, abs(hsys.observables(hsol)["sigma_M"] - sigma_M) / abs(sigma_M))
-        obs = system.observables(sol)
+                hseed = _extrapolate(half_history, Sig) or _reseed(half, Sig, point.p)
+                coarse = _solve(half, Sig, tol, hseed, max_nodes)
+                half_history = (half_history + [coarse])[-2:]
+                err = max(err, abs(coarse.observables()["sigma_M"] - sigma_M) / abs(sigma_M))
+        obs = point.observables()
         for key in ("sigma_M", "D", "Gamma", "Gamma_plus", "Gamma_minus"):
             fields[key][i] = obs[key]
         fields["error_estimate"][i] = max(err, 1e-16)
         fields["normalization_residual"][i] = obs["mass"] - 1
         fields["closure_residual"][i] = (obs["Gamma_plus"] + obs["Gamma_minus"]) / obs["Gamma"] - 1
         fields["point_wall_s"][i] = time.perf_counter() - ti
-        mesh[i] = sol.x.size
-        solutions.append((system, sol))
+        mesh[i] = point.nodes
+        points.append(point)
     out = SteadyState(Sigma=S, **fields, nodes=mesh, slices=geo.c, slice_weights=geo.w,
                       method="bvp", precision="float64", tol=tol,
                       quadrature_nodes=None if model.thresholds.atomic else int(nodes),
                       success=True, message="solve_bvp converged at every Sigma", model=model)
-    out["_density"] = lambda sigma, point=0, slice=None: solutions[point][0].density(
-        solutions[point][1], sigma, slice)
+    out["_density"] = lambda sigma, point=0, slice=None: points[point].density(sigma, slice)
     out["_seed"] = history[-1]
     out["wall_s"] = time.perf_counter() - t0
     out["scalar"] = scalar
     return out
 
 
-def _reseed(geo, Sigma, sol):
-    """Seed for another slice layout: the parameters of ``sol`` on a fresh mesh."""
-    x = _base_mesh(geo, Sigma, math.exp(sol.p[0]))
-    return x, _initial_profile(geo, x), np.array(sol.p, float)
+def _reseed(geo, Sigma, p):
+    """Seed for another slice layout: parameters ``p`` on fresh meshes."""
+    parts = [geo.slice(j) for j in range(geo.c.size)] if geo.sliced else [geo]
+    meshes = []
+    for part in parts:
+        x = _base_mesh(part, Sigma, math.exp(p[0]))
+        meshes.append((x, _initial_profile(part, x)))
+    return meshes, np.array(p, float)
 
 
 def _initial_history(guess, geo, Sigma0):
-    """Turn ``guess`` into a continuation history ``[(Sigma, sol)]``."""
+    """Turn ``guess`` into a continuation history of ``_Point``-like seeds."""
     if guess is None:
         return []
     if isinstance(guess, dict):
@@ -556,16 +757,19 @@ def _initial_history(guess, geo, Sigma0):
     d = float(guess)
     if not (math.isfinite(d) and d > 0):
         raise ValueError(f"guess (D tau) must be finite and > 0, got {guess!r}")
-    return [(Sigma0, _GuessedSolution(geo, Sigma0, d))]
+    return [_Guess(geo, Sigma0, d)]
 
 
-class _GuessedSolution:
-    """Stands in for a solve_bvp solution: a fresh mesh, a tent profile and ``ln d``."""
+class _Guess:
+    """Stands in for a converged point: fresh meshes, tent profiles and ``ln d``."""
 
     def __init__(self, geo, Sigma, d):
-        self.x = _base_mesh(geo, Sigma, d)
-        self.p = np.array([math.log(d), 0.5])
-        self.sol = lambda x: _initial_profile(geo, np.asarray(x))
+        self.Sigma = Sigma
+        self._seed = _reseed(geo, Sigma, (math.log(d), 0.5))
+        self.p = self._seed[1]
+
+    def meshes(self):
+        return self._seed[0]
 
 
 def _check_sigma(Sigma):
