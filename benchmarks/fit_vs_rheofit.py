@@ -51,6 +51,7 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="first sample of each dataset only")
     ap.add_argument("--repeats", type=int, default=7, help="timing repeats of the alys fit")
     ap.add_argument("--out", default=os.path.join(HERE, "results", "fit_vs_rheofit.md"))
+    ap.add_argument("--from-json", help="rewrite the table from a previous run's JSON, no fitting")
     args = ap.parse_args(argv)
 
     try:
@@ -67,6 +68,16 @@ def main(argv=None):
     from numerics.data import read_flow_curves
     from numerics.fit import fit_hb, window_scan
     from numerics.result import atomic_write
+
+    if args.from_json:
+        import json
+        with open(args.from_json) as fh:
+            saved = json.load(fh)
+        args.quick, args.effort, args.repeats = saved.get("quick", False), saved.get(
+            "effort", args.effort), saved.get("repeats", args.repeats)
+        atomic_write(args.out, _markdown(saved["rows"], args, version, scipy))
+        print(f"wrote {args.out}")
+        return 0
 
     reg = rheodata.list()
     ids = [i for i in reg["id"] if rheodata.load(i).meta["measurement"]["type"] == "flow_curve"
@@ -124,7 +135,8 @@ def main(argv=None):
                   f"(x{t_rf / t_a:,.0f})", flush=True)
 
     atomic_write(args.out, _markdown(rows, args, version, scipy))
-    atomic_write(os.path.splitext(args.out)[0] + ".json", {"rows": rows})
+    atomic_write(os.path.splitext(args.out)[0] + ".json",
+                 {"rows": rows, "effort": args.effort, "quick": args.quick, "repeats": args.repeats})
     print(f"wrote {args.out}")
     return 0
 
@@ -174,6 +186,12 @@ def _markdown(rows, args, version, scipy):
         f"- Speed-up of the fit: median **{np.median(sp):,.0f}×**, minimum {sp.min():,.0f}×, "
         f"geometric mean {np.exp(np.mean(np.log(sp))):,.0f}×. "
         f"Total: rheofit {t_rf.sum():.1f} s, alys {t_a.sum():.3f} s.",
+        "- Window drift: the exponent moves with the fitting window by n_win = "
+        f"{np.median([r['n_sys_alys'] / r['n_err_alys'] for r in rows if r['n_sys_alys'] is not None]):.1f}× "
+        "the covariance error (median over curves; "
+        f"{sum(1 for r in rows if r['n_sys_alys'] and r['n_sys_alys'] > r['n_err_alys'])}/{len(rows)} curves have "
+        "n_win > σ_n). Both tools agree on the covariance error bar, which alone understates how well "
+        "n is known — the paper's point; `alys fit` reports n_tot = hypot(σ_n, n_win).",
         f"- The alys importer read every dataset file unchanged and gave the same points as rheodata's "
         f"loader for {sum(r['importer_same_input'] for r in rows)}/{len(rows)} curves.",
         "",
