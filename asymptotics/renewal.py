@@ -181,8 +181,9 @@ def solve_slice(frame, fun, cval):
             gamma = tuple(a - b for a, b in zip(m, beta))
             if any(beta) and min(gamma) >= 0 and gamma in solved:
                 rhs_l += rb * at(sp.diff(solved[gamma], s), -ccv)
-        a = sp.cancel((rhs_r * M[1, 1] - rhs_l * M[0, 1]) / det)
-        b = sp.cancel((M[0, 0] * rhs_l - M[1, 0] * rhs_r) / det)
+        # normalised once numbers are in (_average_residual): cheaper than with symbolic c
+        a = (rhs_r * M[1, 1] - rhs_l * M[0, 1]) / det
+        b = (M[0, 0] * rhs_l - M[1, 0] * rhs_r) / det
         f = P + a * basis[0] + b * basis[1]
         if f != 0:
             solved[m] = sp.expand(f) if frame.interior == "polynomial" else f
