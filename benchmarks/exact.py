@@ -4,7 +4,7 @@ The error of each method is measured against mpmath at 60 digits over
 Sigma in [1e-14, 1e3], for models in every regime. Prints a markdown table and writes it
 to benchmarks/results/exact.md.
 
-    python benchmarks/exact.py [--points 60]
+    python -m benchmarks.exact [--points 60]
 """
 from __future__ import annotations
 
