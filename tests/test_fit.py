@@ -157,11 +157,17 @@ def test_eval_uncertainty_matches_covariance_at_a_point():
 
 # --- properties -------------------------------------------------------------------------
 
-hyp = pytest.importorskip("hypothesis")
-st = hyp.strategies
+try:
+    from hypothesis import given, strategies as st
+except ImportError:      # a test extra: skip only the property tests without it
+    def given(**_):
+        return pytest.mark.skip(reason="hypothesis not installed")
+
+    class st:            # noqa: N801 - stands in for hypothesis.strategies
+        floats = integers = staticmethod(lambda *a, **k: None)
 
 
-@hyp.given(sigma_y=st.floats(0.0, 100.0), A=st.floats(0.05, 50.0), n=st.floats(0.1, 1.6),
+@given(sigma_y=st.floats(0.0, 100.0), A=st.floats(0.05, 50.0), n=st.floats(0.1, 1.6),
            decades=st.floats(2.0, 6.0), npts=st.integers(8, 40))
 def test_property_noise_free_recovery(sigma_y, A, n, decades, npts):
     x = np.geomspace(10 ** (-decades / 2), 10 ** (decades / 2), npts)
@@ -173,7 +179,7 @@ def test_property_noise_free_recovery(sigma_y, A, n, decades, npts):
     assert f.sigma_y == pytest.approx(sigma_y, rel=1e-6, abs=1e-8 * (sigma_y + A))
 
 
-@hyp.given(lam=st.floats(1e-6, 1e6), mu=st.floats(1e-3, 1e3), seed=st.integers(0, 2 ** 32 - 1))
+@given(lam=st.floats(1e-6, 1e6), mu=st.floats(1e-3, 1e3), seed=st.integers(0, 2 ** 32 - 1))
 def test_property_scale_covariance(lam, mu, seed):
     """Stress scale lam and rate scale mu: n is invariant, sigma_y -> lam sigma_y, A -> lam mu^-n A."""
     rng = np.random.default_rng(seed)
@@ -186,7 +192,7 @@ def test_property_scale_covariance(lam, mu, seed):
     assert b.A == pytest.approx(lam * mu ** (-a.n) * a.A, rel=1e-6)
 
 
-@hyp.given(n=st.floats(0.1, 1.5), sigma_y=st.floats(0.0, 10.0))
+@given(n=st.floats(0.1, 1.5), sigma_y=st.floats(0.0, 10.0))
 def test_property_local_slope_is_n_on_exact_data(n, sigma_y):
     x = np.geomspace(1e-2, 1e2, 25)
     s = local_slope(x, hb(x, sigma_y, 1.0, n), sigma_y=sigma_y)
