@@ -583,11 +583,13 @@ def _secant(closure, lnd, tol, maxiter):
     for _ in range(maxiter):
         if b is None:
             return None
-        if abs(b[0]) < target:
-            return x1, b[1], b[2]
         if b[0] == f0:
             return None
         step = -b[0] * (x1 - x0) / (b[0] - f0)
+        # mesh refinements make the residual step-wise at the tol level: a step far
+        # below tol in ln d means converged as well
+        if abs(b[0]) < target or abs(step) < target:
+            return x1, b[1], b[2]
         x0, f0 = x1, b[0]
         x1 = x1 + max(-2.0, min(2.0, step))
         b = closure(x1)

@@ -1,0 +1,85 @@
+"""Boundary-value solver: error against the exact solver and wall time, versus ``tol``.
+
+Run from the repository root with ``PYTHONPATH=.``::
+
+    python benchmarks/bvp.py            # table -> benchmarks/results/bvp.md
+
+For the HL model (``alpha = 0.3``, full relaxation) and partial relaxation
+(``Delta+ = Dirac(0.3)``), a flow curve of 23 log-spaced points over
+``Sigma in [1e-10, 10]`` is solved by continuation at each ``tol``, with and without
+the per-point error estimate. The error is the largest relative deviation of
+``sigma_M`` from ``numerics.exact.steady_state`` (float64, its own estimate ~1e-14);
+the cost is the wall time of the whole continuation divided by the number of points.
+"""
+from __future__ import annotations
+
+import os
+import sys
+import time
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.dirname(HERE))
+
+from asymptotics.model import Dirac, Model  # noqa: E402
+from numerics import bvp, exact  # noqa: E402
+from numerics.result import atomic_write  # noqa: E402
+
+RESULTS = os.path.join(HERE, "results")
+SIGMA = np.logspace(-10, 1, 23)
+TOLS = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10]
+MODELS = {
+    "HL alpha=0.3": Model("0.3"),
+    "partial Dirac(0.3), alpha=0.3": Model("0.3", residual=Dirac("0.3")),
+}
+REPEATS = 3
+
+
+def measure(model, tol, estimate, reference):
+    """Best-of-``REPEATS`` cost per point, and the accuracy of the last run."""
+    best = np.inf
+    for _ in range(REPEATS):
+        t0 = time.perf_counter()
+        ss = bvp.steady_state(model, SIGMA, tol=tol, estimate=estimate)
+        best = min(best, (time.perf_counter() - t0) / SIGMA.size)
+    err = np.abs(ss.sigma_M / reference.sigma_M - 1)
+    resolved = err > 1e-13   # below, both solvers are at round-off
+    ratio = ss.error_estimate[resolved] / err[resolved]
+    return {
+        "err_max": err.max(), "err_med": np.median(err),
+        "D_err": np.max(np.abs(ss.D / reference.D - 1)),
+        "est_max": ss.error_estimate.max(),
+        "est_ratio_min": ratio.min() if ratio.size else np.nan,
+        "ms": best * 1e3, "nodes": (int(ss.nodes.min()), int(ss.nodes.max())),
+    }
+
+
+def main():
+    lines = ["# BVP solver: accuracy against the exact solver and cost", "",
+             f"Flow curve of {SIGMA.size} points, Sigma = 1e-10 ... 10 (log-spaced), solved by "
+             "continuation. err = max relative |sigma_M - exact| over the curve (median in brackets); "
+             "D err likewise for D tau; est/err = smallest ratio of the error estimate to the true "
+             "error (> 1 means the estimate is an upper bound); ms/pt = best of "
+             f"{REPEATS} runs of the whole curve / points, on a shared 2-core machine "
+             f"(load average at start {os.getloadavg()[0]:.1f}).", ""]
+    for name, model in MODELS.items():
+        reference = exact.steady_state(model, SIGMA)
+        lines += [f"## {name}", "",
+                  "| tol | estimate | err max (median) | D err | est max | est/err min | ms/pt | mesh nodes |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for tol in TOLS:
+            for estimate in (False, True):
+                r = measure(model, tol, estimate, reference)
+                lines.append(f"| {tol:.0e} | {'yes' if estimate else 'no'} | {r['err_max']:.1e} "
+                             f"({r['err_med']:.1e}) | {r['D_err']:.1e} | {r['est_max']:.1e} | "
+                             f"{r['est_ratio_min']:.2g} | {r['ms']:.1f} | {r['nodes'][0]}-{r['nodes'][1]} |")
+                print(lines[-1], flush=True)
+        lines.append("")
+    text = "\n".join(lines) + "\n"
+    atomic_write(os.path.join(RESULTS, "bvp.md"), text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
