@@ -270,7 +270,10 @@ def summary(out=os.path.join(RESULTS, "lattice_summary.md")):
         L += ["", f"Collapse slope of (sigma_M - sigma_y)/sigma_y vs G0 gammadot tau over all rates with y > 3 dy: "
               f"{col['slope']:.3f} +- {col['slope_err']:.3f} (redchi {col['redchi']:.1f}, {col['npoints']} points).",
               f"tau(gamma_c) = a + b gamma_c: a = {lin['intercept']:.3g} +- {lin['intercept_err']:.2g}, "
-              f"b = {lin['slope']:.4g} +- {lin['slope_err']:.2g}, chi2 = {lin['chi2']:.2f} ({lin['dof']} dof).", "",
+              f"b = {lin['slope']:.4g} +- {lin['slope_err']:.2g}, chi2 = {lin['chi2']:.2f} ({lin['dof']} dof); "
+              f"tau = b gamma_c: chi2 = {f3['tau_proportional']['chi2']:.1f} ({f3['tau_proportional']['dof']} dof); "
+              f"tau ~ gamma_c^k: k = {f3['tau_power']['exponent']:.3f} +- {f3['tau_power']['exponent_err']:.3f} "
+              f"(chi2 {f3['tau_power']['chi2']:.2f}, 1 dof).", "",
               "Free HB exponent by window:", "", "| window | " + " | ".join(
                   f"gamma_c={c['gamma_c']:g}" for c in f3["calibration"]) + " |",
               "|---|" + "---|" * len(f3["calibration"])]

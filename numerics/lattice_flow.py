@@ -247,20 +247,22 @@ def calibrate(curve, window=None, n=0.5):
                   n=f.n, fit=f, gamma_c=float(curve.params["gamma_c"]))
 
 
-def collapse(curves, calibrations, G0=1.0):
+def collapse(curves, calibrations, G0=1.0, window=None):
     """Rescaled data ``x = G0 gammadot tau``, ``y = (sigma_M - sigma_y)/sigma_y`` and a pooled power-law slope.
 
     The slope is a weighted LSQ of ``log y`` on ``log x`` over points with
-    ``y > 3 dy``.
+    ``y > 3 dy`` and, if given, ``gammadot`` inside ``window``.
     """
-    xs, ys, es = [], [], []
+    xs, ys, es, gs = [], [], [], []
     for c, cal in zip(curves, calibrations):
         x = np.asarray(c.G0 if G0 is None else G0) * c.gammadot * cal.tau
         y = (c.sigma - cal.sigma_y) / cal.sigma_y
         dy = c.sigma_err / cal.sigma_y
-        xs.append(x), ys.append(y), es.append(dy)
-    x, y, dy = (np.concatenate(v) for v in (xs, ys, es))
+        xs.append(x), ys.append(y), es.append(dy), gs.append(np.asarray(c.gammadot, float))
+    x, y, dy, g = (np.concatenate(v) for v in (xs, ys, es, gs))
     ok = y > 3 * dy
+    if window is not None:
+        ok &= (g >= window[0] * 0.999) & (g <= window[1] * 1.001)
     lx, ly, dly = np.log(x[ok]), np.log(y[ok]), dy[ok] / y[ok]
     a, b, c2 = _linear(lx, ly, 1 / dly)
     A = np.stack([np.ones_like(lx), lx], 1) / dly[:, None]
@@ -324,14 +326,20 @@ def analyse_fig3(curves, window, tag=None):
                   **{k: v for k, v in hb_fit(c.gammadot, c.sigma, c.sigma_err, window=w).items() if k != "cov"}}
                  for w in WINDOWS for c in curves]
     cals = [calibrate(c, window=window) for c in curves]
-    col = collapse(curves, cals)
+    col = collapse(curves, cals, window=window)
     gcs = [cal.gamma_c for cal in cals]
     lin = _linear_fit(gcs, [c.tau for c in cals], [c.tau_err for c in cals])
+    powr = _linear_fit(np.log(gcs), [math.log(c.tau) for c in cals], [c.tau_err / c.tau for c in cals])
+    prop = float(np.sum([c.tau * g / c.tau_err**2 for c, g in zip(cals, gcs)])
+                 / np.sum([g * g / c.tau_err**2 for c, g in zip(cals, gcs)]))
+    prop_chi2 = float(np.sum([((c.tau - prop * g) / c.tau_err) ** 2 for c, g in zip(cals, gcs)]))
     out = {"window": list(window), "curves": [c.to_json() for c in curves],
            "hb_free": [dict(f, gamma_c=g) for f, g in zip(free, gcs)],
            "calibration": [{k: v for k, v in cal.items() if k != "fit"} | {"redchi": cal.fit.redchi}
                            for cal in cals],
-           "collapse": col, "tau_linear": lin, "hb_by_window": by_window}
+           "collapse": col, "tau_linear": lin, "hb_by_window": by_window,
+           "tau_power": {"exponent": powr.slope, "exponent_err": powr.slope_err, "chi2": powr.chi2},
+           "tau_proportional": {"slope": prop, "chi2": prop_chi2, "dof": len(gcs) - 1}}
     if tag is not None:
         atomic_write(f"{tag}.json", out)
         rows = ["gamma_c,gammadot,sigma_M,sigma_M_err,plastic_fraction,x_G0_gd_tau,y_rel"]
