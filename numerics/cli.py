@@ -115,6 +115,10 @@ def _add_fit(sub):
                    help="minimise relative (default) or absolute residuals")
     p.add_argument("--bootstrap", type=int, default=0, help="residual-bootstrap refits (default 0)")
     p.add_argument("--seed", type=int, default=0, help="bootstrap seed (default 0)")
+    p.add_argument("--model", action="store_true",
+                   help="also fit the mean-field model (sigma_c, alpha, G0*tau) and report alpha/alpha_c")
+    p.add_argument("--partial", action="store_true",
+                   help="with the model fit, free the residual stress x0 (partial relaxation); implies --model")
     p.add_argument("--json", action="store_true", help="print JSON, one object per sample")
     p.set_defaults(func=_run_fit)
 
@@ -148,6 +152,11 @@ def _run_fit(args):
                        n_range=list(scan.n_range), windows=scan.records())
         else:
             row.update(n_err_window=None, n_err_total=None, n_range=None, windows=[])
+        if args.model or args.partial:
+            from .modelfit import fit_model
+            row["model"] = fit_model(s.gammadot, s.sigma, s.sigma_err, partial=args.partial,
+                                     residuals=args.residuals,
+                                     source=f"{args.file}:{s.sample}").summary()
         out.append(row)
     units = table.units
     head = (f"# {args.file}: shear rate {table.columns['x']!r} [{units['x'] or '?'}], "
@@ -161,8 +170,17 @@ def _run_fit(args):
     rows = [{**r, "n_win": r["n_err_window"] if r["n_err_window"] is not None else "",
              "n_tot": r["n_err_total"] if r["n_err_total"] is not None else "",
              "windows": len(r["windows"])} for r in out]
-    _emit(args, out, head + "\n" + _table(rows, cols))
-    return 0 if all(r["success"] for r in out) else 1
+    text = head + "\n" + _table(rows, cols)
+    if args.model or args.partial:
+        mcols = ["sample", "sigma_c", "sigma_c_err", "alpha", "alpha_err", "G0tau", "G0tau_err",
+                 "x0", "x0_err", "alpha_over_alpha_c", "alpha_over_alpha_c_err", "regime",
+                 "sigma_Y", "redchi"]
+        text += ("\n\n# mean-field model: sigma_M = sigma_c F(alpha/sigma_c^2, x0/sigma_c; "
+                 "G0tau gammadot/sigma_c)\n"
+                 + _table([{**r["model"], "sample": r["sample"]} for r in out], mcols))
+    _emit(args, out, text)
+    ok = all(r["success"] and r.get("model", {}).get("success", True) for r in out)
+    return 0 if ok else 1
 
 
 # --- lattice ---------------------------------------------------------------------------
