@@ -53,9 +53,15 @@ def naive_step(sig, n, sc, acc, Ghat, load, dt, gc, rng, E_mean=1e-3, E_min=1e-4
     return sig, n, sc, acc, float(sig.mean()), float(n.mean())
 
 
+_STATES = {}
+
+
 def _steady_state(L, seed=3, strain=1.0, dtype=np.float64):
-    m = LatticeModel(L, dtype=dtype)
-    return m, m.run(0.01, strain, seed, discard=0.5, progress=False).final_state
+    key = (L, seed, strain, np.dtype(dtype).name)
+    if key not in _STATES:
+        m = LatticeModel(L, dtype=dtype)
+        _STATES[key] = (m, m.run(0.01, strain, seed, discard=0.5, progress=False).final_state)
+    return _STATES[key]
 
 
 def bench_naive(L, steps, seed=3):
@@ -79,18 +85,29 @@ def bench_fast(L, steps, B=1, dtype=np.float64, seed=3):
     return wall / steps, runs
 
 
-def bench(sizes=(32, 64, 128, 256), out=os.path.join(RESULTS, "lattice.md")):
-    """Speed table: naive vs fast per step, float32, batched throughput; float32 accuracy cost."""
+def bench(sizes=(32, 64, 128, 256), reps=7, out=os.path.join(RESULTS, "lattice.md")):
+    """Speed table: naive vs fast per step, float32, batched throughput; float32 accuracy cost.
+
+    The variants are interleaved and repeated ``reps`` times; the table reports
+    the minimum of each (the least disturbed estimate on a shared machine) and
+    the median speed-up of the paired repetitions.
+    """
     rows = []
     for L in sizes:
-        steps = {32: 4000, 64: 2000, 128: 800, 256: 200}.get(L, 200)
-        t_naive = min(bench_naive(L, steps) for _ in range(2))
-        t_fast = min(bench_fast(L, steps)[0] for _ in range(2))
-        t_f32 = min(bench_fast(L, steps, dtype=np.float32)[0] for _ in range(2))
+        steps = {32: 2000, 64: 1000, 128: 300, 256: 80}.get(L, 80)
         B = 8 if L <= 64 else 4
-        t_b = min(bench_fast(L, max(steps // B, 50), B=B)[0] for _ in range(2))
+        for dt_ in (np.float64, np.float32):
+            _steady_state(L, dtype=dt_)
+        tn, tf, t32, tb = [], [], [], []
+        for _ in range(reps):
+            tn.append(bench_naive(L, steps))
+            tf.append(bench_fast(L, steps)[0])
+            t32.append(bench_fast(L, steps, dtype=np.float32)[0])
+            tb.append(bench_fast(L, max(steps // B, 20), B=B)[0])
+        t_naive, t_fast, t_f32, t_b = min(tn), min(tf), min(t32), min(tb)
         N = L * L
         rows.append(dict(L=L, naive_us=t_naive * 1e6, fast_us=t_fast * 1e6, speedup=t_naive / t_fast,
+                         speedup_median=float(np.median(np.array(tn) / np.array(tf))),
                          f32_us=t_f32 * 1e6, B=B, batch_us_per_member=t_b / B * 1e6,
                          naive_Msites=N / t_naive / 1e6, fast_Msites=N / t_fast / 1e6,
                          batch_Msites=B * N / t_b / 1e6))
@@ -99,17 +116,18 @@ def bench(sizes=(32, 64, 128, 256), out=os.path.join(RESULTS, "lattice.md")):
     lines = ["# Lattice model speed (one step = transitions + rfft2/irfft2 round trip + updates)", "",
              f"Measured {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, numpy {np.__version__}, "
              f"1 thread, in a steady state at gammadot=0.01 (gamma_c=0.01, defaults). 'naive' = straightforward "
-             "numpy (numpy.fft, float64, fresh arrays); 'fast' = LatticeModel (pocketfft r2c/c2r with out= "
-             "buffers, workers=1, in-place updates, thresholds set to +inf on plastic sites so that the yield "
-             "test is one comparison). Times are the best of 2 repeats; the machine had other jobs running, "
-             "so absolute numbers are noisy, ratios less so.", "",
-             "| L | naive us/step | fast us/step | speed-up | float32 us/step | B | batched us/step/member "
-             "| naive Msite/s | fast Msite/s | batched Msite/s |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "numpy (numpy.fft, float64, fresh arrays, same model); 'fast' = LatticeModel (pocketfft r2c/c2r with "
+             "out= buffers, workers=1, in-place updates, thresholds set to +inf on plastic sites so that the yield "
+             "test is one comparison, lockstep fast path). Variants interleaved, "
+             f"{reps} repetitions, minimum reported; the machine was shared with other jobs (load average 4-8 on "
+             "2 cores), so absolute numbers are noisy; the median paired speed-up is given too.", "",
+             "| L | naive us/step | fast us/step | speed-up (min) | speed-up (median pair) | float32 us/step | B "
+             "| batched us/step/member | naive Msite/s | fast Msite/s | batched Msite/s |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append(f"| {r['L']} | {r['naive_us']:.1f} | {r['fast_us']:.1f} | {r['speedup']:.2f}x | "
-                     f"{r['f32_us']:.1f} | {r['B']} | {r['batch_us_per_member']:.1f} | {r['naive_Msites']:.1f} | "
-                     f"{r['fast_Msites']:.1f} | {r['batch_Msites']:.1f} |")
+                     f"{r['speedup_median']:.2f}x | {r['f32_us']:.1f} | {r['B']} | {r['batch_us_per_member']:.1f} | "
+                     f"{r['naive_Msites']:.1f} | {r['fast_Msites']:.1f} | {r['batch_Msites']:.1f} |")
     lines += ["", "float32 accuracy cost (L=32, gammadot=0.01, strain 6, discard 3, seeds 1-3):", "",
               "| seed | sigma_M float64 | sigma_M float32 | difference | float64 error bar |", "|---|---|---|---|---|"]
     for a in acc:
@@ -117,6 +135,7 @@ def bench(sizes=(32, 64, 128, 256), out=os.path.join(RESULTS, "lattice.md")):
                      f"{a['err']:.1e} |")
     text = "\n".join(lines) + "\n"
     atomic_write(out, text)
+    atomic_write(os.path.join(RESULTS, "lattice_bench.json"), {"rows": rows, "float32": acc})
     print(text)
     return rows
 
@@ -294,6 +313,7 @@ def summary(out=os.path.join(RESULTS, "lattice_summary.md")):
                   "| variant | predicted (1+psi1-psi2)/2 | free HB n | (n - pred)/err | slope vs G0 gd tau (calibrated) "
                   "| slope vs gd (calibrated) | sigma_y (free) | monotonic |", "|---|---|---|---|---|---|---|---|"]
             for r in f4["table"]:
+                r = {k: (float(v) if v in ("nan", "inf", "-inf") else v) for k, v in r.items()}
                 dev = r.get("deviation_in_err", float("nan"))
                 L.append(f"| {r['variant']} | {r['predicted_n']:.3f} | {r['n']:.3f} +- {r['n_err']:.3f} | "
                          f"{dev if isinstance(dev, str) else f'{dev:+.1f}'} | "
