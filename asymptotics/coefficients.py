@@ -116,15 +116,20 @@ def derive_below(model, order, record):
     u_terms = [actual(values[U]) for U in Us]
     sigma_terms = [actual(sigma_series[j]) / F[0] for j in range(order + 1)]   # / alpha
     C2 = -u_terms[0] / u if order >= 1 else None
+    if model.thresholds.atomic:
+        # sigma_Y, A, C2 cancel to a few terms in well under a second; higher orders are
+        # left as composed (cancel of the O(Sigma) term alone takes minutes)
+        sigma_terms[:2] = [sp.cancel(x) for x in sigma_terms[:2]]
+        C2 = None if C2 is None else sp.cancel(C2)
     shown = exps.restore
     record.add("coefficients below alpha_c",
-               equations=(_Eq(alpha_, shown(F[0])),),
+               equations=(_Eq(alpha_, shown(sp.cancel(F[0]))),),
                action="alpha = F_0(u) is transcendental: u = Sigma/(D tau) at Sigma -> 0 is the "
                       "auxiliary parameter",
                result={sp.Symbol("sigma_Y"): shown(sigma_terms[0]),
                        sp.Symbol("A"): shown(sigma_terms[1]) if order >= 1 else None,
                        sp.Symbol("C1"): 1 / u, sp.Symbol("C2"): shown(C2) if order >= 1 else None})
-    return {"parameter": u, "alpha_of_parameter": F[0], "sigma_terms": sigma_terms,
+    return {"parameter": u, "alpha_of_parameter": sp.cancel(F[0]), "sigma_terms": sigma_terms,
             "u_terms": u_terms, "C1": 1 / u, "C2": C2, "notes": rel["notes"],
             "exponentials": exps}
 

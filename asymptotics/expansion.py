@@ -25,7 +25,7 @@ from .balance import balance_exponents
 from .coefficients import alpha_, critical_alpha, derive_above, derive_below, derive_critical
 from .rates import rate_law
 from .record import Eq as _Eq, Record
-from .renewal import u
+from .renewal import problem_statement, u
 
 __all__ = ["expand", "Expansion"]
 
@@ -235,6 +235,12 @@ def _mpf(x):
 def _derive(model, order):
     """Run the derivation (no cache)."""
     rec = Record(f"Matched asymptotic expansion of {model.key()}")
+    rec.add("slice problem and its renewal form", equations=problem_statement(),
+            action="steady eq. (6) per slice c (units of tau, d = D tau = eps^2, u = Sigma/d); "
+                   "backward functionals phi = d*lifetime, psi = d*integral of s, p = P(yield at +c); "
+                   "exact exponential tails give Robin conditions at +-c; renewal-reward averages "
+                   "E over rho and the residual mixture pi_+ Delta_+ + pi_- Delta_-",
+            note="E[p(-y)] is the average over Delta_- (start at -y)")
     alpha_c = critical_alpha(model, rec)
     regime = "below" if model.alpha < alpha_c else "critical" if model.alpha == alpha_c else "above"
     rec.add("regime", equations=(_Eq(sp.Symbol("alpha"), model.alpha),),
@@ -272,7 +278,8 @@ def _derive(model, order):
         amplitude = d["viscosity"]
     data.update(l=bal["l"], s=bal["s"], exponent=bal["exponent"], D_exponent=bal["D_exponent"])
     data["rates"] = rate_law(model.laws, bal["exponent"], amplitude)
-    rec.add("shear-rate dependent G0 and tau", equations=(data["rates"]["Sigma"],),
+    rec.add("shear-rate dependent G0 and tau",
+            equations=(_Eq(sp.Symbol("Sigma"), data["rates"]["Sigma"]),),
             action="Sigma = g0 tau0 gammadot^(1 + psi1 - psi2) substituted in the leading law",
             result=data["rates"].get("law", sp.Symbol("invalid")),
             note=data["rates"].get("reason", ""))

@@ -33,7 +33,8 @@ import sympy as sp
 from .layer import penetration_depths
 from .series import Series
 
-__all__ = ["Frame", "FUNCTIONALS", "solve_slice", "renewal_relations", "u", "eps", "s", "y", "c"]
+__all__ = ["Frame", "FUNCTIONALS", "solve_slice", "renewal_relations", "problem_statement",
+           "u", "eps", "s", "y", "c"]
 
 u, eps = sp.symbols("u epsilon", positive=True)
 s, y, c, x_ = sp.symbols("s y c x", real=True)
@@ -315,3 +316,29 @@ def renewal_relations(model, frame):
         notes.add("residual: exact SymPy integrals over Uniform Delta")
     return {"alpha": phi, "stress": psi, "pi_plus": pi_plus,
             "exponentials": exps, "notes": sorted(notes)}
+
+
+def problem_statement():
+    """The equations the engine solves, as SymPy ``Eq`` objects (for the derivation record)."""
+    from .layer import RHO_MINUS, RHO_PLUS
+    from .record import Eq
+    P, phi, psi, p = (sp.Function(n) for n in ("P", "phi", "psi", "p"))
+    d, Sig, g_p, g_m, w = sp.symbols("d Sigma g_+ g_- w", positive=True)
+    Dp, Dm = sp.Function("Delta_+"), sp.Function("Delta_-")
+    kappa = sp.Symbol("kappa")
+    rho_p, rho_m = sp.symbols("rho_+ rho_-", positive=True)
+    f = sp.Function("f")
+    avg = sp.Function("E")
+    return (
+        Eq(d * P(s).diff(s, 2) - Sig * P(s).diff(s) - sp.Heaviside(sp.Abs(s) - c) * P(s)
+           + w * (g_p * Dp(s) + g_m * Dm(s)), 0),
+        Eq(phi(s).diff(s, 2) + u * phi(s).diff(s), -1),
+        Eq(psi(s).diff(s, 2) + u * psi(s).diff(s), -s),
+        Eq(p(s).diff(s, 2) + u * p(s).diff(s), 0),
+        Eq(eps ** 2 * (kappa ** 2 + u * kappa), 1),
+        Eq(f(c) + rho_p * f(s).diff(s).subs(s, c), sp.Symbol("f_out(c) + rho_+ f_out'(c)")),
+        Eq(f(-c) - rho_m * f(s).diff(s).subs(s, -c), sp.Symbol("f_out(-c) - rho_- f_out'(-c)")),
+        Eq(rho_p, RHO_PLUS), Eq(rho_m, RHO_MINUS),
+        Eq(sp.Symbol("alpha"), avg(phi(y))), Eq(sp.Symbol("sigma_M"), avg(psi(y)) / avg(phi(y))),
+        Eq(sp.Symbol("pi_+"), avg(p(-y)) / (1 - avg(p(y)) + avg(p(-y)))),
+    )

@@ -1,0 +1,29 @@
+"""Write derivations/hl.txt: the plain-text derivation record of the HL model in all three regimes.
+
+Run from the repository root: ``python derivations/make_hl.py``.
+"""
+import os
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.dirname(HERE))
+
+from asymptotics import Model, expand  # noqa: E402
+
+
+def main():
+    parts = []
+    for alpha, label in (("0.3", "below alpha_c"), ("0.5", "at alpha_c"), ("1", "above alpha_c")):
+        ex = expand(Model(alpha), order=2)
+        values = ", ".join(f"{k} = {v:.15g}" for k, v in ex.evaluate().items()
+                           if isinstance(v, float) and k not in ("alpha", "alpha_c", "exponent"))
+        parts += [f"### Hebraud-Lequeux, sigma_c = 1, full relaxation, alpha = {alpha} ({label})", "",
+                  ex.summary(), "", f"numerically: {values}", "", ex.record.text()]
+    path = os.path.join(HERE, "hl.txt")
+    with open(path, "w") as fh:
+        fh.write("\n".join(parts))
+    print(path)
+
+
+if __name__ == "__main__":
+    main()
