@@ -173,7 +173,8 @@ def test_cache_dir_respects_xdg(monkeypatch, tmp_path):
 def test_record_holds_sympy_objects_in_order():
     ex = expand(Model("0.3"), order=2)
     titles = [st_.title for st_ in ex.record]
-    assert titles[0].startswith("zero-shear") and "dominant balance below alpha_c" in titles
+    assert titles[:2] == ["slice problem and its renewal form", "zero-shear limit (alpha_c)"]
+    assert "dominant balance below alpha_c" in titles
     assert titles.index("dominant balance below alpha_c") < titles.index("coefficients below alpha_c")
     for step in ex.record:
         assert all(isinstance(eq, sp.Basic) for eq in step.equations)
