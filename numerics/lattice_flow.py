@@ -223,7 +223,8 @@ def hb_fit(gammadot, sigma, sigma_err, window=None, n=None, n_bounds=(0.05, 2.0)
         cov = np.full((J.shape[1],) * 2, np.nan)
     red = c2 / dof
     covs = cov * max(1.0, red)
-    errs = np.sqrt(np.diag(covs))
+    diag = np.diag(covs)
+    errs = np.where(diag >= 0, np.sqrt(np.abs(diag)), np.nan)        # negative: ill-conditioned fit
     return Result(sigma_y=float(sy), A=float(A), n=nn, sigma_y_err=float(errs[0]), A_err=float(errs[1]),
                   n_err=float(errs[2]) if n is None else 0.0, cov=covs, chi2=c2, dof=dof, redchi=red,
                   window=None if window is None else [float(window[0]), float(window[1])], npoints=int(len(g)),

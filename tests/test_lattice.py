@@ -239,15 +239,21 @@ def test_rate_dependent_parameter_placement():
     assert LatticeModel(8, g0_in=("recovery",)).g0_in == ("recovery",)
 
 
-def test_loading_reading_equals_base_model_at_rescaled_rate():
-    """g0_in='loading': G0 only in the drive, so the run is the psi1=0 run at rate G0*gammadot (to rounding)."""
-    gd, psi1 = 0.01, 0.2
-    G0 = gd**psi1
-    a = LatticeModel(16, psi1=psi1, g0_in="loading").run(gd, 0.05, 3, discard=0.01, progress=False)
-    b = LatticeModel(16).run(G0 * gd, 0.05 * G0, 3, discard=0.01 * G0, progress=False, sample=1e-3 * G0)
-    assert a.steps == b.steps
-    k = min(len(a.stress), len(b.stress), 10)        # chaotic amplification: compare the early records only
-    np.testing.assert_allclose(a.stress[:k], b.stress[:k], rtol=1e-9)
+@pytest.mark.parametrize("reading, k, gc_fac, rate_fac", [
+    ("loading", 1.0, 1.0, 0.25),            # sigma = sigma_base(gamma_c, G0 gammadot)
+    ("loading+recovery", 1.0, 0.25, 0.25),  # sigma = sigma_base(gamma_c G0, G0 gammadot)
+    ("full", 0.5, 0.5, 0.5),                # sigma = sqrt(G0) sigma_base(gamma_c sqrt(G0), gammadot sqrt(G0))
+])
+def test_g0_readings_map_exactly_onto_the_base_model(reading, k, gc_fac, rate_fac):
+    """Where G0(gammadot) enters, checked bitwise: G0 = 0.0625**0.5 = 1/4 keeps every rescaling exact."""
+    gd, psi1, gc, strain = 0.0625, 0.5, 0.01, 0.3
+    assert gd ** psi1 == 0.25
+    a = LatticeModel(16, gc, psi1=psi1, g0_in=reading).run(gd, strain, 3, discard=0.1, progress=False)
+    b = LatticeModel(16, gc * gc_fac).run(gd * rate_fac, strain * rate_fac, 3, discard=0.1 * rate_fac,
+                                         sample=1e-3 * rate_fac, progress=False)
+    assert a.steps == b.steps and a.params["G0"] == 0.25
+    np.testing.assert_array_equal(a.stress, k * b.stress)
+    np.testing.assert_array_equal(a.final_state.sigma, k * b.final_state.sigma)
 
 
 def test_stress_control_conserves_mean_stress_and_flows_above_yield():
@@ -327,6 +333,19 @@ def test_hb_fit_recovers_synthetic_parameters():
 
 def Result_curve(g, s, e):
     return LatticeFlowCurve(gammadot=g, sigma=s, sigma_err=e, G0=np.ones_like(g), params={"gamma_c": 0.01})
+
+
+def test_figure_pipeline_smoke(tmp_path):
+    from numerics.lattice_flow import figure3, figure4
+    rates = (0.05, 0.02, 0.01, 0.005)
+    f3 = figure3(str(tmp_path / "f3"), L=8, rates=rates, strain=0.2, discard=0.05, window=(5e-3, 5e-2), log=None)
+    assert len(f3["calibration"]) == 3 and (tmp_path / "f3_L8.csv").exists()
+    assert all(c["tau"] > 0 for c in f3["calibration"])
+    f4 = figure4(str(tmp_path / "f4"), L=8, psi1s=(0.1,), psi2s=(0.1,), readings=("loading",), rates=rates,
+                 strain=0.2, discard=0.05, window=(5e-3, 5e-2), calibration=f3["calibration"], log=None)
+    names = [r["variant"] for r in f4["table"]]
+    assert names == ["psi1=0.1,loading", "psi2=0.1"]
+    assert f4["table"][1]["predicted_n"] == pytest.approx(0.45)
 
 
 # ----------------------------------------------------------------------------- CLI
