@@ -10,6 +10,7 @@ Run from the repository root with ``PYTHONPATH=.``::
     python benchmarks/lattice.py point --L 128 --gammadot 0.01
     python benchmarks/lattice.py all --strain 3 --discard 1 --workers 2   # Fig. 3 (L=32) + Fig. 4, 2 processes
     python benchmarks/lattice.py fig4lr --strain 3 --discard 1 --workers 2   # third G0 reading
+    python benchmarks/lattice.py fs --L 64 --strain 3 --discard 1   # finite size: gamma_c=0.01 curve at L=64
     python benchmarks/lattice.py summary          # markdown digest -> benchmarks/results/lattice_summary.md
 
 Results are written atomically under ``benchmarks/results/lattice*``.
@@ -238,6 +239,30 @@ def all_figures(workers=2, strain=3.0, discard=1.0, L_fig3=(32,), L_fig4=32, L_p
     return out
 
 
+def finite_size(L=64, gamma_c=0.01, strain=3.0, discard=1.0, seed=1, window=(5e-4, 2e-2)):
+    """The gamma_c = 0.01 flow curve at a larger L (rates down to 5e-4), compared with L = 32 (Fig. 3 data)."""
+    from numerics.lattice_flow import _log, flow_curve, hb_fit
+    path = os.path.join(RESULTS, f"lattice_fs_L{L}_gc{gamma_c:g}.json")
+    d = _load(os.path.basename(path))
+    if d is None:
+        c = flow_curve(LatticeModel(L, gamma_c), FIG4_RATES, strain, discard, seed, first_strain=strain + 2,
+                       first_discard=discard + 2, progress=False, log=_log)
+        d = c.to_json()
+    g, s, e = (np.asarray(d[k], float) for k in ("gammadot", "sigma", "sigma_err"))
+    f = hb_fit(g, s, e, window=window)
+    d["hb"] = {k: v for k, v in f.items() if k != "cov"}
+    ref = _load(f"lattice_fig3_L32_gc{gamma_c:g}.json")
+    if ref is not None:
+        g32, s32, e32 = (np.asarray(ref[k], float) for k in ("gammadot", "sigma", "sigma_err"))
+        common = [i for i, x in enumerate(g32) if np.any(np.isclose(g, x))]
+        d["compare_L32"] = [{"gammadot": float(g32[i]), "sigma_L32": float(s32[i]), "err_L32": float(e32[i]),
+                             "sigma_L": float(s[np.isclose(g, g32[i])][0]),
+                             "err_L": float(e[np.isclose(g, g32[i])][0])} for i in common]
+    atomic_write(path, d)
+    print(json.dumps({"hb": d["hb"], "compare_L32": d.get("compare_L32")}, indent=1, default=str))
+    return d
+
+
 def _load(name):
     path = os.path.join(RESULTS, name)
     if not os.path.exists(path):
@@ -264,6 +289,18 @@ def summary(out=os.path.join(RESULTS, "lattice_summary.md")):
             d = _load(name)
             L += [f"Point {name[14:-5]}: sigma_M = {d['sigma_M']:.6f} +- {d['sigma_M_err']:.1e}, plastic fraction "
                   f"{d['plastic_fraction']:.4f}, {d['steps']} steps, {d['wall_s']:.0f} s", ""]
+    for name in sorted(os.listdir(RESULTS)):
+        if name.startswith("lattice_fs_"):
+            d = _load(name)
+            h = d["hb"]
+            L += [f"## Finite size: {name[11:-5]} (HB window {h['window']})", "",
+                  f"free HB n = {h['n']:.3f} +- {h['n_err']:.3f}, sigma_y = {h['sigma_y']:.5f} +- "
+                  f"{h['sigma_y_err']:.5f} (redchi {h['redchi']:.2f})", "",
+                  "| gammadot | sigma_M L=32 | sigma_M this L | difference / combined error |", "|---|---|---|---|"]
+            for r in d.get("compare_L32") or []:
+                L.append(f"| {r['gammadot']:g} | {r['sigma_L32']:.5f} +- {r['err_L32']:.1e} | {r['sigma_L']:.5f} +- "
+                         f"{r['err_L']:.1e} | {(r['sigma_L'] - r['sigma_L32']) / np.hypot(r['err_L'], r['err_L32']):+.1f} |")
+            L.append("")
     dt = _load("lattice_dt.json")
     if dt:
         L += [f"## dt study (L = {dt['L']}, strain {dt['strain']}, discard {dt['discard']}, seed {dt['seed']})", "",
@@ -328,7 +365,8 @@ def summary(out=os.path.join(RESULTS, "lattice_summary.md")):
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("what", choices=["bench", "dt", "reference", "fig3", "fig4", "fig4lr", "point", "all", "summary"])
+    p.add_argument("what", choices=["bench", "dt", "reference", "fig3", "fig4", "fig4lr", "point", "all", "summary",
+                                      "fs"])
     p.add_argument("--L", type=int, default=None)
     p.add_argument("--strain", type=float, default=4.0)
     p.add_argument("--discard", type=float, default=1.0)
@@ -365,6 +403,8 @@ def main(argv=None):
         else:   # the third G0 reading: G0(gammadot) in the drive and the recovery criterion, not the thresholds
             figure4(os.path.join(RESULTS, "lattice_fig4lr"), L=L, strain=a.strain, discard=a.discard,
                     readings=("loading+recovery",), psi2s=(), base_curve=base, calibration=cal, pool=pool)
+    elif a.what == "fs":
+        finite_size(L=a.L or 64, strain=a.strain, discard=a.discard)
     elif a.what == "summary":
         summary()
     elif a.what == "all":
