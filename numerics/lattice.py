@@ -67,7 +67,17 @@ Places not listed use the rate-independent ``g0`` (``G_thr`` for thresholds).
 ``g0_in='full'`` (default, the paper's equations read literally) is all three,
 ``g0_in='loading'`` is the loading only (the mean-field reading in which
 ``Sigma = G0 gammadot tau`` with thresholds and event durations independent of
-``G0``). With ``psi1 = 0`` all readings coincide.
+``G0``). With ``psi1 = 0`` all readings coincide. Each reading maps exactly onto
+the constant-``G0`` model (tested bitwise):
+
+- ``'loading'``: ``sigma(gammadot) = sigma_1(gamma_c, G0 gammadot)``;
+- ``'loading+recovery'``: ``sigma(gammadot) = sigma_1(gamma_c G0, G0 gammadot)``
+  (events release less stress as ``G0`` falls, the apparent yield stress rises);
+- ``'full'``: ``sigma(gammadot) = sqrt(G0) sigma_1(gamma_c sqrt(G0), sqrt(G0) gammadot)``
+  (thresholds scale like ``sqrt(G0)``, the yield stress falls as ``gammadot -> 0``),
+
+where ``sigma_1`` is the model with ``G0 = g0 = 1``. Only ``'loading'`` turns a
+1/2 HB exponent into ``(1 + psi1)/2``; see benchmarks/results/lattice_summary.md.
 
 **Reproducibility.** A run is bitwise reproducible from ``(parameters, seed)``:
 the seed is turned into a ``numpy.random.SeedSequence`` and a PCG64 generator.
