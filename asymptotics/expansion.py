@@ -135,8 +135,9 @@ class Expansion(Result):
         """A callable of the parameter ``u`` for closed form ``name`` (below alpha_c).
 
         ``backend='numpy'`` lambdifies for arrays; entries that overflow float64 (``exp(u c)``
-        for very small alpha) are recomputed with mpmath. ``backend='mpmath'`` works at the
-        current ``mpmath.mp.dps``.
+        for very small alpha) are recomputed with mpmath, and closed forms holding integrals
+        over a continuous rho are evaluated by mpmath quadrature point by point.
+        ``backend='mpmath'`` works at the current ``mpmath.mp.dps``.
         """
         key = (name, backend)
         store = self.setdefault("_evaluators", {})
@@ -148,6 +149,12 @@ class Expansion(Result):
         mp_fn = sp.lambdify(u, restored, "mpmath")
         if backend == "mpmath":
             fn = mp_fn
+        elif backend == "numpy" and restored.has(sp.Integral):
+            # integrals over a continuous rho: mpmath quadrature per point, at float precision
+            def fn(x, _mp=mp_fn):
+                with mpmath.workdps(17):
+                    out = np.vectorize(lambda xi: float(_mp(mpmath.mpf(float(xi)))))(x)
+                return float(out) if np.ndim(out) == 0 else out
         elif backend == "numpy":
             np_fn = sp.lambdify(u, restored, "numpy")
 

@@ -74,6 +74,14 @@ def test_partial_relaxation_keeps_the_critical_exponents():
         assert float(ex.prefactor) > 0 and float(ex.D_prefactor) > 0
 
 
+@pytest.mark.parametrize("y", ["0.9", "-0.9", "0.3"])
+def test_leading_closure_decreases_from_alpha_c(y):
+    """F_0(u) falls monotonically from alpha_c: one u per alpha < alpha_c, alpha_c is the edge."""
+    ex = expand(Model("0.01", residual=Dirac(y)), order=0)
+    vals = ex.alpha_of_parameter("numpy")(np.linspace(0.01, 50, 500))
+    assert np.all(np.diff(vals) < 0) and vals[0] < float(ex.alpha_c)
+
+
 def test_series_division_matches_sympy():
     x = sp.Symbol("x")
     X = Series.variable(0, (1,), 6)
@@ -194,6 +202,8 @@ def test_uniform_thresholds_leave_quadrature_integrals():
     assert any("quadrature" in n for n in ex.notes)
     vals = ex.evaluate()
     assert 0 < vals["sigma_Y"] < 2 and vals["A"] > 0
+    uu = vals["parameter"]
+    assert ex.evaluator("sigma_Y", "numpy")(np.array([uu]))[0] == pytest.approx(vals["sigma_Y"], rel=1e-12)
 
 
 def _cli(*argv):
