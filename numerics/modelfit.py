@@ -593,8 +593,10 @@ def fit_model(gammadot, sigma=None, sigma_err=None, *, partial=False, residuals=
     sigma_Y, sigma_Y_err = (sc * float(sY[0]), err_of(grads["sigma_Y"])) if ratio < 1 else (0.0, 0.0)
 
     status, message = 0, f"converged ({opt.message})"
-    at_bound = [nm for nm, v, l, h in zip(("sigma_c", "G0tau/sigma_c", "a", "xi"), p, lo, hi)
-                if np.isfinite(l) and (v - l <= 1e-9 * max(1, abs(l)) or h - v <= 1e-9 * max(1, abs(h)))]
+    # trf approaches a bound only asymptotically: "at" means within 1e-6 of the box width
+    width = hi - lo
+    at_bound = [nm for nm, v, l, h, w in zip(("sigma_c", "G0tau/sigma_c", "a", "xi"), p, lo, hi, width)
+                if np.isfinite(w) and min(v - l, h - v) <= 1e-6 * w]
     if nfree <= 0:
         status, message = 1, "no degrees of freedom: as many points as parameters, errors undefined"
     elif at_bound:

@@ -1,0 +1,315 @@
+"""Tests of numerics.modelfit: parameter recovery from exact flow curves, error-bar
+coverage, real measured curves, failure modes and bad inputs."""
+import json
+import math
+import pathlib
+import time
+
+import numpy as np
+import pytest
+
+from asymptotics.model import Dirac, Model
+from numerics.cli import main
+from numerics.data import read_flow_curves
+from numerics.exact import steady_state
+from numerics.fit import fit_hb
+from numerics.modelfit import ModelFit, fit_model, model_stress
+from numerics.result import Result, SolverError
+
+DATA = pathlib.Path(__file__).parent / "data"
+X = np.geomspace(1e-3, 1e2, 16)
+SIGMA_C, G0TAU = 30.0, 3.0          # u = G0tau gammadot / sigma_c spans 1e-4 ... 10
+
+
+def truth(a, xi=0.0):
+    """Physical parameters of a case given in units of sigma_c."""
+    return dict(sigma_c=SIGMA_C, alpha=a * SIGMA_C ** 2, G0tau=G0TAU, x0=xi * SIGMA_C)
+
+
+# --- the forward model ---------------------------------------------------------------------
+
+def test_forward_model_is_the_exact_solver_in_physical_units():
+    """sigma_M(gammadot) = sigma_c F(a, xi; G0tau gammadot / sigma_c): the scaling symmetry."""
+    t = truth(0.3, 0.2)
+    direct = steady_state(Model(t["alpha"], thresholds=Dirac(SIGMA_C), residual=Dirac(t["x0"])),
+                          G0TAU * X).sigma_M
+    np.testing.assert_allclose(model_stress(X, **t), direct, rtol=1e-12)
+
+
+# --- recovery on noise-free curves -----------------------------------------------------------
+
+CASES = {
+    "below (alpha/alpha_c = 0.6)": (0.3, 0.0),
+    "near alpha_c (0.98)": (0.49, 0.0),
+    "small alpha (0.02)": (0.01, 0.0),
+    "above (1.4, Newtonian branch)": (0.7, 0.0),
+    "partial x0 = -0.3 sigma_c near alpha_c": (0.44, -0.3),
+}
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_noise_free_recovery(case):
+    a, xi = CASES[case]
+    t = truth(a, xi)
+    y = model_stress(X, **t)
+    f = fit_model(X, y, partial=xi != 0)
+    assert f.success, f.message
+    for name in ("sigma_c", "alpha", "G0tau"):
+        assert f[name] == pytest.approx(t[name], rel=1e-6), name
+    assert f.x0 == pytest.approx(t["x0"], abs=1e-6 * SIGMA_C)
+    alpha_c = SIGMA_C ** 2 * (1 - xi ** 2) / 2          # (<sigma_c^2> - <y^2>)/2
+    assert f.alpha_c == pytest.approx(alpha_c, rel=1e-6)
+    assert f.alpha_over_alpha_c == pytest.approx(t["alpha"] / alpha_c, rel=1e-6)
+    assert f.regime == ("below" if t["alpha"] < alpha_c else "above")
+    np.testing.assert_allclose(f.eval(), y, rtol=1e-8)
+
+
+@pytest.mark.parametrize("residuals", ["absolute", "errors"])
+def test_noise_free_recovery_other_residuals(residuals):
+    t = truth(0.45)
+    y = model_stress(X, **t)
+    err = 0.01 * y if residuals == "errors" else None
+    f = fit_model(X, y, err, residuals="absolute" if err is None else "relative")
+    assert f.residual_kind == residuals and f.provenance["residuals"] == residuals
+    for name in ("sigma_c", "alpha", "G0tau"):
+        assert f[name] == pytest.approx(t[name], rel=1e-6), name
+
+
+def test_given_start_and_flow_curve_input():
+    t = truth(0.3)
+    y = model_stress(X, **t)
+    curve = Result(gammadot=X, sigma=y, sigma_err=np.zeros_like(y))   # exact solvers report 0
+    f = fit_model(curve, p0=dict(sigma_c=20.0, alpha=100.0, G0tau=1.0))
+    assert f.method.startswith("given start") and f.residual_kind == "relative"
+    assert f.alpha == pytest.approx(t["alpha"], rel=1e-6)
+
+
+# --- noisy curves: the error bars ------------------------------------------------------------
+
+@pytest.mark.parametrize("a, xi", [(0.3, 0.0), (0.49, 0.0), (0.3, 0.2)])
+def test_one_percent_noise_within_error_bars(a, xi):
+    """Seeded 1 % noise: every parameter within 3 standard errors of the truth."""
+    t = truth(a, xi)
+    rng = np.random.default_rng(np.random.SeedSequence(2024))
+    y = model_stress(X, **t) * (1 + 0.01 * rng.standard_normal(X.size))
+    f = fit_model(X, y, partial=xi != 0)
+    assert f.success, f.message
+    assert f.redchi == pytest.approx(1e-4, rel=0.7)                 # (1 %)**2
+    names = ["sigma_c", "alpha", "G0tau"] + (["x0"] if xi else [])
+    for name in names:
+        assert abs(f[name] - t[name]) <= 3 * f[name + "_err"], (name, f[name], f[name + "_err"])
+    ratio = t["alpha"] / (SIGMA_C ** 2 * (1 - xi ** 2) / 2)
+    assert abs(f.alpha_over_alpha_c - ratio) <= 3 * f.alpha_over_alpha_c_err
+
+
+def test_error_bars_have_the_stated_coverage():
+    """10 seeded 1 % noise draws: z-scores of alpha/alpha_c are standard-normal-like.
+
+    Band: every |z| < 3.5 and the rms of z in [0.5, 1.6] (for 10 draws of a unit normal
+    the rms lies in that band with probability ~99 %).
+    """
+    t = truth(0.3)
+    y0 = model_stress(X, **t)
+    z = []
+    for k in range(10):
+        rng = np.random.default_rng(np.random.SeedSequence([7, k]))
+        f = fit_model(X, y0 * (1 + 0.01 * rng.standard_normal(X.size)))
+        z.append((f.alpha_over_alpha_c - 0.6) / f.alpha_over_alpha_c_err)
+    z = np.array(z)
+    assert np.all(np.abs(z) < 3.5), z
+    assert 0.5 <= math.sqrt(np.mean(z ** 2)) <= 1.6, z
+
+
+def test_given_errors_are_absolute():
+    """With sigma_err the covariance is not rescaled: redchi ~ 1 and errors scale with sigma_err."""
+    t = truth(0.45)
+    y0 = model_stress(X, **t)
+    rng = np.random.default_rng(np.random.SeedSequence(11))
+    e = 0.01 * y0
+    y = y0 + e * rng.standard_normal(X.size)
+    f1 = fit_model(X, y, e)
+    f2 = fit_model(X, y, 2 * e)
+    assert f1.residual_kind == "errors" and 0.2 < f1.redchi < 3
+    assert f2.alpha_err == pytest.approx(2 * f1.alpha_err, rel=1e-3)
+
+
+# --- real measured curves (tests/data, see its README) -------------------------------------------
+
+@pytest.fixture(scope="module")
+def dinkgreve():
+    return {s.sample: s for s in read_flow_curves(DATA / "dinkgreve2015_fig2.csv").samples}
+
+
+@pytest.mark.parametrize("sample", ["phi_0.8", "phi_0.72"])
+def test_real_emulsion_fits_below_alpha_c(dinkgreve, sample):
+    s = dinkgreve[sample]
+    f = fit_model(s.gammadot, s.sigma, source=f"dinkgreve2015_fig2.csv:{sample}")
+    hb = fit_hb(s.gammadot, s.sigma)
+    assert f.success, f.message
+    assert f.provenance["source"].endswith(sample)
+    assert f.regime == "below" and 0.5 < f.alpha_over_alpha_c < 1
+    assert f.regime_sigma > 2                            # significantly below alpha_c
+    # The model's yield stress is close to HB's; its 1/2 law + Newtonian crossover
+    # describes an n ~ 0.6 curve to a few per cent.
+    assert f.sigma_Y == pytest.approx(hb.sigma_y, rel=0.25)
+    assert f.sigma_c > f.sigma_Y
+    assert math.sqrt(np.mean(f.residuals ** 2)) < 0.06
+    for name in ("sigma_c", "alpha", "G0tau", "alpha_over_alpha_c"):
+        assert 0 < f[name + "_err"] < 0.2 * f[name], name
+
+
+def test_real_emulsion_near_jamming_has_no_yield_branch(dinkgreve):
+    """phi = 0.65, the most dilute sample: the fit lands above alpha_c (sigma_Y = 0)."""
+    s = dinkgreve["phi_0.65"]
+    f = fit_model(s.gammadot, s.sigma)
+    assert f.success and f.regime == "above" and f.sigma_Y == 0.0 and f.regime_sigma < -2
+
+
+def test_real_carbopol_partial_relaxation():
+    s = read_flow_curves(DATA / "caggioni_pg_carbopol_2pct.csv").samples[0]
+    full = fit_model(s.gammadot, s.sigma)
+    part = fit_model(s.gammadot, s.sigma, partial=True)
+    assert full.success and part.success, (full.message, part.message)
+    assert full.regime == "below" and 0.9 < full.alpha_over_alpha_c < 1
+    assert part.param_names == ["sigma_c", "alpha", "G0tau", "x0"]
+    assert part.chisqr <= full.chisqr * (1 + 1e-9)        # one more parameter never fits worse
+    assert abs(part.xi) < 0.9 and np.isfinite(part.x0_err)
+
+
+# --- failure modes -----------------------------------------------------------------------------
+
+def test_optimiser_failure_raises_with_diagnostics():
+    y = model_stress(X, **truth(0.45))
+    with pytest.raises(SolverError, match="did not converge") as info:
+        fit_model(X, y, max_nfev=1)
+    assert {"p", "cost", "start", "status"} <= set(info.value.diagnostics)
+
+
+def test_parameter_at_bound_is_not_a_success():
+    y = model_stress(X, **truth(0.45))
+    f = fit_model(X, y, a_max=0.2)
+    assert not f.success and f.status == 2 and "a at a bound" in f.message
+
+
+def test_newtonian_data_are_flagged():
+    f = fit_model(X, 2.0 * X)
+    assert not f.success and f.regime == "above" and "bound" in f.message
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(gammadot=[1, 2, np.nan, 4], sigma=[1, 2, 3, 4]), "NaN"),
+    (dict(gammadot=[1, 2, 3, 4], sigma=[1, np.inf, 3, 4]), "NaN or inf"),
+    (dict(gammadot=[1, -2, 3, 4], sigma=[1, 2, 3, 4]), r"shear rates must be > 0 \(gammadot\[1\]"),
+    (dict(gammadot=[0, 2, 3, 4], sigma=[1, 2, 3, 4]), "shear rates must be > 0"),
+    (dict(gammadot=[1, 2], sigma=[1, 2]), "fewer points than parameters: 2 point"),
+    (dict(gammadot=[1, 2, 3], sigma=[1, 2, 3], partial=True), "3 point.*4 model parameters"),
+    (dict(gammadot=[1, 1, 2, 2], sigma=[1, 2, 3, 4]), "fewer distinct shear rates"),
+    (dict(gammadot=[1, 2, 3], sigma=[1, 2]), "differ in length"),
+    (dict(gammadot=[1, 2, 3, 4], sigma=[1, 0, 3, 4]), r"stresses must be > 0"),
+    (dict(gammadot=[1, 2, 3, 4], sigma=[1, 2, 3, 4], sigma_err=[1, 0, 1, 1]), "stress errors must be > 0"),
+    (dict(gammadot=[1, 2, 3, 4], sigma=[1, 2, 3, 4], residuals="log"), "residuals must be one of"),
+    (dict(gammadot=[1e-9, 1, 10, 1e9], sigma=[1, 2, 3, 4]), "span 18.0 decades"),
+    (dict(gammadot=[1, 2, 3, 4], sigma=[1, 2, 3, 4], p0=dict(sigma_c=1.0)), "p0 lacks alpha, G0tau"),
+    (dict(gammadot=[1, 2, 3, 4], sigma=[1, 2, 3, 4], p0=dict(sigma_c=1, alpha=5, G0tau=1)),
+     "outside the search box"),
+    (dict(gammadot=[1, 2, 3, 4], sigma=[1, 2, 3, 4], xi_max=1.0), "xi_max"),
+    (dict(gammadot=[1, 2, 3, 4]), "sigma is required"),
+])
+def test_bad_inputs_name_the_problem(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        fit_model(**kwargs)
+
+
+def test_forward_model_rejects_bad_parameters():
+    with pytest.raises(ValueError, match=r"\|x0\| must be < sigma_c"):
+        model_stress(X, 1.0, 0.3, 1.0, x0=1.0)
+    with pytest.raises(ValueError, match="alpha must be finite and > 0"):
+        model_stress(X, 1.0, -0.3, 1.0)
+
+
+# --- the result object ---------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def noisy_fit():
+    rng = np.random.default_rng(np.random.SeedSequence(3))
+    y = model_stress(X, **truth(0.3)) * (1 + 0.01 * rng.standard_normal(X.size))
+    return fit_model(X, y, source="synthetic")
+
+
+def test_result_contract_and_report(noisy_fit):
+    f = noisy_fit
+    assert isinstance(f, ModelFit) and isinstance(f, Result)
+    for key in ("success", "message", "method", "error_estimate", "wall_s", "provenance"):
+        assert key in f
+    assert f.provenance["version"] and f.provenance["source"] == "synthetic"
+    assert f.covar.shape == (3, 3) and np.allclose(np.diag(f.correl), 1)
+    assert f.alpha_err == pytest.approx(math.sqrt(f.covar[1, 1]))
+    text = f.fit_report()
+    for piece in ("[[Fit Statistics]]", "[[Variables]]", "alpha/alpha_c", "regime:", "x0:",
+                  "(fixed)", "[[Correlations]]"):
+        assert piece in text
+    json.dumps(Result(f.summary()), default=float)
+
+
+def test_eval_uncertainty_matches_parameter_errors(noisy_fit):
+    f = noisy_fit
+    u = f.eval_uncertainty()
+    assert u.shape == X.shape and np.all(u > 0)
+    # the model band is about the noise level over the fitted points (1 %, 16 points, 3 params)
+    assert 0.1 < np.mean(u / f.eval()) / 0.01 < 1.0
+    xs = np.geomspace(1e-4, 1e3, 5)
+    assert f.eval(xs).shape == (5,) and np.all(np.diff(f.eval(xs)) > 0)
+
+
+def test_plot_returns_axes(noisy_fit):
+    matplotlib = pytest.importorskip("matplotlib")
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    ax = noisy_fit.plot()
+    assert ax.get_xscale() == "log" and ax.get_yscale() == "log"
+    fig, ax2 = plt.subplots()
+    assert noisy_fit.plot(ax=ax2, band=0) is ax2
+    plt.close("all")
+
+
+# --- command line --------------------------------------------------------------------------------
+
+def test_cli_fit_model_json(tmp_path, capsys):
+    t = truth(0.3)
+    rng = np.random.default_rng(np.random.SeedSequence(5))
+    x = np.geomspace(1e-3, 1e2, 8)
+    y = model_stress(x, **t) * (1 + 0.01 * rng.standard_normal(x.size))
+    path = tmp_path / "curve.csv"
+    path.write_text("shear_rate_1/s,stress_Pa\n" + "".join(f"{a:.17g},{b:.17g}\n" for a, b in zip(x, y)))
+    assert main(["fit", str(path), "--partial", "--json"]) == 0
+    m = json.loads(capsys.readouterr().out)[0]["model"]
+    for key in ("sigma_c", "sigma_c_err", "alpha", "alpha_err", "G0tau", "G0tau_err", "x0",
+                "x0_err", "alpha_c", "alpha_over_alpha_c", "alpha_over_alpha_c_err", "regime",
+                "redchi"):
+        assert key in m, key
+    assert abs(m["x0"]) <= 3 * m["x0_err"] and m["regime"] == "below"
+    assert abs(m["alpha_over_alpha_c"] - 0.6) <= 3 * m["alpha_over_alpha_c_err"]
+    assert main(["fit", str(path), "--model"]) == 0
+    out = capsys.readouterr().out
+    assert "mean-field model" in out and "alpha_over_alpha_c" in out
+
+
+# --- benchmark -----------------------------------------------------------------------------------
+
+def test_time_per_fit(capsys):
+    """Prints the wall time per fit (full and partial relaxation, noise-free, 16 points);
+    the partial case also checks recovery with x0 = +0.2 sigma_c. Generous bound for CI."""
+    rows = []
+    for xi in (0.0, 0.2):
+        t = truth(0.3, xi)
+        y = model_stress(X, **t)
+        t0 = time.perf_counter()
+        f = fit_model(X, y, partial=xi != 0)
+        rows.append((xi != 0, time.perf_counter() - t0, f.nsolve))
+        assert f.success and f.x0 == pytest.approx(t["x0"], abs=1e-6 * SIGMA_C)
+        assert f.alpha == pytest.approx(t["alpha"], rel=1e-6)
+    with capsys.disabled():
+        for partial, dt, nsolve in rows:
+            print(f"\n  modelfit {'partial' if partial else 'full'}: {dt:.2f} s, {nsolve} solver calls",
+                  end="")
+    assert all(dt < 30 for _, dt, _ in rows)
