@@ -22,7 +22,7 @@ import sympy as sp
 
 from .balance import balance_exponents
 from .record import Eq as _Eq
-from .renewal import Frame, eps, renewal_relations, u
+from .renewal import Frame, eps, renewal_relations, u, zero_shear_closure
 from .series import Series
 
 __all__ = ["critical_alpha", "derive_below", "derive_critical", "derive_above", "t", "alpha_"]
@@ -47,14 +47,14 @@ def _binomial(x, q):
 
 def critical_alpha(model, record=None):
     """alpha_c from the zero-shear, zero-layer limit of the closure: ``F(0, 0)``."""
-    rel = renewal_relations(model, Frame.make("critical", 0))
-    a_c = sp.nsimplify(rel["alpha"].constant)
+    a_c, notes = zero_shear_closure(model)
     if record is not None:
         record.add("zero-shear limit (alpha_c)",
                    equations=(_Eq(sp.Function("phi")(sp.Symbol("y")).diff(sp.Symbol("y"), 2), -1),),
-                   action="pure diffusion inside, phi(+-sigma_c) = 0 (layer of zero width); "
-                          "alpha_c = <phi>_(rho, Delta), i.e. (<sigma_c^2> - <y^2>)/2",
-                   result=_Eq(sp.Symbol("alpha_c"), a_c), note="; ".join(rel["notes"]))
+                   action="pure diffusion inside, phi(+-sigma_c) = 0 (layer of zero width), "
+                          "pi_+ = pi_- = 1/2 by symmetry; alpha_c = <phi>_(rho, Delta), "
+                          "i.e. (<sigma_c^2> - <y^2>)/2",
+                   result=_Eq(sp.Symbol("alpha_c"), a_c), note="; ".join(notes))
     return a_c
 
 

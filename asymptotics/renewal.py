@@ -27,17 +27,19 @@ Two interiors are used:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import sympy as sp
 
 from .layer import penetration_depths
 from .series import Series
 
-__all__ = ["Frame", "FUNCTIONALS", "solve_slice", "renewal_relations", "problem_statement",
+__all__ = ["Frame", "FUNCTIONALS", "solve_slice", "renewal_relations", "zero_shear_closure",
+           "problem_statement",
            "u", "eps", "s", "y", "c"]
 
 u, eps = sp.symbols("u epsilon", positive=True)
-s, y, c, x_ = sp.symbols("s y c x", real=True)
+s, y, c = sp.symbols("s y c", real=True)
 
 
 @dataclass(frozen=True)
@@ -133,18 +135,31 @@ def _lift(frame, expr):
     return out
 
 
-def solve_slice(frame, fun, cval):
-    """Solve one functional on one slice ``c = cval``, order by order.
+@lru_cache(maxsize=None)
+def _depths(frame):
+    return penetration_depths(frame.U(), frame.E())
+
+
+def _antiderivative(expr):
+    """``int_0^s expr ds`` of a polynomial in ``s`` (cheaper than ``integrate``)."""
+    return sp.Poly(expr, s).integrate().as_expr() if expr != 0 else sp.Integer(0)
+
+
+@lru_cache(maxsize=None)
+def solve_slice(frame, name):
+    """Solve functional ``name`` on a slice of symbolic threshold ``c``, order by order.
+
+    The result depends on neither the model nor the start point (``y`` stays symbolic), so
+    it is computed once per frame and functional and shared by every model.
 
     Returns
     -------
     Series
-        Coefficients are functions of the start point ``y`` (and of ``u`` or ``eps``).
-    list
-        Derivation notes ``(monomial, interior solution)`` for the record.
+        Coefficients are functions of ``c``, the start point ``y`` and ``u`` or ``eps``.
     """
+    fun, cval = FUNCTIONALS[name], c
     alg = frame.algebra()
-    rho_p, rho_m = penetration_depths(frame.U(), frame.E())
+    rho_p, rho_m = _depths(frame)
     out_r = _outside(frame, +1, fun, rho_p).subs(c, cval)
     out_l = _outside(frame, -1, fun, rho_m).subs(c, cval)
     if frame.interior == "exponential":
@@ -166,11 +181,9 @@ def solve_slice(frame, fun, cval):
         if frame.interior == "exponential":
             P = fun.exact_particular if not any(m) else sp.Integer(0)
         elif m[0] == 0:
-            P = -sp.integrate(sp.integrate(fun.source, (s, 0, x_)).subs(x_, s), (s, 0, s)) \
-                if not any(m) else sp.Integer(0)
+            P = -_antiderivative(_antiderivative(fun.source)) if not any(m) else sp.Integer(0)
         else:
-            prev = solved.get((m[0] - 1,) + m[1:], sp.Integer(0))
-            P = -sp.integrate(prev.subs(s, x_), (x_, 0, s))
+            P = -_antiderivative(solved.get((m[0] - 1,) + m[1:], sp.Integer(0)))
         dP = sp.diff(P, s)
         rhs_r = out_r[m] - at(P, ccv) - r0p * at(dP, ccv)
         rhs_l = out_l[m] - at(P, -ccv) + r0m * at(dP, -ccv)
@@ -292,13 +305,9 @@ def renewal_relations(model, frame):
     exps = Exponentials()
     res_p, res_m = model.residual, model.residual.mirror()
     symmetric = res_p == res_m
-    slices = {}
-
     def averaged(name, residual):
-        if name not in slices:
-            slices[name] = solve_slice(frame, FUNCTIONALS[name], c)
         return _average_thresholds(
-            frame, lambda cv: _average_residual(slices[name], residual, exps, cv),
+            frame, lambda cv: _average_residual(solve_slice(frame, name), residual, exps, cv),
             model.thresholds, notes)
 
     phi_p, psi_p = averaged("phi", res_p), averaged("psi", res_p)
@@ -316,6 +325,20 @@ def renewal_relations(model, frame):
         notes.add("residual: exact SymPy integrals over Uniform Delta")
     return {"alpha": phi, "stress": psi, "pi_plus": pi_plus,
             "exponentials": exps, "notes": sorted(notes)}
+
+
+def zero_shear_closure(model):
+    """``<phi>`` at ``Sigma = 0`` and zero layer width: the value of alpha at alpha_c.
+
+    At ``Sigma = 0`` the problem is invariant under ``s -> -s`` with ``Delta_+ <-> Delta_-``,
+    so ``pi_+ = pi_- = 1/2`` and ``alpha_c = (<phi>_+ + <phi>_-)/2``.
+    """
+    frame, notes = Frame.make("critical", 0), set()
+    exps = Exponentials()
+    halves = [_average_thresholds(frame, lambda cv: _average_residual(
+        solve_slice(frame, "phi"), res, exps, cv), model.thresholds, notes).constant
+        for res in (model.residual, model.residual.mirror())]
+    return sp.nsimplify((halves[0] + halves[1]) / 2), sorted(notes)
 
 
 def problem_statement():
