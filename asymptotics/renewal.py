@@ -256,6 +256,12 @@ class Exponentials:
 ya, yb = sp.symbols("y_a y_b", real=True)
 
 
+@lru_cache(maxsize=None)
+def _y_integral(monomial):
+    """``int_{y_a}^{y_b}`` of one ``y**k exp(beta y)`` piece (termwise: no Risch on sums)."""
+    return sp.integrate(monomial, (y, ya, yb), conds="none")
+
+
 def _average_residual(series, residual, exps, cval):
     """Average the start point ``y`` over ``residual`` (atoms, or an exact SymPy integral)."""
     at_c = {c: cval} if cval != c else {}
@@ -266,7 +272,8 @@ def _average_residual(series, residual, exps, cval):
     a, b = residual.support
 
     def integral(e):
-        val = sp.integrate(sp.expand(e), (y, ya, yb), conds="none") / (yb - ya)
+        terms = [term.as_independent(y, as_Add=False) for term in sp.Add.make_args(sp.expand(e))]
+        val = sp.Add(*[coef * _y_integral(dep) for coef, dep in terms]) / (yb - ya)
         return sp.cancel(exps.rationalize(val, {**at_c, ya: a, yb: b}))
     return series.map(integral)
 
