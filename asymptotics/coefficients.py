@@ -134,15 +134,21 @@ def derive_below(model, order, record):
             "exponentials": exps}
 
 
+#: Highest u-order searched for the solvability defect at alpha_c.
+DEFECT_PROBE = 4
+
+
 def derive_critical(model, order, record):
     """Coefficients at alpha = alpha_c: prefactors of Sigma^(1/s) and of D tau ~ Sigma^(2l/s)."""
-    m = 2
-    frame = Frame.make("critical", m + max(order, 1) - 1)
+    # the pure-diffusion defect F(u, 0) - alpha_c alone: eps weighted out of the probe
+    probe = renewal_relations(model, Frame.make("critical", DEFECT_PROBE, eps_weight=DEFECT_PROBE + 1))
+    defect = [probe["alpha"][(j, 0)] for j in range(1, DEFECT_PROBE + 1)]
+    if not any(d != 0 for d in defect):
+        raise NotImplementedError(f"no solvability defect up to u^{DEFECT_PROBE} at alpha_c")
+    m = next(j for j, d in enumerate(defect, start=1) if d != 0)
+    frame = Frame.make("critical", m + max(order, 1) - 1, eps_weight=m)
     rel = renewal_relations(model, frame)
     F, G = rel["alpha"], rel["stress"]
-    defect = [F[(j, 0)] for j in range(1, m + 1)]
-    if any(d != 0 for d in defect[:-1]) or defect[-1] == 0:
-        raise NotImplementedError(f"solvability defect at alpha_c starts at another order: {defect}")
     F_m0, F_01 = F[(m, 0)], F[(0, 1)]
     record.add("solvability defect at alpha_c",
                equations=(_Eq(alpha_ - sp.Symbol("alpha_c"),

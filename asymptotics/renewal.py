@@ -101,11 +101,13 @@ class Frame:
         return self.algebra().const(eps)
 
     @classmethod
-    def make(cls, name, order):
+    def make(cls, name, order, eps_weight=2):
+        """Frame ``name`` truncated at ``order``; at alpha_c, ``eps`` has weight ``eps_weight``
+        against 1 for ``u`` (``eps ~ u^m`` for a defect of order ``m``)."""
         if name == "below":
             return cls(name, (1,), order, "exponential")
         if name == "critical":
-            return cls(name, (1, 2), order, "polynomial")
+            return cls(name, (1, eps_weight), order, "polynomial")
         if name == "above":
             return cls(name, (1,), order, "polynomial")
         raise ValueError(f"unknown frame {name!r}")
