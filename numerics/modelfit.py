@@ -48,6 +48,8 @@ A_MAX = 1.0
 #: Default bound on ``|xi| = |x0| / sigma_c`` (the residual must stay inside the threshold).
 XI_MAX = 0.9
 _A_MIN = 1e-4
+#: Above this |correlation| the message warns that the covariance is only a linear estimate.
+_DEGENERATE = 0.999
 #: Range of ``u = Sigma / sigma_c`` the solver is asked about (float64-safe, see exact.py).
 _U_RANGE = (1e-14, 1e4)
 _RESIDUALS = ("relative", "absolute")
@@ -193,6 +195,7 @@ class _Problem:
 
     def __init__(self, x, y, err, residuals, partial, F):
         self.x, self.y, self.err, self.partial, self.F = x, y, err, partial, F
+        self.residuals = residuals
         self.y_ref = float(np.median(y))
         if err is not None:
             self.c = 1.0 / err
@@ -337,6 +340,9 @@ class ModelFit(Result):
     nfev, njev, nsolve : int
         Residual and Jacobian evaluations, and exact-solver calls (start grid included).
     wall_s : float
+    bootstrap : Result or None
+        With ``bootstrap=n``: ``names`` (sigma_c, alpha, G0tau, x0, alpha_over_alpha_c),
+        ``samples`` (n_ok, 5), ``std``, ``ci95``, ``nboot``, ``nfail``, ``seed``.
     provenance : dict
         Data source, residual kind, bounds, solver tolerance, package version.
     """
@@ -392,6 +398,12 @@ class ModelFit(Result):
             lines.append(f"    {label + ':':17s} {self[name]:.10g} +/- {self[name + '_err']:.4g}")
         lines.append(f"    regime:           {self.regime} alpha_c "
                      f"({abs(self.regime_sigma):.3g} standard errors {'below' if self.regime_sigma > 0 else 'above'})")
+        if self.get("bootstrap"):
+            b = self.bootstrap
+            lines.append(f"[[Bootstrap]] ({b.nboot} resamples, {b.nfail} failed, seed {b.seed})")
+            for i, name in enumerate(b.names):
+                lines.append(f"    {name + ':':19s} std {b.std[i]:.4g}, "
+                             f"95% [{b.ci95[0][i]:.6g}, {b.ci95[1][i]:.6g}]")
         lines.append("[[Correlations]] (|corr| > 0.1)")
         k = len(self.param_names)
         for i in range(k):
@@ -443,14 +455,17 @@ class ModelFit(Result):
                 "x0_err", "alpha_c", "alpha_c_err", "alpha_over_alpha_c",
                 "alpha_over_alpha_c_err", "regime", "regime_sigma", "sigma_Y", "sigma_Y_err", "redchi",
                 "ndata", "residual_kind", "success", "message", "wall_s"]
-        return {k: self[k] for k in keys}
+        out = {k: self[k] for k in keys}
+        if self.get("bootstrap"):
+            out["bootstrap_std"] = dict(zip(self.bootstrap.names, self.bootstrap.std))
+        return out
 
 
 # --- the fit ------------------------------------------------------------------------------
 
 def fit_model(gammadot, sigma=None, sigma_err=None, *, partial=False, residuals="relative",
               a_max=A_MAX, xi_max=XI_MAX, scale_covar=None, p0=None, solver_tol=1e-10,
-              max_nfev=200, source=None):
+              max_nfev=200, bootstrap=0, seed=0, source=None):
     """Fit the mean-field model's flow curve to data, without an initial guess.
 
     Parameters
@@ -482,6 +497,12 @@ def fit_model(gammadot, sigma=None, sigma_err=None, *, partial=False, residuals=
         Relative tolerance of the exact solver inside the fit.
     max_nfev : int
         Most residual evaluations of the optimiser.
+    bootstrap : int
+        Number of residual-bootstrap refits (0: none), each started from the fit. The
+        covariance errors are linear; with ``partial`` the parameters lie along a curved,
+        nearly degenerate valley and the bootstrap spread is the safer error bar.
+    seed : int or numpy.random.SeedSequence
+        Seed of the bootstrap.
     source : str, optional
         Where the data came from (file, sample), recorded in ``provenance``.
 
@@ -509,7 +530,6 @@ def fit_model(gammadot, sigma=None, sigma_err=None, *, partial=False, residuals=
     the reduced chi-square when ``scale_covar``), mapped to the physical parameters and to
     ``alpha/alpha_c`` by the delta method.
     """
-    from scipy.optimize import least_squares
     t0 = time.perf_counter()
     npar = 4 if partial else 3
     if not (_A_MIN < a_max):
@@ -518,6 +538,9 @@ def fit_model(gammadot, sigma=None, sigma_err=None, *, partial=False, residuals=
         raise ValueError(f"xi_max must be in (0, 1), got {xi_max!r}")
     if not (solver_tol > 0):
         raise ValueError(f"solver_tol must be > 0, got {solver_tol!r}")
+    if int(bootstrap) < 0:
+        raise ValueError(f"bootstrap must be >= 0, got {bootstrap!r}")
+
     x, y, err = _check(*_unpack(gammadot, sigma, sigma_err), residuals, npar)
     order = np.argsort(x, kind="stable")
     x, y = x[order], y[order]
@@ -530,18 +553,7 @@ def fit_model(gammadot, sigma=None, sigma_err=None, *, partial=False, residuals=
         start, how = _start(prob, a_max, xi_max), "grid start"
     else:
         start, how = _p0(p0, partial, lo, hi), "given start"
-    # strictly inside the box: trf starts from an interior point
-    margin = np.where(np.isfinite(hi - lo), 1e-9 * (hi - lo), 0.0)
-    start = np.clip(start, lo + margin, hi - margin)
-    try:
-        opt = least_squares(prob.resid, start, jac=prob.jac, bounds=(lo, hi), method="trf",
-                            x_scale="jac", ftol=1e-10, xtol=1e-10, gtol=1e-10, max_nfev=max_nfev)
-    except SolverError as exc:
-        raise SolverError("model fit: the exact solver failed inside the optimiser",
-                          cause=str(exc), start=start.tolist()) from exc
-    if opt.status <= 0 or not np.all(np.isfinite(opt.fun)):
-        raise SolverError(f"model fit did not converge: {opt.message}", status=opt.status,
-                          p=opt.x.tolist(), cost=float(opt.cost), nfev=opt.nfev, start=start.tolist())
+    opt = _optimise(prob, start, lo, hi, max_nfev)
     p = opt.x
     sc, s, a, xi = prob.unpack(p)
     r = prob.resid(p)
@@ -597,6 +609,11 @@ def fit_model(gammadot, sigma=None, sigma_err=None, *, partial=False, residuals=
     width = hi - lo
     at_bound = [nm for nm, v, l, h, w in zip(("sigma_c", "G0tau/sigma_c", "a", "xi"), p, lo, hi, width)
                 if np.isfinite(w) and min(v - l, h - v) <= 1e-6 * w]
+    off = np.abs(np.where(np.eye(npar, dtype=bool), 0.0, np.nan_to_num(correl)))
+    i, j = np.unravel_index(int(np.argmax(off)), off.shape)
+    if off[i, j] > _DEGENERATE:
+        message += (f"; {names[i]} and {names[j]} nearly degenerate (|corr| = {off[i, j]:.5f}): "
+                    "the linear covariance errors can understate the uncertainty")
     if nfree <= 0:
         status, message = 1, "no degrees of freedom: as many points as parameters, errors undefined"
     elif at_bound:
@@ -625,14 +642,77 @@ def fit_model(gammadot, sigma=None, sigma_err=None, *, partial=False, residuals=
         success=status == 0, status=status, message=message,
         method=f"{how} + scipy least_squares(trf), exact float64 solver",
         nfev=int(opt.nfev), njev=int(opt.njev or 0), nsolve=F.nsolve,
-        error_estimate=ratio_err, wall_s=0.0,
+        error_estimate=ratio_err, wall_s=0.0, bootstrap=None,
         provenance={"source": source, "residuals": "errors" if err is not None else residuals,
                     "partial": bool(partial), "a_max": a_max, "xi_max": xi_max,
                     "solver_tol": solver_tol, "scale_covar": bool(scale_covar),
                     "start": how, "version": __version__},
     )
+    if bootstrap:
+        out.bootstrap = _bootstrap(prob, p, lo, hi, max_nfev, int(bootstrap), seed)
+
     out.wall_s = time.perf_counter() - t0
     return out
+
+
+def _optimise(prob, start, lo, hi, max_nfev):
+    """Bounded ``least_squares`` from ``start``; a SolverError with diagnostics on failure."""
+    from scipy.optimize import least_squares
+    # strictly inside the box: trf starts from an interior point
+    margin = np.where(np.isfinite(hi - lo), 1e-9 * (hi - lo), 0.0)
+    start = np.clip(start, lo + margin, hi - margin)
+    try:
+        opt = least_squares(prob.resid, start, jac=prob.jac, bounds=(lo, hi), method="trf",
+                            x_scale="jac", ftol=1e-10, xtol=1e-10, gtol=1e-10, max_nfev=max_nfev)
+    except SolverError as exc:
+        raise SolverError("model fit: the exact solver failed inside the optimiser",
+                          cause=str(exc), start=start.tolist()) from exc
+    if opt.status <= 0 or not np.all(np.isfinite(opt.fun)):
+        raise SolverError(f"model fit did not converge: {opt.message}", status=opt.status,
+                          p=opt.x.tolist(), cost=float(opt.cost), nfev=opt.nfev, start=start.tolist())
+    return opt
+
+
+_BOOT_NAMES = ("sigma_c", "alpha", "G0tau", "x0", "alpha_over_alpha_c")
+
+
+def _physical(prob, p):
+    """``(sigma_c, alpha, G0tau, x0, alpha/alpha_c)`` of internal parameters ``p``."""
+    sc, s, a, xi = prob.unpack(p)
+    return sc, a * sc * sc, s * sc, xi * sc, a / _alpha_c(xi)
+
+
+def _bootstrap(prob, p, lo, hi, max_nfev, nboot, seed):
+    """Residual bootstrap: resample the weighted residuals, rebuild data, refit from ``p``.
+
+    The covariance is linear in the parameters; with partial relaxation ``(sigma_c, alpha,
+    x0)`` lie along a curved, nearly degenerate valley where it can understate the spread.
+    """
+    ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+    rng = np.random.default_rng(ss)
+    m = prob.model(p)
+    r = prob.c * (m - prob.y)
+    N = r.size
+    pool = (r - r.mean()) * math.sqrt(N / max(N - prob.npar, 1))   # dof-inflated, centred
+    relative = prob.err is None and prob.residuals == "relative"
+    out, nfail = [], 0
+    for _ in range(nboot):
+        rs = pool[rng.integers(0, N, N)]
+        # relative residuals: r = (m - y)/y  =>  y = m/(1 + r)
+        ystar = m / np.maximum(1.0 + rs, 1e-3) if relative else m - rs / prob.c
+        boot = _Problem(prob.x, ystar, prob.err, prob.residuals, prob.partial, prob.F)
+        try:
+            out.append(_physical(boot, _optimise(boot, p, lo, hi, max_nfev).x))
+        except SolverError:
+            nfail += 1
+    samples = np.array(out, dtype=float).reshape(-1, len(_BOOT_NAMES))
+    enough = len(samples) > 1
+    return Result(names=list(_BOOT_NAMES), samples=samples,
+                  std=samples.std(axis=0, ddof=1) if enough else np.full(len(_BOOT_NAMES), np.nan),
+                  ci95=(np.percentile(samples, [2.5, 97.5], axis=0) if enough
+                        else np.full((2, len(_BOOT_NAMES)), np.nan)),
+                  nboot=nboot, nfail=nfail,
+                  seed=ss.entropy if isinstance(seed, np.random.SeedSequence) else seed)
 
 
 def _p0(p0, partial, lo, hi):

@@ -86,20 +86,38 @@ def test_given_start_and_flow_curve_input():
 
 # --- noisy curves: the error bars ------------------------------------------------------------
 
-@pytest.mark.parametrize("a, xi", [(0.3, 0.0), (0.49, 0.0), (0.3, 0.2)])
+@pytest.mark.parametrize("a, xi", [(0.3, 0.0), (0.49, 0.0)])
 def test_one_percent_noise_within_error_bars(a, xi):
-    """Seeded 1 % noise: every parameter within 3 standard errors of the truth."""
+    """Seeded 1 % noise, full relaxation: every parameter within 3 standard errors."""
     t = truth(a, xi)
     rng = np.random.default_rng(np.random.SeedSequence(2024))
     y = model_stress(X, **t) * (1 + 0.01 * rng.standard_normal(X.size))
-    f = fit_model(X, y, partial=xi != 0)
+    f = fit_model(X, y)
     assert f.success, f.message
     assert f.redchi == pytest.approx(1e-4, rel=0.7)                 # (1 %)**2
-    names = ["sigma_c", "alpha", "G0tau"] + (["x0"] if xi else [])
-    for name in names:
+    for name in ["sigma_c", "alpha", "G0tau"]:
         assert abs(f[name] - t[name]) <= 3 * f[name + "_err"], (name, f[name], f[name + "_err"])
-    ratio = t["alpha"] / (SIGMA_C ** 2 * (1 - xi ** 2) / 2)
-    assert abs(f.alpha_over_alpha_c - ratio) <= 3 * f.alpha_over_alpha_c_err
+    assert abs(f.alpha_over_alpha_c - a / 0.5) <= 3 * f.alpha_over_alpha_c_err
+
+
+@pytest.mark.parametrize("seed", [2024, (2024, 4)])
+def test_one_percent_noise_partial_relaxation(seed):
+    """With x0 free, (sigma_c, alpha, x0) lie along a curved, nearly degenerate valley.
+
+    alpha/alpha_c stays within 3 standard errors. The individual parameters are judged by
+    the likelihood instead: chi2(truth) - chi2(fit) in noise variances is below the
+    99 % point of chi2 with 4 degrees of freedom (13.3), even for the seed (2024, 4)
+    where the linear errors put x0 about 5 sigma off; the message says so.
+    """
+    t = truth(0.3, 0.2)
+    rng = np.random.default_rng(np.random.SeedSequence(seed))
+    y0 = model_stress(X, **t)
+    y = y0 * (1 + 0.01 * rng.standard_normal(X.size))
+    f = fit_model(X, y, partial=True)
+    assert f.success and "nearly degenerate" in f.message
+    assert abs(f.alpha_over_alpha_c - 0.3 / 0.48) <= 3 * f.alpha_over_alpha_c_err
+    dchi2 = (np.sum(((y0 - y) / y) ** 2) - f.chisqr) / 1e-4
+    assert 0 <= dchi2 < 13.3
 
 
 def test_error_bars_have_the_stated_coverage():
@@ -113,7 +131,8 @@ def test_error_bars_have_the_stated_coverage():
     z = []
     for k in range(10):
         rng = np.random.default_rng(np.random.SeedSequence([7, k]))
-        f = fit_model(X, y0 * (1 + 0.01 * rng.standard_normal(X.size)))
+        # started at the truth: this test is about the error bars, not the start grid
+        f = fit_model(X, y0 * (1 + 0.01 * rng.standard_normal(X.size)), p0=t)
         z.append((f.alpha_over_alpha_c - 0.6) / f.alpha_over_alpha_c_err)
     z = np.array(z)
     assert np.all(np.abs(z) < 3.5), z
@@ -131,6 +150,19 @@ def test_given_errors_are_absolute():
     f2 = fit_model(X, y, 2 * e)
     assert f1.residual_kind == "errors" and 0.2 < f1.redchi < 3
     assert f2.alpha_err == pytest.approx(2 * f1.alpha_err, rel=1e-3)
+
+
+def test_bootstrap_spread_matches_covariance():
+    t = truth(0.3)
+    rng = np.random.default_rng(np.random.SeedSequence(8))
+    y = model_stress(X, **t) * (1 + 0.01 * rng.standard_normal(X.size))
+    f = fit_model(X, y, bootstrap=8, seed=3)
+    b = f.bootstrap
+    assert b.nfail == 0 and b.samples.shape == (8, 5) and b.names[-1] == "alpha_over_alpha_c"
+    assert b.seed == 3 and np.all(b.samples[:, 3] == 0)          # x0 fixed
+    # 8 resamples: the spread estimates the error to within a factor ~2
+    assert 0.4 < b.std[-1] / f.alpha_over_alpha_c_err < 2.5
+    assert "[[Bootstrap]]" in f.fit_report() and "bootstrap_std" in f.summary()
 
 
 # --- real measured curves (tests/data, see its README) -------------------------------------------
@@ -213,6 +245,7 @@ def test_newtonian_data_are_flagged():
     (dict(gammadot=[1, 2, 3, 4], sigma=[1, 2, 3, 4], p0=dict(sigma_c=1, alpha=5, G0tau=1)),
      "outside the search box"),
     (dict(gammadot=[1, 2, 3, 4], sigma=[1, 2, 3, 4], xi_max=1.0), "xi_max"),
+    (dict(gammadot=[1, 2, 3, 4], sigma=[1, 2, 3, 4], bootstrap=-1), "bootstrap must be >= 0"),
     (dict(gammadot=[1, 2, 3, 4]), "sigma is required"),
 ])
 def test_bad_inputs_name_the_problem(kwargs, match):
