@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 
 from .result import to_jsonable
@@ -248,7 +249,8 @@ def _run_coefficients(args):
     payload["D_exponent"] = float(ex.D_exponent)
     rates = ex.rates
     payload["rate_law"] = ({"valid": True, "n": values.get("rate_exponent"),
-                            "amplitude": values.get("rate_amplitude")} if rates["valid"]
+                            "amplitude": values.get("rate_amplitude"),
+                            "paper_eq5_amplitude": values.get("rate_amplitude_paper")} if rates["valid"]
                            else {"valid": False, "reason": rates["reason"]})
     if args.symbolic:
         payload["symbolic"] = {k: {"sympy": sp.sstr(v), "latex": sp.latex(v)}
@@ -256,17 +258,62 @@ def _run_coefficients(args):
     lines = [f"# {model.key()}", f"regime      {ex.regime}", f"alpha_c     {ex.alpha_c}  ({float(ex.alpha_c):.12g})",
              f"l, s        {ex.l}, {ex.s}", f"exponent    {ex.exponent}   (D tau ~ Sigma^{ex.D_exponent})"]
     lines += [f"{k:<11} {payload[k]:.12g}" for k in keep[6:15] if k in payload]
-    lines.append("rate law    " + (f"sigma_M - sigma_M(0) ~ {payload['rate_law']['amplitude']:.12g} "
-                                   f"gammadot^{float(payload['rate_law']['n']):g}" if rates["valid"]
-                                   else rates["reason"]))
+    law = payload["rate_law"]
+    if not rates["valid"]:
+        lines.append(f"rate law    {rates['reason']}")
+    elif law["amplitude"] is None:
+        lines.append(f"rate law    sigma_M - sigma_M(0) ~ K gammadot^{float(law['n']):g} (K needs --order >= 1)")
+    else:
+        lines.append(f"rate law    sigma_M - sigma_M(0) ~ {law['amplitude']:.12g} gammadot^{float(law['n']):g}")
     if args.symbolic:
         lines += ["", ex.summary(), "", ex.latex()]
     _emit(args, payload, "\n".join(lines))
 
 
+# --- verify ----------------------------------------------------------------------------
+
+def _add_verify(sub):
+    p = sub.add_parser("verify", help="every predicted exponent beside its measured value (the main job)")
+    p.add_argument("--quick", action="store_true", help="reduced set, under ~30 s")
+    p.add_argument("--no-lattice", action="store_true", help="mean-field rows only")
+    p.add_argument("--strict", action="store_true", help="a failing lattice row also fails the exit status")
+    p.add_argument("--out", default="alys-verify", help="folder for verify.json, verify.csv and PNGs")
+    p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1),
+                   help="processes for independent checks (default: up to 2)")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=_run_verify)
+
+
+def _run_verify(args):
+    from concurrent.futures import ProcessPoolExecutor
+    from .verify import verify, write_outputs
+    if args.workers < 1:
+        raise UsageError(f"--workers must be >= 1, got {args.workers}")
+
+    def show(row):
+        if not args.json:
+            print(f"  {'PASS' if row['pass'] else 'FAIL'}  {row['prediction']:16s} {row['case']} "
+                  f"[{row['method']}, {row['wall_s']:.1f} s]", file=sys.stderr, flush=True)
+
+    if args.workers > 1:
+        with ProcessPoolExecutor(args.workers) as pool:
+            result = verify(quick=args.quick, lattice=not args.no_lattice, pool=pool, progress=show)
+    else:
+        result = verify(quick=args.quick, lattice=not args.no_lattice, progress=show)
+    written, note = write_outputs(result, args.out)
+    if args.json:
+        print(json.dumps(result.to_json(), indent=1))
+    else:
+        print(result.table())
+        print(f"\nwrote {', '.join(written)}" + (f"\n{note}" if note else ""))
+        print(f"{'all mean-field rows pass' if result.ok else 'MEAN-FIELD FAILURE'}; "
+              f"{sum(r['pass'] for r in result.rows)}/{len(result.rows)} rows pass; {result.wall_s:.0f} s")
+    return 0 if (result.strict_ok if args.strict else result.ok) else 1
+
+
 # --- registry --------------------------------------------------------------------------
 
-COMMANDS = [_add_flowcurve, _add_fit, _add_lattice, _add_coefficients]
+COMMANDS = [_add_verify, _add_flowcurve, _add_coefficients, _add_fit, _add_lattice]
 
 
 def build_parser():
