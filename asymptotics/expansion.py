@@ -198,6 +198,9 @@ class Expansion(Result):
                 out["rate_exponent"] = conv(_mpf(self.rates["n"]))
                 if base is not None:
                     out["rate_amplitude"] = conv(_mpf(base) * _mpf(self.rates["scale"]))
+                if base is not None and self.regime == "below":   # eq. (5) prints A g0 tau0
+                    laws = self.model.laws
+                    out["rate_amplitude_paper"] = conv(_mpf(base) * _mpf(laws.g0 * laws.tau0))
             for k in ("alpha", "alpha_c", "exponent"):
                 out[k] = conv(_mpf(out[k]))
         return out

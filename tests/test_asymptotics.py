@@ -82,6 +82,17 @@ def test_leading_closure_decreases_from_alpha_c(y):
     assert np.all(np.diff(vals) < 0) and vals[0] < float(ex.alpha_c)
 
 
+@pytest.mark.parametrize("y", ["0", "0.3", "-0.6"])
+def test_critical_dirac_partial_relaxation_closed_form(y):
+    """Defect -(c-y)(c+y)^3/24 u^2 against layer c eps: prefactor (c+y)^2 v0/12, D ~ Sigma^(4/5)/v0."""
+    cc, yy = sp.Integer(1), sp.Rational(y)
+    m = Model("1", residual=Dirac(yy))
+    ex = expand(m.replace(alpha=critical_alpha(m)), order=1)
+    v0 = (24 * cc / ((cc - yy) * (cc + yy) ** 3)) ** sp.Rational(2, 5)
+    assert abs(float(ex.prefactor - (cc + yy) ** 2 * v0 / 12)) < 1e-14
+    assert abs(float(ex.D_prefactor - 1 / v0)) < 1e-14
+
+
 def test_series_division_matches_sympy():
     x = sp.Symbol("x")
     X = Series.variable(0, (1,), 6)

@@ -70,6 +70,22 @@ def test_remainder_after_hb_term_is_order_sigma(name):
         assert abs(rem[1] / Sig[1] / v["sigma_M_terms"][2] - 1) < 1e-3
 
 
+def test_rate_law_amplitude_against_the_exact_solver():
+    """sigma_M - sigma_Y ~ A (g0 tau0)^(1/2) gammadot^n, not A g0 tau0 gammadot^n (eq. 5)."""
+    from asymptotics import Laws
+    from numerics.exact import steady_state
+    laws = Laws(g0=4, psi1="0.1", tau0=9, psi2="0.3")
+    ex = expand(Model("0.3", laws=laws), order=1)
+    v = ex.evaluate()
+    assert v["rate_exponent"] == pytest.approx(0.4)
+    rates = [1e-12, 1e-14]
+    excess = [float(steady_state(ex.model, laws.Sigma(g), dps=30).sigma_M[0]) - v["sigma_Y"] for g in rates]
+    measured = [e / g ** 0.4 for e, g in zip(excess, rates)]
+    assert measured[1] == pytest.approx(v["rate_amplitude"], rel=1e-4)
+    assert abs(measured[1] - v["rate_amplitude"]) < abs(measured[0] - v["rate_amplitude"])
+    assert v["rate_amplitude_paper"] == pytest.approx(6 * v["rate_amplitude"])
+
+
 @settings(max_examples=4)
 @given(st.sampled_from(sorted(BELOW)), st.floats(0.05, 0.95))
 def test_below_random_alpha(family, fraction):
