@@ -71,7 +71,8 @@ def _alpha_c(xi):
 
 
 class _Scaled:
-    """The dimensionless flow curve ``F(a, xi; u)`` with a one-entry cache per model."""
+    """The dimensionless flow curve ``F(a, xi; u)``, with a few recent solves cached
+    (the optimiser asks for the residual, then the Jacobian, at the same point)."""
 
     def __init__(self, tol):
         self.tol = tol
