@@ -32,6 +32,7 @@ from functools import lru_cache
 import sympy as sp
 
 from .layer import penetration_depths
+from .model import Uniform
 from .series import Series
 
 __all__ = ["Frame", "FUNCTIONALS", "solve_slice", "renewal_relations", "zero_shear_closure",
@@ -299,6 +300,15 @@ def _average_thresholds(frame, per_slice, thresholds, notes):
     return ser.map(lambda e: sp.Integral(e, (c, a, b)) / (b - a))
 
 
+def _check_supported(model):
+    """Continuous distributions are averaged with a uniform weight: only Uniform qualifies."""
+    for name in ("thresholds", "residual"):
+        dist = getattr(model, name)
+        if not dist.atomic and not isinstance(dist, Uniform):
+            raise NotImplementedError(f"{name} {dist.spec()}: the expansion handles point masses "
+                                      "and Uniform; other continuous densities are not implemented")
+
+
 def renewal_relations(model, frame):
     """The closure relation and the mean stress as series of ``frame``.
 
@@ -310,6 +320,7 @@ def renewal_relations(model, frame):
         ``pi_plus``,
         ``exponentials`` (the :class:`Exponentials` naming ``exp(u x)``) and ``notes``.
     """
+    _check_supported(model)
     notes = set()
     exps = Exponentials()
     res_p, res_m = model.residual, model.residual.mirror()
@@ -342,6 +353,7 @@ def zero_shear_closure(model):
     At ``Sigma = 0`` the problem is invariant under ``s -> -s`` with ``Delta_+ <-> Delta_-``,
     so ``pi_+ = pi_- = 1/2`` and ``alpha_c = (<phi>_+ + <phi>_-)/2``.
     """
+    _check_supported(model)
     frame, notes = Frame.make("critical", 0), set()
     exps = Exponentials()
     halves = [_average_thresholds(frame, lambda cv: _average_residual(

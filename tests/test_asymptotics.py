@@ -217,6 +217,12 @@ def test_uniform_thresholds_leave_quadrature_integrals():
     assert ex.evaluator("sigma_Y", "numpy")(np.array([uu]))[0] == pytest.approx(vals["sigma_Y"], rel=1e-12)
 
 
+def test_other_continuous_densities_are_refused():
+    from asymptotics.model import Gaussian
+    with pytest.raises(NotImplementedError, match="Uniform"):
+        expand(Model("0.3", residual=Gaussian(0, "0.2", "-0.5", "0.5")), order=0)
+
+
 def _cli(*argv):
     from numerics.cli import main
     import contextlib
