@@ -14,11 +14,12 @@ combined with its drift over sub-windows, as for the mean-field rows.
 """
 from __future__ import annotations
 
-import math
+import io
 import os
 
 import numpy as np
 
+from .result import atomic_write
 from .verify import Check
 
 __all__ = ["lattice_checks", "lattice_rows", "figures", "SETTINGS"]
@@ -114,15 +115,15 @@ def figures(result, out):
     import matplotlib.pyplot as plt
     paths = []
     rows = result.rows
-    fig, ax = plt.subplots(figsize=(7, 0.35 * len(rows) + 1.5))
+    fig, ax = plt.subplots(figsize=(11, 0.35 * len(rows) + 1.5))
     for i, r in enumerate(rows):
         color = "tab:green" if r["pass"] else "tab:red"
         ax.errorbar(r["measured"] - r["predicted"], i, xerr=r["error"], fmt="o", color=color)
     ax.axvline(0, color="k", lw=0.8)
     ax.set_yticks(range(len(rows)))
     ax.set_yticklabels([f"{r['prediction']}  {r['case']} [{r['method']}]" for r in rows], fontsize=7)
-    ax.set_xlabel("measured − predicted exponent")
-    fig.tight_layout()
+    ax.set_xlabel("measured − predicted exponent (error bars: fit ⊕ window drift)")
+    fig.subplots_adjust(left=0.45, right=0.98, top=0.97, bottom=0.12)
     paths.append(_save(fig, out, "verify_exponents.png"))
 
     lat = [r for r in rows if r["kind"] == "lattice"]
@@ -168,9 +169,7 @@ def figures(result, out):
 
 def _save(fig, out, name):
     import matplotlib.pyplot as plt
-    from .result import atomic_write
     path = os.path.join(out, name)
-    import io
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
     plt.close(fig)
