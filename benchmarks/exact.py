@@ -13,6 +13,7 @@ import math
 import pathlib
 import time
 
+import mpmath
 import numpy as np
 
 from asymptotics.model import Dirac, Discrete, Model, Uniform
@@ -29,6 +30,12 @@ MODELS = {
     "2 thresholds + partial": Model(0.5, Discrete([1, 2], [0.3, 0.7]), Dirac(0.5)),
     "Uniform rho [0.5,1.5] (GL32)": Model(0.3, Uniform(0.5, 1.5)),
 }
+
+
+def rel_error(values, reference):
+    """Largest relative error, computed in mpmath so that mp30 errors are visible."""
+    with mpmath.workdps(70):
+        return float(max(abs(mpmath.mpf(v) / r - 1) for v, r in zip(values, reference)))
 
 
 def timed(fn, repeat):
@@ -50,7 +57,7 @@ def main(argv=None):
     for name, model in MODELS.items():
         n_ref = S if model.thresholds.atomic else S[::6]
         ref = steady_state(model, n_ref, dps=60)
-        refs = np.asarray(ref.sigma_M, float), np.asarray(ref.D, float)
+        refs = ref.sigma_M, ref.D
         methods = {
             "float64": dict(),
             "float64, tol=inf": dict(tol=math.inf),
@@ -61,8 +68,8 @@ def main(argv=None):
             grid = S if ("dps" not in opts and model.thresholds.atomic) else n_ref
             ss, wall = timed(lambda: steady_state(model, grid, **opts), 3 if "dps" not in opts else 1)
             pick = np.isin(grid, n_ref)
-            err_s = np.abs(np.asarray(ss.sigma_M, float)[pick] / refs[0] - 1).max()
-            err_d = np.abs(np.asarray(ss.D, float)[pick] / refs[1] - 1).max()
+            err_s = rel_error(np.asarray(ss.sigma_M)[pick], refs[0])
+            err_d = rel_error(np.asarray(ss.D)[pick], refs[1])
             est = float(np.max(ss.error_estimate))
             rows.append((name, label, 1e6 * wall / grid.size, err_s, err_d, est,
                          int(np.sum(ss.refined)) if "dps" not in opts else grid.size))
