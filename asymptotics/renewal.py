@@ -26,6 +26,7 @@ Two interiors are used:
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -117,20 +118,13 @@ class Frame:
 def _outside(frame, side, fun, rho):
     """Series of the right-hand side ``f_out(+-c) +- rho f_out'(+-c)`` of a Robin row."""
     value, slope = fun.right if side > 0 else fun.left
-    sc = side * c
-    val = frame.algebra() + _lift(frame, sp.sympify(value).subs(s, sc))
-    slo = _lift(frame, sp.sympify(slope))
-    return val + rho * slo * side
+    val = _lift(frame, sp.sympify(value).subs(s, side * c))
+    return val + rho * _lift(frame, sp.sympify(slope)) * side
 
 
 def _lift(frame, expr):
-    """A SymPy expression in ``u``/``eps`` as a series of the frame."""
-    if frame.name == "below":
-        U, E = frame.algebra().const(u), frame.E()
-    elif frame.name == "critical":
-        U, E = frame.U(), frame.E()
-    else:
-        U, E = frame.U(), frame.algebra().const(eps)
+    """A polynomial in ``u`` and ``eps`` as a series of the frame."""
+    U, E = frame.U(), frame.E()
     poly = sp.Poly(sp.expand(expr), u, eps)
     out = frame.algebra()
     for (i, j), coef in poly.terms():
@@ -213,21 +207,33 @@ class Exponentials:
     Slices are solved with symbolic ``c`` and ``y``; each ``exp(u (a c + b y))`` then
     becomes the monomial ``Z_c**a * Z_y**b`` of independent symbols before the numbers are
     substituted. Coefficients stay rational functions of low degree, which ``cancel``
-    handles quickly (``exp(u/10)`` as a common base would give degrees of tens), and
+    handles quickly (``exp(u/10)`` as a common base would give degrees of tens); atoms that
+    are small multiples of one base share its symbol (``exp(2u) = Z**2``), and
     ``d/du`` follows from ``dZ_x/du = x Z_x`` (:meth:`diff`).
     """
 
-    def __init__(self):
-        self.symbols = {}                  # value -> Z symbol, for values x > 0
+    #: Largest power of a common base used for commensurate atoms (1 and 2: exp(2u) = Z**2).
+    MAX_POWER = 4
+
+    def __init__(self, atoms=()):
+        self.symbols = {}                  # base value x > 0 -> Z symbol
+        values = sorted({abs(sp.nsimplify(a)) for a in atoms} - {0})
+        self.base = None
+        if values and all(v.is_Rational for v in values):
+            base = sp.Rational(math.gcd(*[v.p for v in values]), math.lcm(*[v.q for v in values]))
+            if max(values) / base <= self.MAX_POWER:
+                self.base = base
 
     def monomial(self, value):
         value = sp.nsimplify(value)
         if value == 0:
             return sp.Integer(1)
-        key = abs(value)
+        key, power = abs(value), sp.sign(value)
+        if self.base is not None and (key / self.base).is_Integer:
+            key, power = self.base, power * key / self.base
         if key not in self.symbols:
             self.symbols[key] = sp.Symbol(f"Z_{len(self.symbols)}", positive=True)
-        return self.symbols[key] ** sp.sign(value)
+        return self.symbols[key] ** power
 
     def rationalize(self, expr, values):
         """Replace ``exp(u * linear form)`` by Z monomials, then substitute ``values``."""
@@ -300,6 +306,14 @@ def _average_thresholds(frame, per_slice, thresholds, notes):
     return ser.map(lambda e: sp.Integral(e, (c, a, b)) / (b - a))
 
 
+def _atoms(model):
+    """Threshold and residual values entering exponentials (atoms, or Uniform endpoints)."""
+    out = []
+    for dist in (model.thresholds, model.residual):
+        out += list(dist.atoms()[0]) if dist.atomic else list(dist.support)
+    return out
+
+
 def _check_supported(model):
     """Continuous distributions are averaged with a uniform weight: only Uniform qualifies."""
     for name in ("thresholds", "residual"):
@@ -322,7 +336,7 @@ def renewal_relations(model, frame):
     """
     _check_supported(model)
     notes = set()
-    exps = Exponentials()
+    exps = Exponentials(_atoms(model))
     res_p, res_m = model.residual, model.residual.mirror()
     symmetric = res_p == res_m
     def averaged(name, residual):
