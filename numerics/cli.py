@@ -241,7 +241,10 @@ def _run_coefficients(args):
     if args.order < 0:
         raise UsageError(f"--order must be >= 0, got {args.order}")
     model = _model(args)
-    ex = expand(model, order=args.order)
+    try:
+        ex = expand(model, order=args.order)
+    except NotImplementedError as err:          # a model outside the engine's families
+        raise UsageError(str(err)) from None
     values = ex.evaluate()
     keep = ["regime", "alpha", "alpha_c", "l", "s", "exponent", "parameter", "sigma_Y", "A", "C1",
             "C2", "prefactor", "D_prefactor", "viscosity", "D0", "sigma_M_terms"]
