@@ -244,6 +244,12 @@ def test_cli_coefficients_json_per_regime():
     assert above["alpha_c"] == 0.5 and "viscosity" in above and above["rate_law"]["valid"] is False
 
 
+def test_cli_unsupported_model_is_a_usage_error(capsys):
+    from numerics.cli import main
+    assert main(["coefficients", "--alpha", "0.3", "--residual", "gaussian:0,0.2,-0.5,0.5"]) == 2
+    assert "not implemented" in capsys.readouterr().err
+
+
 def test_cli_symbolic_prints_sympy_and_latex():
     out = json.loads(_cli("coefficients", "--alpha", "0.3", "--order", "1", "--symbolic", "--json"))
     assert "exp(u)" in out["symbolic"]["sigma_Y"]["sympy"] and "e^{u}" in out["symbolic"]["sigma_Y"]["latex"]

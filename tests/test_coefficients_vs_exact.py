@@ -1,8 +1,9 @@
 """Closed forms against the exact solver (mpmath, Richardson extrapolation as Sigma -> 0).
 
 "Done" criterion of issue 3: agreement to at least 1e-9 relative for HL, a Dirac partial
-relaxation, a two-threshold disorder and the critical point; measured figures are far
-smaller (about 1e-18 to 1e-26, see benchmarks/asymptotics.py).
+relaxation, a two-threshold disorder and the critical point. Measured with 8 points at 40
+digits (``python benchmarks/asymptotics.py --agreement``): 1e-26 to 1e-41 relative; the
+tests use 6 points at 30 digits to stay fast and assert the 1e-9 contract.
 """
 import mpmath
 import pytest
