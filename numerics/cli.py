@@ -10,7 +10,7 @@ import json
 import os
 import sys
 
-from .result import to_jsonable
+from .result import atomic_write, to_jsonable
 
 __all__ = ["main"]
 
@@ -293,7 +293,12 @@ def _run_verify(args):
     if args.workers < 1:
         raise UsageError(f"--workers must be >= 1, got {args.workers}")
 
+    done = []
+
     def show(row):
+        # keep every finished row on disk, so an interrupted run loses nothing
+        done.append(row)
+        atomic_write(os.path.join(args.out, "verify.partial.json"), {"rows": done})
         if not args.json:
             print(f"  {'PASS' if row['pass'] else 'FAIL'}  {row['prediction']:16s} {row['case']} "
                   f"[{row['method']}, {row['wall_s']:.1f} s]", file=sys.stderr, flush=True)
@@ -304,6 +309,9 @@ def _run_verify(args):
     else:
         result = verify(quick=args.quick, lattice=not args.no_lattice, progress=show)
     written, note = write_outputs(result, args.out)
+    partial = os.path.join(args.out, "verify.partial.json")
+    if os.path.exists(partial):
+        os.remove(partial)
     if args.json:
         print(json.dumps(result.to_json(), indent=1))
     else:
