@@ -323,7 +323,7 @@ def summary(out=os.path.join(RESULTS, "lattice_summary.md")):
                      f"{f['sigma_y_err']:.5f} | {f['redchi']:.2f} | {c['sigma_y']:.5f} +- {c['sigma_y_err']:.5f} | "
                      f"{c['tau']:.3g} +- {c['tau_err']:.2g} | {c['redchi']:.2f} |")
         col, lin = f3["collapse"], f3["tau_linear"]
-        L += ["", f"Collapse slope of (sigma_M - sigma_y)/sigma_y vs G0 gammadot tau over all rates with y > 3 dy: "
+        L += ["", f"Collapse slope of (sigma_M - sigma_y)/sigma_y vs G0 gammadot tau over the HB window, points with y > 3 dy: "
               f"{col['slope']:.3f} +- {col['slope_err']:.3f} (redchi {col['redchi']:.1f}, {col['npoints']} points).",
               f"tau(gamma_c) = a + b gamma_c: a = {lin['intercept']:.3g} +- {lin['intercept_err']:.2g}, "
               f"b = {lin['slope']:.4g} +- {lin['slope_err']:.2g}, chi2 = {lin['chi2']:.2f} ({lin['dof']} dof); "
