@@ -241,7 +241,7 @@ def all_figures(workers=2, strain=3.0, discard=1.0, L_fig3=(32,), L_fig4=32, L_p
 
 def finite_size(L=64, gamma_c=0.01, strain=3.0, discard=1.0, seed=1, window=(5e-4, 2e-2)):
     """The gamma_c = 0.01 flow curve at a larger L (rates down to 5e-4), compared with L = 32 (Fig. 3 data)."""
-    from numerics.lattice_flow import _log, flow_curve, hb_fit
+    from numerics.lattice_flow import _log, flow_curve, _hb_fit
     path = os.path.join(RESULTS, f"lattice_fs_L{L}_gc{gamma_c:g}.json")
     d = _load(os.path.basename(path))
     if d is None:
@@ -249,7 +249,7 @@ def finite_size(L=64, gamma_c=0.01, strain=3.0, discard=1.0, seed=1, window=(5e-
                        first_discard=discard + 2, progress=False, log=_log)
         d = c.to_json()
     g, s, e = (np.asarray(d[k], float) for k in ("gammadot", "sigma", "sigma_err"))
-    f = hb_fit(g, s, e, window=window)
+    f = _hb_fit(g, s, e, window=window)
     d["hb"] = {k: v for k, v in f.items() if k != "cov"}
     ref = _load(f"lattice_fig3_L32_gc{gamma_c:g}.json")
     if ref is not None:

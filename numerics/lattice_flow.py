@@ -5,7 +5,7 @@ configuration (and generator state) of the previous one. Several models (for
 example several ``gamma_c`` or ``psi`` values) sweep together as one batch, each
 member bitwise equal to its solo sweep.
 
-The Herschel-Bulkley fit here (:func:`hb_fit`) is deliberately small: the
+The Herschel-Bulkley fit here (:func:`_hb_fit`) is deliberately small: the
 exponent is found on a profile in which, for fixed ``n``, ``sigma_y`` and ``A``
 solve a weighted linear least-squares problem; errors come from the full
 Jacobian at the optimum. It can be swapped for ``numerics.fit`` later.
@@ -25,8 +25,8 @@ from . import __version__
 from .lattice import LatticeModel, _seed_record, _seed_sequence, run_members
 from .result import Result, atomic_write, to_jsonable
 
-__all__ = ["LatticeFlowCurve", "flow_curves", "flow_curve", "hb_fit", "calibrate", "collapse", "figures",
-           "figure3", "figure4", "FIG4_RATES", "analyse_fig3", "analyse_fig4", "Result",
+__all__ = ["LatticeFlowCurve", "flow_curves", "flow_curve", "calibrate", "collapse", "figures",
+           "figure3", "figure4", "FIG4_RATES", "analyse_fig3", "analyse_fig4",
            "DEFAULT_RATES"]
 
 #: Default sweep, downward. Rates >= 0.05 carry a few-percent dt = 0.01 bias (see the dt study).
@@ -175,7 +175,7 @@ def _linear(x_n, y, w):
     return coef[0], coef[1], float(r @ r)
 
 
-def hb_fit(gammadot, sigma, sigma_err, window=None, n=None, n_bounds=(0.05, 2.0)):
+def _hb_fit(gammadot, sigma, sigma_err, window=None, n=None, n_bounds=(0.05, 2.0)):
     """Herschel-Bulkley fit ``sigma = sigma_y + A gammadot**n`` (private-quality helper).
 
     Parameters
@@ -237,7 +237,7 @@ def calibrate(curve, window=None, n=0.5):
     With ``n`` fixed (default 1/2, as in the paper), ``tau = (A / sigma_y)^(1/n)``;
     the error is propagated from the fit covariance.
     """
-    f = hb_fit(curve.gammadot, curve.sigma, curve.sigma_err, window=window, n=n)
+    f = _hb_fit(curve.gammadot, curve.sigma, curve.sigma_err, window=window, n=n)
     sy, A = f.sigma_y, f.A
     tau = (A / sy) ** (1 / f.n)
     # d tau = tau/n (dA/A - dsy/sy)
@@ -322,9 +322,9 @@ WINDOWS = ((5e-4, 2e-2), (1e-4, 2e-2), (1e-3, 5e-2), (2e-4, 5e-3), (1e-4, 1e-1))
 
 
 def analyse_fig3(curves, window, tag=None):
-    free = [hb_fit(c.gammadot, c.sigma, c.sigma_err, window=window) for c in curves]
+    free = [_hb_fit(c.gammadot, c.sigma, c.sigma_err, window=window) for c in curves]
     by_window = [{"window": list(w), "gamma_c": float(c.params["gamma_c"]),
-                  **{k: v for k, v in hb_fit(c.gammadot, c.sigma, c.sigma_err, window=w).items() if k != "cov"}}
+                  **{k: v for k, v in _hb_fit(c.gammadot, c.sigma, c.sigma_err, window=w).items() if k != "cov"}}
                  for w in WINDOWS for c in curves]
     cals = [calibrate(c, window=window) for c in curves]
     col = collapse(curves, cals, window=window)
@@ -386,12 +386,12 @@ def figure4(out="benchmarks/results/lattice_fig4", L=32, psi1s=(0.05, 0.1, 0.15,
 def analyse_fig4(curves, variants, window, base_curve=None, calibration=None, tag=None):
     rows, rows_w = [], []
     if base_curve is not None:
-        f = hb_fit(base_curve.gammadot, base_curve.sigma, base_curve.sigma_err, window=window)
+        f = _hb_fit(base_curve.gammadot, base_curve.sigma, base_curve.sigma_err, window=window)
         rows.append({"variant": "psi1=0,psi2=0", "psi1": 0.0, "psi2": 0.0, "predicted_n": 0.5,
                      "n": f.n, "n_err": f.n_err, "sigma_y": f.sigma_y, "redchi": f.redchi})
     for name, kw in variants:
         c = curves[name]
-        f = hb_fit(c.gammadot, c.sigma, c.sigma_err, window=window)
+        f = _hb_fit(c.gammadot, c.sigma, c.sigma_err, window=window)
         p1, p2 = kw.get("psi1", 0.0), kw.get("psi2", 0.0)
         row = {"variant": name, "psi1": p1, "psi2": p2, "g0_in": kw.get("g0_in", "n/a"),
                "predicted_n": (1 + p1 - p2) / 2, "n": f.n, "n_err": f.n_err, "sigma_y": f.sigma_y,
@@ -404,7 +404,7 @@ def analyse_fig4(curves, variants, window, base_curve=None, calibration=None, ta
     for name, kw in variants:
         c = curves[name]
         for w in WINDOWS:
-            f = hb_fit(c.gammadot, c.sigma, c.sigma_err, window=w)
+            f = _hb_fit(c.gammadot, c.sigma, c.sigma_err, window=w)
             rows_w.append({"variant": name, "window": list(w), "n": f.n, "n_err": f.n_err, "redchi": f.redchi})
     out = {"window": list(window), "table": rows, "by_window": rows_w, "curves": {k: v.to_json() for k, v in curves.items()}}
     if tag is not None:

@@ -12,7 +12,7 @@ import pytest
 
 from numerics.lattice import (LatticeModel, LatticeState, blocking_error, propagator, real_space_propagator,
                               run_members)
-from numerics.lattice_flow import calibrate, collapse, flow_curve, hb_fit, LatticeFlowCurve
+from numerics.lattice_flow import calibrate, collapse, flow_curve, _hb_fit, LatticeFlowCurve
 
 
 # ----------------------------------------------------------------------------- propagator conventions
@@ -323,7 +323,7 @@ def test_hb_fit_recovers_synthetic_parameters():
     g = np.logspace(-4, -1, 10)
     s = 0.07 + 0.3 * g**0.5
     e = np.full_like(g, 2e-4)
-    f = hb_fit(g, s + rng.normal(scale=2e-4, size=g.size), e)
+    f = _hb_fit(g, s + rng.normal(scale=2e-4, size=g.size), e)
     assert abs(f.n - 0.5) < 3 * f.n_err and abs(f.sigma_y - 0.07) < 3 * f.sigma_y_err
     c = calibrate(Result_curve(g, s, e), n=0.5)
     assert c.tau == pytest.approx((0.3 / 0.07) ** 2, rel=1e-6)
@@ -367,7 +367,7 @@ def test_flow_curve_is_monotonic_and_hb_like():
     c = flow_curve(LatticeModel(32), (0.05, 0.02, 0.01, 0.005, 0.002, 0.001), strain=3.0, discard=1.0, seed=7,
                    progress=False)
     assert np.all(np.diff(c.sigma) < 0)                  # rates are decreasing
-    f = hb_fit(c.gammadot, c.sigma, c.sigma_err)
+    f = _hb_fit(c.gammadot, c.sigma, c.sigma_err)
     assert 0.3 < f.n < 0.8 and 0.06 < f.sigma_y < 0.08
 
 
