@@ -7,7 +7,10 @@ spread over the ``pool``), then turned into rows:
 * ``1/2`` for the collapse of ``(sigma_M - sigma_y)/sigma_y`` against ``G0 gammadot tau``
   with ``sigma_y`` and ``tau(gamma_c)`` calibrated per curve (the paper's Fig. 3b);
 * ``(1+psi1-psi2)/2`` for rate-dependent ``G0 = g0 gammadot**psi1`` and
-  ``gamma_c = gamma_c0 gammadot**(-psi2)`` (Fig. 4).
+  ``gamma_c = gamma_c0 gammadot**(-psi2)`` (Fig. 4): free HB fits for two readings of
+  where ``G0(gammadot)`` enters, and for ``psi2`` also the paper's calibrated rescaling
+  (``sigma_y`` and ``tau`` interpolated from the constant-``gamma_c`` curves at
+  ``gamma_c(gammadot)``). Both readings are reported; none is chosen to pass.
 
 The error of a free exponent is the fit covariance (weighted by the block errors)
 combined with its drift over sub-windows, as for the mean-field rows.
@@ -22,7 +25,7 @@ import numpy as np
 from .result import atomic_write
 from .verify import Check
 
-__all__ = ["lattice_checks", "lattice_rows", "figures", "SETTINGS"]
+__all__ = ["lattice_checks", "lattice_rows", "figures", "SETTINGS", "GAMMA_CS", "VARIANTS"]
 
 #: Sizes of the default and quick runs: ~2 min and ~10 s on 2 cores.
 SETTINGS = {
@@ -33,22 +36,30 @@ SETTINGS = {
 }
 
 GAMMA_CS = (0.01, 0.02, 0.04)
-PSI_PAIRS = ((0.2, 0.0), (0.0, 0.15), (0.1, 0.05))
+#: (psi1, psi2, where G0(gammadot) enters). 'full' is the paper read literally (G0 in the
+#: drive, the recovery criterion and the threshold draw); 'loading' puts it in the drive only.
+VARIANTS = ((0.2, 0.0, "loading"), (0.2, 0.0, "full"), (0.1, 0.05, "loading"), (0.0, 0.15, "full"))
 
 
 def lattice_checks(quick=False):
     """The lattice checks of a verify run (all computed together by :func:`lattice_rows`)."""
     s = SETTINGS["quick" if quick else "default"]
     gcs = GAMMA_CS[:1] if quick else GAMMA_CS
-    pairs = () if quick else PSI_PAIRS
+    base = dict(s, psi1=0.0, psi2=0.0, g0_in="full")
     checks = [Check("1/2", f"lattice L={s['L']}, gamma_c={gc:g}", "lattice", gammadot=s["rates"],
-                    lattice=dict(s, gamma_c=gc, psi1=0.0, psi2=0.0)) for gc in gcs]
-    if not quick:
-        checks.append(Check("1/2", f"lattice L={s['L']}, collapse over gamma_c in {list(gcs)}", "lattice",
-                            gammadot=s["rates"], lattice=dict(s, collapse=gcs)))
-    checks += [Check("(1+psi1-psi2)/2", f"lattice L={s['L']}, gamma_c0=0.01, psi1={p1:g}, psi2={p2:g}",
-                     "lattice", gammadot=s["rates"], lattice=dict(s, gamma_c=0.01, psi1=p1, psi2=p2))
-               for p1, p2 in pairs]
+                    lattice=dict(base, gamma_c=gc)) for gc in gcs]
+    if quick:
+        return checks
+    checks.append(Check("1/2", f"lattice L={s['L']}, collapse over gamma_c in {list(gcs)}", "lattice",
+                        gammadot=s["rates"], lattice=dict(base, collapse=gcs)))
+    for p1, p2, where in VARIANTS:
+        name = f"lattice L={s['L']}, gamma_c0=0.01, psi1={p1:g}, psi2={p2:g}" + (f", G0 in {where}" if p1 else "")
+        checks.append(Check("(1+psi1-psi2)/2", name + ", free HB fit", "lattice", gammadot=s["rates"],
+                            lattice=dict(s, gamma_c=0.01, psi1=p1, psi2=p2, g0_in=where)))
+    checks.append(Check("(1+psi1-psi2)/2", f"lattice L={s['L']}, gamma_c0=0.01, psi1=0, psi2=0.15, "
+                        "sigma_y and tau(gamma_c) calibrated on the constant-gamma_c curves", "lattice",
+                        gammadot=s["rates"], lattice=dict(s, gamma_c=0.01, psi1=0.0, psi2=0.15, g0_in="full",
+                                                          calibrated=gcs)))
     return checks
 
 
@@ -68,12 +79,12 @@ def lattice_rows(checks, pool=None):
     s = checks[0].lattice
     keys = []
     for c in checks:
-        if "collapse" in c.lattice:
-            keys += [(gc, 0.0, 0.0) for gc in c.lattice["collapse"]]
-        else:
-            keys.append((c.lattice["gamma_c"], c.lattice["psi1"], c.lattice["psi2"]))
+        lat = c.lattice
+        keys += [(gc, 0.0, 0.0, "full") for gc in lat.get("collapse", ()) + lat.get("calibrated", ())]
+        if "collapse" not in lat:
+            keys.append(_key(lat))
     keys = list(dict.fromkeys(keys))
-    models = [LatticeModel(s["L"], gc, psi1=p1, psi2=p2) for gc, p1, p2 in keys]
+    models = [LatticeModel(s["L"], gc, psi1=p1, psi2=p2, g0_in=where) for gc, p1, p2, where in keys]
     curves = flow_curves(models, s["rates"], s["strain"], s["discard"], s["seed"],
                          first_strain=s["first_strain"], first_discard=s["first_discard"],
                          progress=False, pool=pool)
@@ -81,12 +92,16 @@ def lattice_rows(checks, pool=None):
     return [_row(c, by_key) for c in checks]
 
 
+def _key(lat):
+    return (lat["gamma_c"], lat["psi1"], lat["psi2"], lat["g0_in"])
+
+
 def _row(check, curves):
     from .fit import window_scan
-    from .lattice_flow import calibrate, collapse
+    from .lattice_flow import _calibrated_test, calibrate, collapse
     lat = check.lattice
     if "collapse" in lat:
-        group = [curves[(gc, 0.0, 0.0)] for gc in lat["collapse"]]
+        group = [curves[(gc, 0.0, 0.0, "full")] for gc in lat["collapse"]]
         cals = [calibrate(c) for c in group]
         col = collapse(group, cals)
         return {"predicted": _predicted(0.0, 0.0), "measured": col.slope, "error": col.slope_err,
@@ -95,14 +110,23 @@ def _row(check, curves):
                 "tau": [c.tau for c in cals], "tau_err": [c.tau_err for c in cals],
                 "sigma_y": [c.sigma_y for c in cals], "gamma_c": list(lat["collapse"]),
                 "collapse_x": col.x, "collapse_y": col.y, "collapse_y_err": col.y_err, "redchi": col.redchi}
-    curve = curves[(lat["gamma_c"], lat["psi1"], lat["psi2"])]
+    curve = curves[_key(lat)]
+    info = {"gamma_c": lat["gamma_c"], "psi1": lat["psi1"], "psi2": lat["psi2"], "g0_in": lat["g0_in"],
+            "gammadot": curve.gammadot, "sigma": curve.sigma, "sigma_err": curve.sigma_err,
+            "params": curve.params, "seed": lat["seed"], "lattice_wall_s": float(np.sum(curve.wall_s))}
+    if "calibrated" in lat:
+        cals = [calibrate(curves[(gc, 0.0, 0.0, "full")]) for gc in lat["calibrated"]]
+        t = _calibrated_test(curve, cals)
+        return info | {"predicted": _predicted(lat["psi1"], lat["psi2"]), "measured": t["slope_vs_gd"],
+                       "error": t["slope_vs_gd_err"], "error_fit": t["slope_vs_gd_err"], "error_window": 0.0,
+                       "window": [float(curve.gammadot.min()), float(curve.gammadot.max())],
+                       "sigma_y": float("nan"), "slope_vs_G0_gd_tau": t["slope_vs_G0_gd_tau"],
+                       "slope_vs_G0_gd_tau_err": t["slope_vs_G0_gd_tau_err"], "calibrated_points": t["calibrated_points"]}
     scan = window_scan(curve.gammadot, curve.sigma, curve.sigma_err, min_points=4)
     return {"predicted": _predicted(lat["psi1"], lat["psi2"]), "measured": float(scan.n_ref),
             "error": float(scan.n_total_err), "error_fit": float(scan.n_stat), "error_window": float(scan.n_sys),
             "window": [float(curve.gammadot.min()), float(curve.gammadot.max())],
-            "sigma_y": float(scan.reference.sigma_y), "gamma_c": lat["gamma_c"], "psi1": lat["psi1"],
-            "psi2": lat["psi2"], "gammadot": curve.gammadot, "sigma": curve.sigma, "sigma_err": curve.sigma_err,
-            "params": curve.params, "seed": lat["seed"], "lattice_wall_s": float(np.sum(curve.wall_s))}
+            "sigma_y": float(scan.reference.sigma_y)} | info
 
 
 def figures(result, out):
@@ -150,12 +174,12 @@ def figures(result, out):
             axes[1].legend()
         fig.tight_layout()
         paths.append(_save(fig, out, "verify_fig3.png"))
-    rate = [r for r in lat if "gammadot" in r and (r.get("psi1") or r.get("psi2"))]
+    rate = [r for r in lat if "gammadot" in r and (r.get("psi1") or r.get("psi2")) and np.isfinite(r["sigma_y"])]
     if rate:
         fig, ax = plt.subplots(figsize=(5, 4))
         for r in rate:
             y = (np.asarray(r["sigma"]) - r["sigma_y"]) / r["sigma_y"]
-            ax.plot(r["gammadot"], y, "o-", label=f"ψ1={r['psi1']:g}, ψ2={r['psi2']:g}: "
+            ax.plot(r["gammadot"], y, "o-", label=f"ψ1={r['psi1']:g}, ψ2={r['psi2']:g}, {r['g0_in']}: "
                                                   f"n={r['measured']:.2f}±{r['error']:.2f}")
         ax.set_xscale("log")
         ax.set_yscale("log")
