@@ -147,6 +147,17 @@ class VerifyResult(Result):
                          f"{'PASS' if r['pass'] else 'FAIL':6s}  {r['case']}")
         return "\n".join(lines)
 
+    def markdown(self):
+        """The rows as a markdown table."""
+        lines = ["| prediction | case | predicted | measured ± error | window (γ̇) | method | wall s | result |",
+                 "|---|---|---:|---:|---|---|---:|---|"]
+        for r in self.rows:
+            w = r["window"]
+            lines.append(f"| {r['prediction']} | {r['case']} | {r['predicted']:.5f} | {r['measured']:.5f} ± "
+                         f"{r['error']:.1e} | {w[0]:.0e} – {w[1]:.0e} | {r['method']} | {r['wall_s']:.1f} | "
+                         f"{'PASS' if r['pass'] else 'FAIL'} |")
+        return "\n".join(lines)
+
     def to_csv(self, path=None):
         buf = io.StringIO()
         writer = csv.writer(buf)
@@ -216,7 +227,8 @@ def write_outputs(result, out):
     os.makedirs(out, exist_ok=True)
     atomic_write(os.path.join(out, "verify.json"), result.to_json())
     result.to_csv(os.path.join(out, "verify.csv"))
-    written = [os.path.join(out, "verify.json"), os.path.join(out, "verify.csv")]
+    atomic_write(os.path.join(out, "verify.md"), result.markdown() + "\n")
+    written = [os.path.join(out, name) for name in ("verify.json", "verify.csv", "verify.md")]
     try:
         import matplotlib
     except ImportError:
