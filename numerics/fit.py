@@ -82,6 +82,19 @@ def _unpack(gammadot, sigma, sigma_err):
     return gammadot, sigma, sigma_err
 
 
+def stress_errors(sigma_err, n):
+    """Validated per-point stress errors (None stays None): ``n`` values, all > 0."""
+    if sigma_err is None:
+        return None
+    err = _as_1d(sigma_err, "sigma_err")
+    if err.size != n:
+        raise ValueError(f"sigma_err and sigma differ in length ({err.size} and {n})")
+    if (err <= 0).any():
+        i = int(np.flatnonzero(err <= 0)[0])
+        raise ValueError(f"stress errors must be > 0 (sigma_err[{i}] = {err[i]:g})")
+    return err
+
+
 def _check(gammadot, sigma, sigma_err, residuals):
     """Validate and return float arrays; every failure is one ValueError naming the problem."""
     if residuals not in _RESIDUALS:
@@ -98,15 +111,8 @@ def _check(gammadot, sigma, sigma_err, residuals):
         raise ValueError(f"shear rates must be > 0 (gammadot[{i}] = {x[i]:g})")
     if np.unique(x).size < _NPARAMS:
         raise ValueError(f"fewer distinct shear rates ({np.unique(x).size}) than parameters ({_NPARAMS})")
-    err = None
-    if sigma_err is not None:
-        err = _as_1d(sigma_err, "sigma_err")
-        if err.size != y.size:
-            raise ValueError(f"sigma_err and sigma differ in length ({err.size} and {y.size})")
-        if (err <= 0).any():
-            i = int(np.flatnonzero(err <= 0)[0])
-            raise ValueError(f"stress errors must be > 0 (sigma_err[{i}] = {err[i]:g})")
-    elif residuals == "relative" and (y <= 0).any():
+    err = stress_errors(sigma_err, y.size)
+    if err is None and residuals == "relative" and (y <= 0).any():
         i = int(np.flatnonzero(y <= 0)[0])
         raise ValueError(f"relative residuals need stresses > 0 (sigma[{i}] = {y[i]:g}); "
                          "use residuals='absolute'")

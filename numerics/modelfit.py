@@ -37,7 +37,7 @@ import numpy as np
 
 from . import __version__
 from .exact import steady_state
-from .fit import _as_1d, _axes, _unpack
+from .fit import _as_1d, _axes, _unpack, stress_errors
 from .result import Result, SolverError
 
 __all__ = ["ModelFit", "fit_model", "model_stress", "A_MAX", "XI_MAX"]
@@ -173,15 +173,7 @@ def _check(gammadot, sigma, sigma_err, residuals, nparams):
     if span > math.log10(_U_RANGE[1] / _U_RANGE[0]) - 2:
         raise ValueError(f"the shear rates span {span:.1f} decades, more than the "
                          f"{math.log10(_U_RANGE[1] / _U_RANGE[0]) - 2:.0f} the fit supports")
-    err = None
-    if sigma_err is not None:
-        err = _as_1d(sigma_err, "sigma_err")
-        if err.size != y.size:
-            raise ValueError(f"sigma_err and sigma differ in length ({err.size} and {y.size})")
-        if (err <= 0).any():
-            i = int(np.flatnonzero(err <= 0)[0])
-            raise ValueError(f"stress errors must be > 0 (sigma_err[{i}] = {err[i]:g})")
-    return x, y, err
+    return x, y, stress_errors(sigma_err, y.size)
 
 
 # --- the problem -----------------------------------------------------------------------
