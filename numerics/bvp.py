@@ -435,7 +435,7 @@ def _bvp(fun, bc, x, y, p, fun_jac, bc_jac, tol, max_nodes):
         try:
             return solve_bvp(fun, bc, x, y, p=p, fun_jac=fun_jac, bc_jac=bc_jac, tol=tol,
                              bc_tol=tol, max_nodes=max_nodes)
-        except (OverflowError, ValueError, np.linalg.LinAlgError):
+        except (ArithmeticError, ValueError, np.linalg.LinAlgError):
             return None
 
 
@@ -542,8 +542,8 @@ def _solve_sliced(geo, Sigma, tol, seed, max_nodes, maxiter=40):
     for meshes, p in (*tries, *_fresh_tries(geo, Sigma, parts)):
         state = [(x, np.vstack([y, y])) for x, y in meshes]
 
-        def closure(lnd):
-            """Normalisation residual at ``ln d``, with ``eps`` solved; None on failure."""
+        def closure(lnd, tol):
+            """``ln`` of the total mass at ``ln d``, with ``eps`` solved; None on failure."""
             nonlocal last
             mass, epsterm = np.zeros(2), np.zeros(2)
             sols = []
@@ -558,9 +558,14 @@ def _solve_sliced(geo, Sigma, tol, seed, max_nodes, maxiter=40):
                 epsterm += [terms[0][1], terms[1][1]]
             slope = epsterm[1] - epsterm[0]
             eps = epsterm[0] / (1.0 - slope)
-            return mass[0] + eps * (mass[1] - mass[0]) - 1.0, eps, sols
+            total = mass[0] + eps * (mass[1] - mass[0])
+            return (math.log(total), eps, sols) if total > 0 else None
 
-        point = _secant(closure, float(p[0]), tol, maxiter)
+        # a loose pass finds ln d cheaply on small meshes; the pass at tol then polishes it
+        loose = max(tol, 1e-4)
+        point = _secant(lambda v: closure(v, loose), float(p[0]), loose, maxiter, 0.01)
+        if point is not None and loose > tol:
+            point = _secant(lambda v: closure(v, tol), point[0], tol, maxiter, 1e-4)
         if point is None:
             continue
         lnd, eps, sols = point
@@ -571,14 +576,14 @@ def _solve_sliced(geo, Sigma, tol, seed, max_nodes, maxiter=40):
     raise _failure(Sigma, last, "slice solve_bvp or the ln d secant did not converge")
 
 
-def _secant(closure, lnd, tol, maxiter):
+def _secant(closure, lnd, tol, maxiter, first_step):
     """Secant on ``closure(ln d)[0] = 0``, steps capped at 2 in ln d; None if it fails."""
     target = max(1e-3 * tol, 1e-14)
     a = closure(lnd)
     if a is None:
         return None
     x0, f0 = lnd, a[0]
-    x1 = lnd + (0.01 if f0 < 0 else -0.01)
+    x1 = lnd + (first_step if f0 < 0 else -first_step)
     b = closure(x1)
     for _ in range(maxiter):
         if b is None:
@@ -606,11 +611,11 @@ def _path_to(geo, Sigma, tol, max_nodes):
     steps = max(1, int(np.ceil(abs(np.log10(Sigma)) / _PATH_DECADES)))
     history = []
     for S in np.geomspace(1.0, Sigma, steps + 1):
-        history = (history + [_solve(geo, S, max(tol, 1e-6), _extrapolate(history, S), max_nodes)])[-2:]
-    return _extrapolate(history, Sigma)
+        history = (history + [_solve(geo, S, max(tol, 1e-6), _extrapolate(history, S, geo), max_nodes)])[-2:]
+    return _extrapolate(history, Sigma, geo)
 
 
-def _extrapolate(history, Sigma):
+def _extrapolate(history, Sigma, geo=None):
     """Seed from the last one or two points: ``ln d`` extrapolated in ``ln Sigma``."""
     if not history:
         return None
@@ -620,6 +625,8 @@ def _extrapolate(history, Sigma):
         prev = history[-2]
         slope = (last.p[0] - prev.p[0]) / (math.log(last.Sigma) - math.log(prev.Sigma))
         p[0] += min(max(slope, 0.0), 1.5) * (math.log(Sigma) - math.log(last.Sigma))
+    elif geo is not None:   # one point: follow the crude guess's trend
+        p[0] += math.log(geo.guess_d(Sigma) / geo.guess_d(last.Sigma))
     return last.meshes(), p
 
 
@@ -696,11 +703,15 @@ def steady_state(model, Sigma, tol=1e-8, guess=None, *, nodes=RHO_NODES, estimat
         ti = time.perf_counter()
         first_tol = 10 * tol if estimate else tol
         try:
-            point = _solve(geo, Sig, first_tol, _extrapolate(history, Sig), max_nodes)
-        except SolverError:
+            point = _solve(geo, Sig, first_tol, _extrapolate(history, Sig, geo), max_nodes)
+        except SolverError as failure:
             if history:
                 raise
-            point = _solve(geo, Sig, first_tol, _path_to(geo, Sig, tol, max_nodes), max_nodes)
+            try:
+                path = _path_to(geo, Sig, tol, max_nodes)
+            except SolverError:
+                raise failure from None   # report the requested point, not the path's
+            point = _solve(geo, Sig, first_tol, path, max_nodes)
         history = (history + [point])[-2:]
         err = tol
         if estimate:
@@ -714,7 +725,7 @@ def steady_state(model, Sigma, tol=1e-8, guess=None, *, nodes=RHO_NODES, estimat
             sigma_M = point.observables()["sigma_M"]
             err = abs(sigma_M - loose) / abs(sigma_M)
             if half is not None:
-                hseed = _extrapolate(half_history, Sig) or _reseed(half, Sig, point.p)
+                hseed = _extrapolate(half_history, Sig, half) or _reseed(half, Sig, point.p)
                 coarse = _solve(half, Sig, tol, hseed, max_nodes)
                 half_history = (half_history + [coarse])[-2:]
                 err = max(err, abs(coarse.observables()["sigma_M"] - sigma_M) / abs(sigma_M))
