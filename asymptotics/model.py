@@ -478,9 +478,11 @@ class Gaussian(Distribution):
         a, b = _finite_bounds(self.a, self.b, "Gaussian")
         for name, value in (("mu", mu), ("sd", sd), ("a", a), ("b", b)):
             object.__setattr__(self, name, value)
-        if not self._mass(30) > mpmath.mpf("1e-300"):
+        mass = self._mass(30)
+        if not mass > mpmath.mpf("1e-300"):
             raise ValueError(f"Gaussian truncation [a, b] = [{a}, {b}] carries no representable "
                              f"mass for mu={mu}, sd={sd}")
+        object.__setattr__(self, "_mass_float", float(mass))
 
     def _mass(self, dps):
         with mpmath.workdps(dps):
@@ -496,7 +498,7 @@ class Gaussian(Distribution):
         """float64 density on the support (0 outside), vectorised."""
         x = np.asarray(x, dtype=float)
         mu, sd = float(self.mu), float(self.sd)
-        z = float(self._mass(30))
+        z = self._mass_float
         inside = (x >= float(self.a)) & (x <= float(self.b))
         val = np.exp(-0.5 * ((x - mu) / sd) ** 2) / (sd * math.sqrt(2 * math.pi) * z)
         return np.where(inside, val, 0.0)

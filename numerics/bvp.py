@@ -631,7 +631,7 @@ def _extrapolate(history, Sigma, geo=None):
 
 
 def steady_state(model, Sigma, tol=1e-8, guess=None, *, nodes=RHO_NODES, estimate=True,
-                 max_nodes=MAX_NODES):
+                 max_nodes=MAX_NODES, dps=None):
     """Steady state of an ALYS model by ``solve_bvp`` at one or many ``Sigma``.
 
     Parameters
@@ -659,6 +659,8 @@ def steady_state(model, Sigma, tol=1e-8, guess=None, *, nodes=RHO_NODES, estimat
         ``tol`` and only one solve is made per point.
     max_nodes : int
         Mesh-size limit passed to ``solve_bvp``.
+    dps : None
+        Accepted for the common solver interface; the BVP is float64 only.
 
     Returns
     -------
@@ -686,6 +688,8 @@ def steady_state(model, Sigma, tol=1e-8, guess=None, *, nodes=RHO_NODES, estimat
     array([0.220828, 0.263606])
     """
     t0 = time.perf_counter()
+    if dps is not None:
+        raise ValueError(f"the bvp method is float64 only; got dps={dps!r} (use method='exact')")
     scalar = np.ndim(Sigma) == 0 and not isinstance(Sigma, (list, tuple))
     S = _check_sigma(Sigma)
     if not (np.isfinite(tol) and 1e-13 <= tol < 1e-1):
