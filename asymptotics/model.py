@@ -688,7 +688,8 @@ def _as_expression(expr):
     if not isinstance(expr, sp.Basic):
         raise ValueError(f"Density expr must be a SymPy expression, string or callable, got {expr!r}")
     if len(expr.free_symbols) > 1:
-        raise ValueError(f"Density expression must have one free symbol, got {sorted(map(str, expr.free_symbols))}")
+        names = sorted(map(str, expr.free_symbols))
+        raise ValueError(f"Density expression must have one free symbol, got {names}")
     return expr
 
 

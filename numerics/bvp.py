@@ -94,7 +94,6 @@ class _Geometry:
         self.w = self.w / self.w.sum()
         self.cbar = float(np.dot(self.w, self.c))
         res = model.residual
-        self.atomic = res.atomic
         c_min = float(self.c.min())
         if res.atomic:
             vals, wts = res.nodes()
@@ -245,18 +244,18 @@ class _System:
         hit = self._bc_cache.get(key)
         if hit is not None:
             return hit
-        g, K, n = self.g, self.g.K, self.g.n
+        g, n = self.g, self.g.n
         J, nb = g.c.size, g.breaks.size
         q = self.coefficients(p)
         Ca, Cb, c0 = np.zeros((n + 2, n)), np.zeros((n + 2, n)), np.zeros(n + 2)
         r = 0
         rows = np.arange(J)
-        f, l = g.first, g.last
+        first, last = g.first, g.last
         # s = 0: odd part vanishes; even part's slope is the point mass at 0
-        Ca[r + rows, self.iB[f]] = 1.0
+        Ca[r + rows, self.iB[first]] = 1.0
         r += J
-        Ca[r + rows, self.ia[f]] = 1.0 / g.L[f]
-        c0[r + rows] = self.src[f] * g.m0
+        Ca[r + rows, self.ia[first]] = 1.0 / g.L[first]
+        c0[r + rows] = self.src[first] * g.m0
         r += J
         # junctions between pieces k and k+1 at each break y_i: continuity and jumps
         for i in range(nb):
@@ -272,25 +271,25 @@ class _System:
                 r += J
         # s = c: Robin conditions of both tails, in even/odd form
         scale = 1.0 / (1.0 + q["Ks"])
-        Cb[r + rows, self.ia[l]] = 2 * scale / g.L[l]
-        Cb[r + rows, self.iA[l]] = q["Ks"] * scale
-        Cb[r + rows, self.iB[l]] = -q["ukap"] * scale
+        Cb[r + rows, self.ia[last]] = 2 * scale / g.L[last]
+        Cb[r + rows, self.iA[last]] = q["Ks"] * scale
+        Cb[r + rows, self.iB[last]] = -q["ukap"] * scale
         r += J
-        Cb[r + rows, self.ib[l]] = 2 * scale / g.L[l]
-        Cb[r + rows, self.iA[l]] = -q["u_kap"] * scale
-        Cb[r + rows, self.iB[l]] = q["Ks"] * scale
+        Cb[r + rows, self.ib[last]] = 2 * scale / g.L[last]
+        Cb[r + rows, self.iA[last]] = -q["u_kap"] * scale
+        Cb[r + rows, self.iB[last]] = q["Ks"] * scale
         r += J
         Ca[r, self.iM] = 1.0
         Ca[r + 1, self.iS] = 1.0
         r += 2
         # normalisation: interior mass + tail masses (A R + kappa Bt Sigma) / 2
         Cb[r, self.iM] = 1.0 / self.Z
-        Cb[r, self.iA[l]] = q["R"] / (2 * self.Z)
-        Cb[r, self.iB[l]] = q["kap"] * self.Sigma / (2 * self.Z)
+        Cb[r, self.iA[last]] = q["R"] / (2 * self.Z)
+        Cb[r, self.iB[last]] = q["kap"] * self.Sigma / (2 * self.Z)
         c0[r] = -1.0
         # asymmetry: (g+ - g-) / (kappa d / alpha) = eps
-        Cb[r + 1, self.iA[l]] = g.alpha * q["u_kap"] / (2 * self.Z)
-        Cb[r + 1, self.iB[l]] = g.alpha * q["Ks"] / (2 * self.Z)
+        Cb[r + 1, self.iA[last]] = g.alpha * q["u_kap"] / (2 * self.Z)
+        Cb[r + 1, self.iB[last]] = g.alpha * q["Ks"] / (2 * self.Z)
         c0[r + 1] = -p[1]
         if len(self._bc_cache) > 64:
             self._bc_cache.clear()
