@@ -35,8 +35,13 @@ Formulation
 * **Unknown parameters** ``p = (ln d, eps)``; the extra conditions are the normalisation
   and the definition of ``g+ - g-`` from the tails (``g+ + g- = d / alpha`` then follows
   from the flux balance).
+* **Many slices.** solve_bvp's Jacobian blocks are dense (cost ~ components**2), so
+  above :data:`SLICED_ABOVE` slices each slice is its own linear solve_bvp at fixed
+  ``d`` (solved for ``eps = 0`` and ``1`` at once: the problem is affine in eps), and
+  the normalisation is closed by a secant in ``ln d`` on ``ln(mass)``.
 * **Continuous rho** is sampled at ``nodes`` Gauss-Legendre points (default
-  :data:`RHO_NODES`); the error estimate then includes the change with half the nodes.
+  :data:`RHO_NODES` = 8: 3e-14 against 64 nodes for rho = U(1, 2), 2e-11 for U(1, 10));
+  the error estimate then includes the change with half the nodes (conservative).
 
 The problem is linear in ``P`` at fixed ``p``, so Newton converges in a few steps once
 ``ln d`` is close; flow curves are continued in ``Sigma`` with ``ln d`` extrapolated in
