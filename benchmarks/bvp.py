@@ -66,7 +66,8 @@ def main():
     for name, model in MODELS.items():
         reference = exact.steady_state(model, SIGMA)
         lines += [f"## {name}", "",
-                  "| tol | estimate | err max (median) | D err | est max | est/err min | ms/pt | mesh nodes |",
+                  "| tol | estimate | err max (median) | D err | est max | est/err min | ms/pt "
+                  "| mesh nodes |",
                   "|---|---|---|---|---|---|---|---|"]
         for tol in TOLS:
             for estimate in (False, True):
