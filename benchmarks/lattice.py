@@ -120,8 +120,8 @@ def bench(sizes=(32, 64, 128, 256), reps=7, out=os.path.join(RESULTS, "lattice.m
              "numpy (numpy.fft, float64, fresh arrays, same model); 'fast' = LatticeModel (pocketfft r2c/c2r with "
              "out= buffers, workers=1, in-place updates, thresholds set to +inf on plastic sites so that the yield "
              "test is one comparison, lockstep fast path). Variants interleaved, "
-             f"{reps} repetitions, minimum reported; the machine was shared with other jobs (load average 4-8 on "
-             "2 cores), so absolute numbers are noisy; the median paired speed-up is given too.", "",
+             f"{reps} repetitions, minimum reported; load average {os.getloadavg()[0]:.1f} on "
+             f"{os.cpu_count()} cores at the end of the run; the median paired speed-up is given too.", "",
              "| L | naive us/step | fast us/step | speed-up (min) | speed-up (median pair) | float32 us/step | B "
              "| batched us/step/member | naive Msite/s | fast Msite/s | batched Msite/s |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]

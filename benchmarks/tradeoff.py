@@ -64,7 +64,7 @@ def rows_for(name, model, S):
         approx, wall = best_time(lambda: sum(terms[j] * S ** (j / s) for j in range(k)), 20)
         err = rel_errors(approx, ref)
         rows.append((name, f"asymptotic, {k} term{'s' if k > 1 else ''}", err[small].max(), err.max(),
-                     1e6 * wall / S.size, f"derivation {derive:.1f} s (cached after)"))
+                     1e6 * wall / S.size, f"expand() {derive:.1f} s ({'disk cache' if ex.get('cached') else 'derived'})"))
     for label, opts in (("exact float64, tol=inf", dict(tol=math.inf)), ("exact float64", {}),
                         ("exact mp30", dict(dps=30)), ("exact mp50", dict(dps=50))):
         ss, wall = best_time(lambda: steady_state(model, S, **opts), 3 if "dps" not in opts else 1)

@@ -22,9 +22,9 @@ class UsageError(ValueError):
 def _model_args(p, alpha_required=True):
     p.add_argument("--alpha", required=alpha_required, help="closure coefficient in D = alpha*Gamma (> 0)")
     p.add_argument("--residual", default="dirac:0",
-                   help="residual stress Delta+: dirac:X, uniform:A,B, ... (default dirac:0, full relaxation)")
+                   help="residual stress Delta+: dirac:X, uniform:A,B, gaussian:MU,SD,A,B (default dirac:0, full relaxation)")
     p.add_argument("--thresholds", default="dirac:1",
-                   help="yield thresholds rho: dirac:X, discrete:V1@W1,V2@W2,..., uniform:A,B (default dirac:1)")
+                   help="yield thresholds rho: dirac:X, discrete:V1@W1,V2@W2,..., uniform:A,B, gaussian:MU,SD,A,B (default dirac:1)")
     p.add_argument("--g0", default="1", help="G0 = g0 * gammadot**psi1 (default 1)")
     p.add_argument("--psi1", default="0", help="exponent of G0(gammadot) (default 0)")
     p.add_argument("--tau0", default="1", help="tau = tau0 * gammadot**(-psi2) (default 1)")

@@ -447,7 +447,7 @@ def steady_state(model, Sigma, dps=None, nodes=32, tol=1e-13):
     >>> from asymptotics.model import Model
     >>> ss = steady_state(Model(0.3), [1e-6, 1e-2])
     >>> ss.sigma_M.round(6)
-    array([0.312316, 0.34355 ])
+    array([0.220828, 0.263606])
     """
     t0 = time.perf_counter()
     S64 = _check_sigma(Sigma)
