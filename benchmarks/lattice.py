@@ -86,7 +86,13 @@ def bench_fast(L, steps, B=1, dtype=np.float64, seed=3):
     return wall / steps, runs
 
 
-def bench(sizes=(32, 64, 128, 256), reps=7, out=os.path.join(RESULTS, "lattice.md")):
+def _marginal(per_step, n):
+    """(per-step cost, one-off cost) from runs of ``n`` and ``4 n`` steps; ``per_step(k)`` is wall/k."""
+    t1, t4 = per_step(n) * n, per_step(4 * n) * 4 * n
+    return (t4 - t1) / (3 * n), max(t1 - (t4 - t1) / 3, 0.0)
+
+
+def bench(sizes=(32, 64, 128, 256), reps=5, out=os.path.join(RESULTS, "lattice.md")):
     """Speed table: naive vs fast per step, float32, batched throughput; float32 accuracy cost.
 
     The variants are interleaved and repeated ``reps`` times; the table reports
@@ -99,19 +105,24 @@ def bench(sizes=(32, 64, 128, 256), reps=7, out=os.path.join(RESULTS, "lattice.m
         B = 8 if L <= 64 else 4
         for dt_ in (np.float64, np.float32):
             _steady_state(L, dtype=dt_)
-        tn, tf, t32, tb = [], [], [], []
+        tn, tf, t32, tb, over = [], [], [], [], []
         for _ in range(reps):
-            tn.append(bench_naive(L, steps))
-            tf.append(bench_fast(L, steps)[0])
-            t32.append(bench_fast(L, steps, dtype=np.float32)[0])
-            tb.append(bench_fast(L, max(steps // B, 20), B=B)[0])
+            # Per-step cost as the marginal cost between runs of n and 4n steps, for every
+            # variant: a run's one-off setup (engine, buffers, result and blocking analysis)
+            # is not a per-step cost. The fast path's setup is reported separately.
+            tn.append(_marginal(lambda k: bench_naive(L, k), steps)[0])
+            per, setup = _marginal(lambda k: bench_fast(L, k)[0], steps)
+            tf.append(per)
+            over.append(setup)
+            t32.append(_marginal(lambda k: bench_fast(L, k, dtype=np.float32)[0], steps)[0])
+            tb.append(_marginal(lambda k: bench_fast(L, k, B=B)[0], max(steps // B, 20))[0])
         t_naive, t_fast, t_f32, t_b = min(tn), min(tf), min(t32), min(tb)
         N = L * L
         rows.append(dict(L=L, naive_us=t_naive * 1e6, fast_us=t_fast * 1e6, speedup=t_naive / t_fast,
                          speedup_median=float(np.median(np.array(tn) / np.array(tf))),
                          f32_us=t_f32 * 1e6, B=B, batch_us_per_member=t_b / B * 1e6,
                          naive_Msites=N / t_naive / 1e6, fast_Msites=N / t_fast / 1e6,
-                         batch_Msites=B * N / t_b / 1e6))
+                         batch_Msites=B * N / t_b / 1e6, fast_setup_ms=float(np.median(over)) * 1e3))
         print(rows[-1], flush=True)
     acc = float32_cost()
     lines = ["# Lattice model speed (one step = transitions + rfft2/irfft2 round trip + updates)", "",
@@ -119,16 +130,18 @@ def bench(sizes=(32, 64, 128, 256), reps=7, out=os.path.join(RESULTS, "lattice.m
              f"1 thread, in a steady state at gammadot=0.01 (gamma_c=0.01, defaults). 'naive' = straightforward "
              "numpy (numpy.fft, float64, fresh arrays, same model); 'fast' = LatticeModel (pocketfft r2c/c2r with "
              "out= buffers, workers=1, in-place updates, thresholds set to +inf on plastic sites so that the yield "
-             "test is one comparison, lockstep fast path). Variants interleaved, "
-             f"{reps} repetitions, minimum reported; load average {os.getloadavg()[0]:.1f} on "
+             "test is one comparison, lockstep fast path). Per-step cost = marginal cost between runs of n and 4n "
+             "steps (one-off setup excluded, for both implementations; the fast path's setup per run is the last "
+             f"column). Variants interleaved, {reps} repetitions, minimum reported; load average {os.getloadavg()[0]:.1f} on "
              f"{os.cpu_count()} cores at the end of the run; the median paired speed-up is given too.", "",
              "| L | naive us/step | fast us/step | speed-up (min) | speed-up (median pair) | float32 us/step | B "
-             "| batched us/step/member | naive Msite/s | fast Msite/s | batched Msite/s |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| batched us/step/member | naive Msite/s | fast Msite/s | batched Msite/s | fast setup ms/run |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append(f"| {r['L']} | {r['naive_us']:.1f} | {r['fast_us']:.1f} | {r['speedup']:.2f}x | "
                      f"{r['speedup_median']:.2f}x | {r['f32_us']:.1f} | {r['B']} | {r['batch_us_per_member']:.1f} | "
-                     f"{r['naive_Msites']:.1f} | {r['fast_Msites']:.1f} | {r['batch_Msites']:.1f} |")
+                     f"{r['naive_Msites']:.1f} | {r['fast_Msites']:.1f} | {r['batch_Msites']:.1f} | "
+                     f"{r['fast_setup_ms']:.1f} |")
     lines += ["", "float32 accuracy cost (L=32, gammadot=0.01, strain 6, discard 3, seeds 1-3):", "",
               "| seed | sigma_M float64 | sigma_M float32 | difference | float64 error bar |", "|---|---|---|---|---|"]
     for a in acc:
