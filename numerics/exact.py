@@ -515,7 +515,7 @@ def _solve(model, Sigma, S64, dps, nodes, tol):
         refined=refined, success=True, message="closure root converged", model=model,
     )
     ss["closure_residual"] = _f(d) / (float(model.alpha) * _f(sol["g"])) - 1
-    ss["flux_residual"] = _flux_residual(prob, S64, _f(d), _f(sol["g"]), _f(sol["f_plus"]), _f(sol["f_minus"]))
+    ss["flux_residual"] = _flux_residual(prob, S64, _f(d), _f(sol["f_plus"]), _f(sol["f_minus"]))
     ss["_density"] = _make_density(prob, Sig, d, sol)
     return ss
 
@@ -535,9 +535,13 @@ def _solve_mp(model, Sigma, d64, dps, nodes, polish=True):
     return sol, d, prob
 
 
-def _flux_residual(prob, Sigma, d, g, f_plus, f_minus):
-    """Largest relative residual of eq. (7) over slices: ``g w = [Sigma P - d P']_{-c}^{c}``."""
-    c, w = _f(prob.c)[None, :, None], _f(prob.w)[None, :]
+def _flux_residual(prob, Sigma, d, f_plus, f_minus):
+    """Largest relative residual of eq. (7) over slices: ``g w = [Sigma P - d P']_{-c}^{c}``.
+
+    A slice's density is ``g w`` times a mix of unit-source responses, so the residual
+    is that of the mix: each unit source must carry a flux jump of exactly 1.
+    """
+    c = _f(prob.c)[None, :, None]
     y, v = _f(prob.y)[None, None, :], _f(prob.v)[None, None, :]
     S, dd = Sigma[:, None, None], d[:, None, None]
     jump = 0

@@ -134,8 +134,6 @@ def _measure_mean_field(check):
 class VerifyResult(Result):
     """Rows of :func:`verify` with ``ok`` (every mean-field row passed) and ``table()``."""
 
-    COLUMNS = ("prediction", "case", "predicted", "measured", "error", "window", "method", "wall_s", "pass")
-
     def table(self):
         """Plain-text table of the rows."""
         lines = [f"{'prediction':16s} {'predicted':>9s} {'measured ± error':>22s} {'window (gammadot)':>21s} "

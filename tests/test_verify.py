@@ -1,7 +1,6 @@
 """``alys verify``: rows, pass rule, outputs and exit status."""
 import json
 
-import numpy as np
 import pytest
 
 from numerics import cli, verify as V
