@@ -5,7 +5,6 @@ standard error. Long flow curves are marked slow (run with ``-m slow``).
 """
 import json
 import math
-import os
 
 import numpy as np
 import pytest
