@@ -116,9 +116,9 @@ def derive_below(model, order, record):
     u_terms = [actual(values[U]) for U in Us]
     sigma_terms = [actual(sigma_series[j]) / F[0] for j in range(order + 1)]   # / alpha
     C2 = -u_terms[0] / u if order >= 1 else None
-    if model.thresholds.atomic:
-        # sigma_Y, A, C2 cancel to a few terms in well under a second; higher orders are
-        # left as composed (cancel of the O(Sigma) term alone takes minutes)
+    if model.thresholds.atomic and model.residual.atomic:
+        # sigma_Y, A, C2 cancel to a few terms in well under a second; higher orders, and
+        # every order after an exact integral over a Uniform Delta (minutes), stay composed
         sigma_terms[:2] = [sp.cancel(x) for x in sigma_terms[:2]]
         C2 = None if C2 is None else sp.cancel(C2)
     shown = exps.restore
