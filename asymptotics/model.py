@@ -618,10 +618,11 @@ class Density(Distribution):
             if exact_norm.is_number and not exact_norm.has(sp.Integral):
                 with mpmath.workdps(30):
                     return mpmath.mpf(str(sp.N(exact_norm, 30)))
-        if isinstance(self.expr, sp.Basic):
-            integrand = lambda t: self._raw(t, 30)   # noqa: E731
-        else:
-            integrand = lambda t: mpmath.mpf(float(self._raw(np.array([float(t)]))[0]))   # noqa: E731
+        def integrand(t):
+            if isinstance(self.expr, sp.Basic):
+                return self._raw(t, 30)
+            return mpmath.mpf(float(self._raw(np.array([float(t)]))[0]))
+
         with mpmath.workdps(30):
             return mpmath.quad(integrand, [_mp(lo), _mp(hi)])
 

@@ -64,7 +64,6 @@ def timings():
 
 
 def agreement_table(dps=40, points=8):
-    sys.path.insert(0, ROOT)
     from asymptotics import Dirac, Discrete, Model, expand
     from asymptotics.check import measure
     from asymptotics.coefficients import critical_alpha

@@ -14,17 +14,14 @@ the cost is the wall time of the whole continuation divided by the number of poi
 from __future__ import annotations
 
 import os
-import sys
 import time
 
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.dirname(HERE))
-
-from asymptotics.model import Dirac, Model  # noqa: E402
-from numerics import bvp, exact  # noqa: E402
-from numerics.result import atomic_write  # noqa: E402
+from asymptotics.model import Dirac, Model
+from numerics import bvp, exact
+from numerics.result import atomic_write
 
 RESULTS = os.path.join(HERE, "results")
 SIGMA = np.logspace(-10, 1, 23)

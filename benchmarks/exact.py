@@ -11,7 +11,6 @@ from __future__ import annotations
 import argparse
 import math
 import pathlib
-import time
 
 import mpmath
 import numpy as np
@@ -19,6 +18,7 @@ import numpy as np
 from asymptotics.model import Dirac, Discrete, Model, Uniform
 from numerics.exact import steady_state
 from numerics.result import atomic_write
+from benchmarks.timing import best_time
 
 MODELS = {
     "HL alpha=0.3": Model(0.3),
@@ -36,15 +36,6 @@ def rel_error(values, reference):
     """Largest relative error, computed in mpmath so that mp30 errors are visible."""
     with mpmath.workdps(70):
         return float(max(abs(mpmath.mpf(v) / r - 1) for v, r in zip(values, reference)))
-
-
-def timed(fn, repeat):
-    best = math.inf
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return out, best
 
 
 def main(argv=None):
@@ -66,7 +57,7 @@ def main(argv=None):
         }
         for label, opts in methods.items():
             grid = S if ("dps" not in opts and model.thresholds.atomic) else n_ref
-            ss, wall = timed(lambda: steady_state(model, grid, **opts), 3 if "dps" not in opts else 1)
+            ss, wall = best_time(lambda: steady_state(model, grid, **opts), 3 if "dps" not in opts else 1)
             pick = np.isin(grid, n_ref)
             err_s = rel_error(np.asarray(ss.sigma_M)[pick], refs[0])
             err_d = rel_error(np.asarray(ss.D)[pick], refs[1])

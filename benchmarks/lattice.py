@@ -20,17 +20,14 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import sys
 import time
 
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.dirname(HERE))
-
-from numerics.lattice import LatticeModel, propagator  # noqa: E402
-from numerics.lattice_flow import (DEFAULT_RATES, FIG4_RATES, LatticeFlowCurve, figure3, figure4)  # noqa: E402
-from numerics.result import Result, atomic_write  # noqa: E402
+from numerics.lattice import LatticeModel, propagator
+from numerics.lattice_flow import (DEFAULT_RATES, FIG4_RATES, LatticeFlowCurve, figure3, figure4)
+from numerics.result import Result, atomic_write
 
 RESULTS = os.path.join(HERE, "results")
 

@@ -14,7 +14,6 @@ import argparse
 import math
 import os
 import pathlib
-import time
 
 import numpy as np
 
@@ -22,6 +21,7 @@ from numerics.data import read_flow_curves
 from numerics.fit import fit_hb
 from numerics.modelfit import fit_model, model_stress
 from numerics.result import atomic_write
+from benchmarks.timing import best_time
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 X = np.geomspace(1e-3, 1e2, 16)
@@ -37,15 +37,6 @@ CASES = {                                   # (a = alpha/sigma_c^2, xi = x0/sigm
 FILES = ("dinkgreve2015_fig2.csv", "caggioni_pg_carbopol_2pct.csv")
 
 
-def timed(fn, repeat):
-    best, out = math.inf, None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return out, best
-
-
 def synthetic(repeat):
     rows = []
     for case, (name, (a, xi)) in enumerate(CASES.items()):
@@ -54,7 +45,7 @@ def synthetic(repeat):
         for noise in (0.0, 0.01):
             rng = np.random.default_rng(np.random.SeedSequence([2024, case]))
             y = y0 * (1 + noise * rng.standard_normal(X.size))
-            f, wall = timed(lambda: fit_model(X, y, partial=xi != 0), repeat)
+            f, wall = best_time(lambda: fit_model(X, y, partial=xi != 0), repeat)
             names = ["sigma_c", "alpha", "G0tau"] + (["x0"] if xi else [])
             if noise:
                 worst = max(abs(f[k] - truth[k]) / f[k + "_err"] for k in names)
@@ -81,7 +72,7 @@ def real(repeat):
         for s in read_flow_curves(ROOT / "tests" / "data" / fname).samples:
             hb = fit_hb(s.gammadot, s.sigma)
             for partial in (False, True):
-                f, wall = timed(lambda: fit_model(s.gammadot, s.sigma, partial=partial,
+                f, wall = best_time(lambda: fit_model(s.gammadot, s.sigma, partial=partial,
                                                   source=f"{fname}:{s.sample}"), repeat)
                 rms = math.sqrt(float(np.mean(f.residuals ** 2)))
                 rows.append((s.sample, "partial" if partial else "full", f, rms, hb, wall))

@@ -31,6 +31,7 @@ from asymptotics.model import Dirac, Model
 from numerics.exact import steady_state
 from numerics.flow import flow_curve
 from numerics.result import atomic_write
+from benchmarks.timing import best_time
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 MARK_BEGIN, MARK_END = "<!-- tradeoff-table -->", "<!-- /tradeoff-table -->"
@@ -39,15 +40,6 @@ MARK_BEGIN, MARK_END = "<!-- tradeoff-table -->", "<!-- /tradeoff-table -->"
 def rel_errors(values, reference):
     with mpmath.workdps(60):
         return np.array([float(abs(mpmath.mpf(v) / r - 1)) for v, r in zip(values, reference)])
-
-
-def best_time(fn, repeat=3):
-    best, out = math.inf, None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return out, best
 
 
 def rows_for(name, model, S):

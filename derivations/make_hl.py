@@ -3,12 +3,9 @@
 Run from the repository root: ``python derivations/make_hl.py``.
 """
 import os
-import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.dirname(HERE))
-
-from asymptotics import Model, expand  # noqa: E402
+from asymptotics import Model, expand
 
 
 def main():

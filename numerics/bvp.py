@@ -59,10 +59,7 @@ from scipy.integrate import solve_bvp
 
 from .result import SolverError
 
-try:
-    from .exact import SteadyState
-except ImportError:  # pragma: no cover - the exact solver is the reference, normally present
-    from .result import Result as SteadyState
+from .exact import SteadyState
 
 __all__ = ["steady_state", "RHO_NODES"]
 

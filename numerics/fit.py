@@ -95,23 +95,33 @@ def stress_errors(sigma_err, n):
     return err
 
 
-def _check(gammadot, sigma, sigma_err, residuals):
-    """Validate and return float arrays; every failure is one ValueError naming the problem."""
+def check_flow_curve(gammadot, sigma, sigma_err, residuals, params, kind="Herschel-Bulkley"):
+    """Validated float arrays of a flow curve to be fitted with the parameters ``params``.
+
+    Every failure is one ValueError naming the problem: the residual kind, lengths,
+    fewer (distinct) rates than parameters, non-positive rates or stress errors.
+    """
     if residuals not in _RESIDUALS:
         raise ValueError(f"residuals must be one of {_RESIDUALS}, got {residuals!r}")
     x = _as_1d(gammadot, "gammadot")
     y = _as_1d(sigma, "sigma")
     if x.size != y.size:
         raise ValueError(f"gammadot and sigma differ in length ({x.size} and {y.size})")
-    if x.size < _NPARAMS:
+    k = len(params)
+    if x.size < k:
         raise ValueError(f"fewer points than parameters: {x.size} point(s) for the "
-                         f"{_NPARAMS} Herschel-Bulkley parameters (sigma_y, A, n)")
+                         f"{k} {kind} parameters ({', '.join(params)})")
     if (x <= 0).any():
         i = int(np.flatnonzero(x <= 0)[0])
         raise ValueError(f"shear rates must be > 0 (gammadot[{i}] = {x[i]:g})")
-    if np.unique(x).size < _NPARAMS:
-        raise ValueError(f"fewer distinct shear rates ({np.unique(x).size}) than parameters ({_NPARAMS})")
-    err = stress_errors(sigma_err, y.size)
+    if np.unique(x).size < k:
+        raise ValueError(f"fewer distinct shear rates ({np.unique(x).size}) than the {k} {kind} parameters "
+                         f"({', '.join(params)})")
+    return x, y, stress_errors(sigma_err, y.size)
+
+
+def _check(gammadot, sigma, sigma_err, residuals):
+    x, y, err = check_flow_curve(gammadot, sigma, sigma_err, residuals, ("sigma_y", "A", "n"))
     if err is None and residuals == "relative" and (y <= 0).any():
         i = int(np.flatnonzero(y <= 0)[0])
         raise ValueError(f"relative residuals need stresses > 0 (sigma[{i}] = {y[i]:g}); "

@@ -37,7 +37,7 @@ import numpy as np
 
 from . import __version__
 from .exact import steady_state
-from .fit import _as_1d, _axes, _unpack, stress_errors
+from .fit import _as_1d, _axes, _unpack, check_flow_curve
 from .result import Result, SolverError
 
 __all__ = ["ModelFit", "fit_model", "model_stress", "A_MAX", "XI_MAX"]
@@ -52,7 +52,6 @@ _A_MIN = 1e-4
 _DEGENERATE = 0.999
 #: Range of ``u = Sigma / sigma_c`` the solver is asked about (float64-safe, see exact.py).
 _U_RANGE = (1e-14, 1e4)
-_RESIDUALS = ("relative", "absolute")
 #: Finite-difference steps: central differences, truncation ~h**2, round-off ~1e-13/h.
 _H_LNU, _H_A, _H_XI = 1e-4, 1e-5, 1e-5
 #: The start grid: ``a`` as fractions of alpha_c, ``xi`` values (partial fits).
@@ -149,22 +148,8 @@ def model_stress(gammadot, sigma_c, alpha, G0tau, x0=0.0, tol=1e-10):
 
 def _check(gammadot, sigma, sigma_err, residuals, nparams):
     """Validated float arrays; every failure is one ValueError naming the problem."""
-    if residuals not in _RESIDUALS:
-        raise ValueError(f"residuals must be one of {_RESIDUALS}, got {residuals!r}")
-    x = _as_1d(gammadot, "gammadot")
-    y = _as_1d(sigma, "sigma")
-    if x.size != y.size:
-        raise ValueError(f"gammadot and sigma differ in length ({x.size} and {y.size})")
-    names = "sigma_c, alpha, G0tau" + (", x0" if nparams == 4 else "")
-    if x.size < nparams:
-        raise ValueError(f"fewer points than parameters: {x.size} point(s) for the "
-                         f"{nparams} model parameters ({names})")
-    if (x <= 0).any():
-        i = int(np.flatnonzero(x <= 0)[0])
-        raise ValueError(f"shear rates must be > 0 (gammadot[{i}] = {x[i]:g})")
-    if np.unique(x).size < nparams:
-        raise ValueError(f"fewer distinct shear rates ({np.unique(x).size}) than model "
-                         f"parameters ({nparams}: {names})")
+    names = ("sigma_c", "alpha", "G0tau", "x0")[:nparams]
+    x, y, err = check_flow_curve(gammadot, sigma, sigma_err, residuals, names, kind="model")
     if (y <= 0).any():
         i = int(np.flatnonzero(y <= 0)[0])
         raise ValueError(f"stresses must be > 0: the model stress is positive at every "
@@ -173,7 +158,7 @@ def _check(gammadot, sigma, sigma_err, residuals, nparams):
     if span > math.log10(_U_RANGE[1] / _U_RANGE[0]) - 2:
         raise ValueError(f"the shear rates span {span:.1f} decades, more than the "
                          f"{math.log10(_U_RANGE[1] / _U_RANGE[0]) - 2:.0f} the fit supports")
-    return x, y, stress_errors(sigma_err, y.size)
+    return x, y, err
 
 
 # --- the problem -----------------------------------------------------------------------

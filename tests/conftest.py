@@ -13,14 +13,18 @@ environment variable ``CI`` is set and ``dev`` otherwise.
 """
 import os
 
-try:
-    from hypothesis import HealthCheck, settings
-except ImportError:  # hypothesis is a test extra; tests that need it importorskip it
-    settings = None
+import pytest
+from hypothesis import HealthCheck, settings
 
-if settings is not None:
-    settings.register_profile("ci", max_examples=25, deadline=None, derandomize=True,
-                              suppress_health_check=[HealthCheck.too_slow])
-    settings.register_profile("dev", max_examples=200, deadline=None)
-    _default = "ci" if os.environ.get("CI") else "dev"
-    settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", _default))
+settings.register_profile("ci", max_examples=25, deadline=None, derandomize=True,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.register_profile("dev", max_examples=200, deadline=None)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci" if os.environ.get("CI") else "dev"))
+
+
+@pytest.fixture(scope="module")
+def private_cache(tmp_path_factory):
+    """An empty derivation cache for one test module (``ALYS_CACHE_DIR``)."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("ALYS_CACHE_DIR", str(tmp_path_factory.mktemp("alys-cache")))
+        yield

@@ -15,15 +15,11 @@ from asymptotics.layer import RHO_MINUS, RHO_PLUS, penetration_depths
 from asymptotics.rates import rate_law
 from asymptotics.series import Series
 
-hypothesis = pytest.importorskip("hypothesis")
-from hypothesis import given, strategies as st  # noqa: E402
+from hypothesis import given, strategies as st
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _private_cache(tmp_path_factory):
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("ALYS_CACHE_DIR", str(tmp_path_factory.mktemp("alys-cache")))
-        yield
+# derive from scratch: a warm user cache would hide the engine
+pytestmark = pytest.mark.usefixtures("private_cache")
 
 
 FAMILIES = {

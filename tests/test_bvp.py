@@ -162,7 +162,10 @@ def test_wide_threshold_density_matches_exact():
 def test_density_is_normalised_with_the_right_mean():
     model = Model("0.3", residual=Dirac("0.2"), thresholds=Discrete([1, "1.5"], ["0.5", "0.5"]))
     ss = bvp.steady_state(model, 0.05, tol=1e-8, estimate=False)
-    P = lambda s: ss.P(np.array([s]))[0]   # noqa: E731
+
+    def P(s):
+        return ss.P(np.array([s]))[0]
+
     breaks = [-1.5, -1, -0.2, 0, 0.2, 1, 1.5]
     mass = quad(P, -40, 40, points=breaks, limit=400, epsabs=1e-13)[0]
     mean = quad(lambda s: s * P(s), -40, 40, points=breaks, limit=400, epsabs=1e-13)[0]

@@ -13,17 +13,13 @@ from asymptotics import Dirac, Discrete, Model, Uniform, expand
 from asymptotics.check import agreement, measure
 from asymptotics.coefficients import critical_alpha
 
-hypothesis = pytest.importorskip("hypothesis")
-from hypothesis import given, settings, strategies as st  # noqa: E402
+from hypothesis import given, settings, strategies as st
 
 RTOL = 1e-9
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _private_cache(tmp_path_factory):
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("ALYS_CACHE_DIR", str(tmp_path_factory.mktemp("alys-cache")))
-        yield
+# derive from scratch: a warm user cache would hide the engine
+pytestmark = pytest.mark.usefixtures("private_cache")
 
 
 BELOW = {

@@ -157,14 +157,7 @@ def test_eval_uncertainty_matches_covariance_at_a_point():
 
 # --- properties -------------------------------------------------------------------------
 
-try:
-    from hypothesis import given, strategies as st
-except ImportError:      # a test extra: skip only the property tests without it
-    def given(**_):
-        return pytest.mark.skip(reason="hypothesis not installed")
-
-    class st:            # noqa: N801 - stands in for hypothesis.strategies
-        floats = integers = staticmethod(lambda *a, **k: None)
+from hypothesis import given, strategies as st
 
 
 @given(sigma_y=st.floats(0.0, 100.0), A=st.floats(0.05, 50.0), n=st.floats(0.1, 1.6),
