@@ -766,6 +766,16 @@ def plot_fit(fit, ax=None, band=2.0, show_yield=True):
     -------
     matplotlib.axes.Axes
     """
+    label = f"HB fit: n = {fit.n:.4g} ± {fit.n_err:.2g}"
+    return plot_curve_fit(fit, label, band, ("σ_y", fit.sigma_y) if show_yield else None, ax)
+
+
+def plot_curve_fit(fit, label, band, yield_line, ax=None):
+    """Data with error bars, the fitted curve, its ``band``-sigma band and a yield line.
+
+    ``fit`` has ``gammadot``, ``sigma``, optional ``sigma_err``, ``eval(x)`` and
+    ``eval_uncertainty(x, sigma)``; ``yield_line`` is ``(name, value)`` or None.
+    """
     ax = _axes(ax)
     x, y = fit.gammadot, fit.sigma
     if fit.get("sigma_err") is not None:
@@ -774,13 +784,13 @@ def plot_fit(fit, ax=None, band=2.0, show_yield=True):
         ax.plot(x, y, "o", ms=4, label="data")
     xs = np.geomspace(x.min(), x.max(), 200)
     m = fit.eval(xs)
-    ax.plot(xs, m, "-", label=f"HB fit: n = {fit.n:.4g} ± {fit.n_err:.2g}")
+    ax.plot(xs, m, "-", label=label)
     if band:
         u = fit.eval_uncertainty(xs, sigma=band)
         ax.fill_between(xs, np.maximum(m - u, m * 1e-3), m + u, alpha=0.25, lw=0,
                         label=f"±{band:g}σ")
-    if show_yield and fit.sigma_y > 0:
-        ax.axhline(fit.sigma_y, ls=":", color="0.4", label=f"σ_y = {fit.sigma_y:.4g}")
+    if yield_line is not None and yield_line[1] > 0:
+        ax.axhline(yield_line[1], ls=":", color="0.4", label=f"{yield_line[0]} = {yield_line[1]:.4g}")
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("shear rate γ̇")

@@ -37,7 +37,7 @@ import numpy as np
 
 from . import __version__
 from .exact import steady_state
-from .fit import _as_1d, _axes, _unpack, check_flow_curve
+from .fit import _as_1d, _unpack, check_flow_curve, plot_curve_fit
 from .result import Result, SolverError
 
 __all__ = ["ModelFit", "fit_model", "model_stress", "A_MAX", "XI_MAX"]
@@ -404,28 +404,9 @@ class ModelFit(Result):
         -------
         matplotlib.axes.Axes
         """
-        ax = _axes(ax)
-        x, y = self.gammadot, self.sigma
-        if self.sigma_err is not None:
-            ax.errorbar(x, y, yerr=self.sigma_err, fmt="o", ms=4, label="data")
-        else:
-            ax.plot(x, y, "o", ms=4, label="data")
-        xs = np.geomspace(x.min(), x.max(), 120)
-        m = self.eval(xs)
-        ax.plot(xs, m, "-", label=f"mean-field fit: α/α_c = {self.alpha_over_alpha_c:.3g} "
-                                  f"± {self.alpha_over_alpha_c_err:.2g}")
-        if band:
-            u = self.eval_uncertainty(xs, sigma=band)
-            ax.fill_between(xs, np.maximum(m - u, m * 1e-3), m + u, alpha=0.25, lw=0,
-                            label=f"±{band:g}σ")
-        if self.sigma_Y > 0:
-            ax.axhline(self.sigma_Y, ls=":", color="0.4", label=f"σ_Y = {self.sigma_Y:.4g}")
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_xlabel("shear rate γ̇")
-        ax.set_ylabel("stress σ")
-        ax.legend(fontsize="small")
-        return ax
+        label = (f"mean-field fit: α/α_c = {self.alpha_over_alpha_c:.3g} "
+                 f"± {self.alpha_over_alpha_c_err:.2g}")
+        return plot_curve_fit(self, label, band, ("σ_Y", self.sigma_Y), ax)
 
     def summary(self):
         """The scalar fields as a plain dict (for JSON and tables)."""
