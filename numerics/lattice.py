@@ -121,7 +121,7 @@ from .result import Result, atomic_write
 
 try:  # direct pocketfft entry points: same transforms as scipy.fft, but with out= buffers
     from scipy.fft._pocketfft.pypocketfft import c2r as _c2r, r2c as _r2c
-except ImportError:  # pragma: no cover - fall back to the public API
+except ImportError:  # fall back to the public API (tested by forcing this branch)
     _r2c = _c2r = None
 
 __all__ = ["LatticeModel", "LatticeRun", "LatticeState", "run_members", "propagator", "real_space_propagator",

@@ -151,6 +151,18 @@ def test_bitwise_reproducible_and_seed_dependent():
     assert a.method == "lattice" and a.params["L"] == 16 and a.seed["entropy"] == 5 and a.version
 
 
+def test_public_fft_fallback_gives_the_same_run(monkeypatch):
+    # the private pocketfft entry points may vanish from scipy; the public-API branch
+    # must then give the same dynamics (to round-off: different normalisation order)
+    import numerics.lattice as lat
+    fast = LatticeModel(16).run(0.02, 0.3, 5, discard=0.1, progress=False)
+    monkeypatch.setattr(lat, "_r2c", None)
+    monkeypatch.setattr(lat, "_c2r", None)
+    public = LatticeModel(16).run(0.02, 0.3, 5, discard=0.1, progress=False)
+    assert public.steps == fast.steps
+    np.testing.assert_allclose(public.stress, fast.stress, rtol=1e-9, atol=1e-12)
+
+
 def test_seeded_regression_value():
     r = LatticeModel(16).run(0.02, 1.0, 42, discard=0.5, progress=False)
     assert r.steps == 5000 and r.steps_jumped == 104
