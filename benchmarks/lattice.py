@@ -1,17 +1,17 @@
 """Lattice model: speed benchmark, dt study and the Fig. 3 / Fig. 4 data.
 
-Run from the repository root with ``PYTHONPATH=.``::
+Run from the repository root::
 
-    python benchmarks/lattice.py bench            # speed table -> benchmarks/results/lattice.md
-    python benchmarks/lattice.py dt               # dt study    -> benchmarks/results/lattice_dt.json
-    python benchmarks/lattice.py reference        # the L=32 reference run, several seeds
-    python benchmarks/lattice.py fig3 --L 32 --strain 4
-    python benchmarks/lattice.py fig4 --L 32 --strain 4
-    python benchmarks/lattice.py point --L 128 --gammadot 0.01
-    python benchmarks/lattice.py all --strain 3 --discard 1 --workers 2   # Fig. 3 (L=32) + Fig. 4, 2 processes
-    python benchmarks/lattice.py fig4lr --strain 3 --discard 1 --workers 2   # third G0 reading
-    python benchmarks/lattice.py fs --L 64 --strain 3 --discard 1   # finite size: gamma_c=0.01 curve at L=64
-    python benchmarks/lattice.py summary          # markdown digest -> benchmarks/results/lattice_summary.md
+    python -m benchmarks.lattice bench            # speed table -> benchmarks/results/lattice.md
+    python -m benchmarks.lattice dt               # dt study    -> benchmarks/results/lattice_dt.json
+    python -m benchmarks.lattice reference        # the L=32 reference run, several seeds
+    python -m benchmarks.lattice fig3 --L 32 --strain 4
+    python -m benchmarks.lattice fig4 --L 32 --strain 4
+    python -m benchmarks.lattice point --L 128 --gammadot 0.01
+    python -m benchmarks.lattice all --strain 3 --discard 1 --workers 2   # Fig. 3 (L=32) + Fig. 4, 2 processes
+    python -m benchmarks.lattice fig4lr --strain 3 --discard 1 --workers 2   # third G0 reading
+    python -m benchmarks.lattice fs --L 64 --strain 3 --discard 1   # finite size: gamma_c=0.01 curve at L=64
+    python -m benchmarks.lattice summary          # markdown digest -> benchmarks/results/lattice_summary.md
 
 Results are written atomically under ``benchmarks/results/lattice*``.
 """
@@ -74,8 +74,9 @@ def bench_naive(L, steps, seed=3):
     return (time.perf_counter() - t0) / steps
 
 
-def bench_fast(L, steps, B=1, dtype=np.float64, seed=3):
+def bench_fast(L, steps, B=1, dtype=np.float64, seed=3, backend="numpy"):
     m, st = _steady_state(L, seed, dtype=dtype)
+    m = m._with(backend=backend)
     strain = steps * 0.01 * 0.01
     t0 = time.perf_counter()
     runs = m.run_batch([0.01] * B, strain, seed, 0.0, states=[st] * B, progress=False, sample=strain)
@@ -90,54 +91,75 @@ def _marginal(per_step, n):
 
 
 def bench(sizes=(32, 64, 128, 256), reps=5, out=os.path.join(RESULTS, "lattice.md")):
-    """Speed table: naive vs fast per step, float32, batched throughput; float32 accuracy cost.
+    """Speed table: naive vs the numpy and numba engines per step, float32, batched throughput.
 
     The variants are interleaved and repeated ``reps`` times; the table reports
     the minimum of each (the least disturbed estimate on a shared machine) and
-    the median speed-up of the paired repetitions.
+    the median speed-up of the paired repetitions. Without numba the compiled
+    columns are left empty.
     """
+    from numerics import lattice_numba
+    compiled = lattice_numba.available()
+    best = "numba" if compiled else "numpy"
     rows = []
     for L in sizes:
         steps = {32: 2000, 64: 1000, 128: 300, 256: 80}.get(L, 80)
         B = 8 if L <= 64 else 4
         for dt_ in (np.float64, np.float32):
             _steady_state(L, dtype=dt_)
-        tn, tf, t32, tb, over = [], [], [], [], []
+            for backend in ("numpy", best):      # compile and warm up outside the timings
+                bench_fast(L, 20, dtype=dt_, backend=backend)
+        tn, tf, tc, t32, tb, over = [], [], [], [], [], []
         for _ in range(reps):
             # Per-step cost as the marginal cost between runs of n and 4n steps, for every
             # variant: a run's one-off setup (engine, buffers, result and blocking analysis)
-            # is not a per-step cost. The fast path's setup is reported separately.
+            # is not a per-step cost. The numpy engine's setup is reported separately.
             tn.append(_marginal(lambda k: bench_naive(L, k), steps)[0])
             per, setup = _marginal(lambda k: bench_fast(L, k)[0], steps)
             tf.append(per)
             over.append(setup)
-            t32.append(_marginal(lambda k: bench_fast(L, k, dtype=np.float32)[0], steps)[0])
-            tb.append(_marginal(lambda k: bench_fast(L, k, B=B)[0], max(steps // B, 20))[0])
-        t_naive, t_fast, t_f32, t_b = min(tn), min(tf), min(t32), min(tb)
+            if compiled:
+                tc.append(_marginal(lambda k: bench_fast(L, k, backend="numba")[0], steps)[0])
+            t32.append(_marginal(lambda k: bench_fast(L, k, dtype=np.float32, backend=best)[0], steps)[0])
+            tb.append(_marginal(lambda k: bench_fast(L, k, B=B, backend=best)[0], max(steps // B, 20))[0])
+        tn, tf, tc = np.array(tn), np.array(tf), np.array(tc)
         N = L * L
-        rows.append(dict(L=L, naive_us=t_naive * 1e6, fast_us=t_fast * 1e6, speedup=t_naive / t_fast,
-                         speedup_median=float(np.median(np.array(tn) / np.array(tf))),
-                         f32_us=t_f32 * 1e6, B=B, batch_us_per_member=t_b / B * 1e6,
-                         naive_Msites=N / t_naive / 1e6, fast_Msites=N / t_fast / 1e6,
-                         batch_Msites=B * N / t_b / 1e6, fast_setup_ms=float(np.median(over)) * 1e3))
-        print(rows[-1], flush=True)
+        row = dict(L=L, naive_us=tn.min() * 1e6, fast_us=tf.min() * 1e6, speedup=tn.min() / tf.min(),
+                   speedup_median=float(np.median(tn / tf)), f32_us=min(t32) * 1e6, B=B,
+                   batch_us_per_member=min(tb) / B * 1e6, naive_Msites=N / tn.min() / 1e6,
+                   fast_Msites=N / tf.min() / 1e6, batch_Msites=B * N / min(tb) / 1e6,
+                   fast_setup_ms=float(np.median(over)) * 1e3)
+        if compiled:
+            row.update(numba_us=tc.min() * 1e6, numba_speedup=tn.min() / tc.min(),
+                       numba_speedup_median=float(np.median(tn / tc)), numba_Msites=N / tc.min() / 1e6)
+        rows.append(row)
+        print(row, flush=True)
     acc = float32_cost()
+
+    def cell(r, key, fmt):
+        return format(r[key], fmt) if key in r else "-"
     lines = ["# Lattice model speed (one step = transitions + rfft2/irfft2 round trip + updates)", "",
              f"Measured {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, numpy {np.__version__}, "
-             f"1 thread, in a steady state at gammadot=0.01 (gamma_c=0.01, defaults). 'naive' = straightforward "
-             "numpy (numpy.fft, float64, fresh arrays, same model); 'fast' = LatticeModel (pocketfft r2c/c2r with "
-             "out= buffers, workers=1, in-place updates, thresholds set to +inf on plastic sites so that the yield "
-             "test is one comparison, lockstep fast path). Per-step cost = marginal cost between runs of n and 4n "
-             "steps (one-off setup excluded, for both implementations; the fast path's setup per run is the last "
-             f"column). Variants interleaved, {reps} repetitions, minimum reported; load average {os.getloadavg()[0]:.1f} on "
-             f"{os.cpu_count()} cores at the end of the run; the median paired speed-up is given too.", "",
-             "| L | naive us/step | fast us/step | speed-up (min) | speed-up (median pair) | float32 us/step | B "
-             "| batched us/step/member | naive Msite/s | fast Msite/s | batched Msite/s | fast setup ms/run |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             f"numba {_numba_version()}, 1 thread, in a steady state at gammadot=0.01 (gamma_c=0.01, defaults). "
+             "'naive' = straightforward numpy (numpy.fft, float64, fresh arrays, same model); 'numpy engine' = "
+             "LatticeModel(backend='numpy') (pocketfft r2c/c2r with out= buffers, workers=1, in-place updates, "
+             "thresholds set to +inf on plastic sites so that the yield test is one comparison, lockstep fast "
+             "path); 'numba engine' = backend='numba' (the same steps with the element-wise passes fused into "
+             "three compiled loops; bitwise-identical results). Per-step cost = marginal cost between runs of n "
+             "and 4n steps (one-off setup excluded, for every implementation; the numpy engine's setup per run is "
+             f"the last column). Variants interleaved, {reps} repetitions, minimum reported; load average "
+             f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores at the end of the run; the median paired "
+             f"speed-up is given too. float32 and batched columns use the {best} engine.", "",
+             "| L | naive us/step | numpy engine us/step | speed-up (min / median pair) | numba engine us/step "
+             "| speed-up (min / median pair) | float32 us/step | B | batched us/step/member | naive Msite/s "
+             "| best Msite/s | batched Msite/s | setup ms/run |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        lines.append(f"| {r['L']} | {r['naive_us']:.1f} | {r['fast_us']:.1f} | {r['speedup']:.2f}x | "
-                     f"{r['speedup_median']:.2f}x | {r['f32_us']:.1f} | {r['B']} | {r['batch_us_per_member']:.1f} | "
-                     f"{r['naive_Msites']:.1f} | {r['fast_Msites']:.1f} | {r['batch_Msites']:.1f} | "
+        num = (f"{r['numba_speedup']:.2f}x / {r['numba_speedup_median']:.2f}x" if "numba_us" in r else "-")
+        lines.append(f"| {r['L']} | {r['naive_us']:.1f} | {r['fast_us']:.1f} | {r['speedup']:.2f}x / "
+                     f"{r['speedup_median']:.2f}x | {cell(r, 'numba_us', '.1f')} | {num} | {r['f32_us']:.1f} | "
+                     f"{r['B']} | {r['batch_us_per_member']:.1f} | {r['naive_Msites']:.1f} | "
+                     f"{r.get('numba_Msites', r['fast_Msites']):.1f} | {r['batch_Msites']:.1f} | "
                      f"{r['fast_setup_ms']:.1f} |")
     lines += ["", "float32 accuracy cost (L=32, gammadot=0.01, strain 6, discard 3, seeds 1-3):", "",
               "| seed | sigma_M float64 | sigma_M float32 | difference | float64 error bar |", "|---|---|---|---|---|"]
@@ -149,6 +171,14 @@ def bench(sizes=(32, 64, 128, 256), reps=5, out=os.path.join(RESULTS, "lattice.m
     atomic_write(os.path.join(RESULTS, "lattice_bench.json"), {"rows": rows, "float32": acc})
     print(text)
     return rows
+
+
+def _numba_version():
+    try:
+        import numba
+    except ImportError:
+        return "not installed"
+    return numba.__version__
 
 
 def float32_cost(seeds=(1, 2, 3)):
@@ -283,7 +313,7 @@ def _load(name):
 
 def summary(out=os.path.join(RESULTS, "lattice_summary.md")):
     """Markdown digest of every lattice result JSON present (reference, dt, Fig. 3, Fig. 4)."""
-    L = ["# Lattice model results (generated by `python benchmarks/lattice.py summary`)", ""]
+    L = ["# Lattice model results (generated by `python -m benchmarks.lattice summary`)", ""]
     ref = _load("lattice_reference.json")
     if ref:
         s = ref["summary"]

@@ -116,6 +116,7 @@ import numpy as np
 import scipy.fft as sfft
 
 from . import __version__
+from . import lattice_numba as _nb
 from .progress import progress as _progress
 from .result import Result, atomic_write
 
@@ -349,6 +350,8 @@ class LatticeRun(Result):
         SeedSequence ``entropy`` and ``spawn_key``.
     version, method : str
         Package version, ``'lattice'``.
+    backend : str
+        ``'numpy'`` or ``'numba'`` (same numbers; recorded for timings).
     error_estimate : float
         ``sigma_M_err``.
     """
@@ -402,16 +405,27 @@ class LatticeModel:
     dtype : {numpy.float64, numpy.float32}
     preset : str, optional
         Name in :data:`PRESETS`; explicit keyword arguments override it.
+    backend : {'auto', 'numpy', 'numba'}
+        Per-step kernels: numpy ufuncs, or two fused numba loops (optional extra
+        ``alys[fast]``). Both give bitwise-identical runs; ``'auto'`` (default)
+        takes numba when it is installed.
 
     Raises
     ------
     ValueError
         Naming the parameter and its allowed range.
+    ImportError
+        ``backend='numba'`` without numba installed.
     """
 
     def __init__(self, L, gamma_c=0.01, *, g0=1.0, psi1=0.0, psi2=0.0, g0_in="full", E_mean=None, E_min=None,
                  G_thr=None, tau_f=1.0, dt=0.01, wavevector="continuum", control="strain", dtype=np.float64,
-                 preset=None):
+                 preset=None, backend="auto"):
+        if backend not in ("auto", "numpy", "numba"):
+            raise ValueError(f"backend must be 'auto', 'numpy' or 'numba', got {backend!r}")
+        if backend == "numba" and not _nb.available():
+            raise ImportError("backend='numba' needs numba: pip install 'alys[fast]'")
+        self.backend = ("numba" if _nb.available() else "numpy") if backend == "auto" else backend
         base = dict(PRESETS["default"])
         if preset is not None:
             if preset not in PRESETS:
@@ -549,7 +563,7 @@ class LatticeModel:
     def _with(self, **changes):
         kw = dict(g0=self.g0, psi1=self.psi1, psi2=self.psi2, g0_in=self.g0_in, E_mean=self.E_mean,
                   E_min=self.E_min, G_thr=self.G_thr, tau_f=self.tau_f, dt=self.dt, wavevector=self.wavevector,
-                  control=self.control, dtype=self.dtype, preset=self.preset)
+                  control=self.control, dtype=self.dtype, preset=self.preset, backend=self.backend)
         gc = changes.pop("gamma_c", self.gamma_c)
         L = changes.pop("L", self.L)
         kw.update(changes)
@@ -657,7 +671,7 @@ class _Engine:
         L, B = model.L, len(members)
         self.L, self.B, self.N = L, B, L * L
         dt, dtype = model.dt, model.dtype
-        self.dtype = dtype
+        self.dtype, self.backend = dtype, model.backend
         self.strain, self.discard, self.sample = strain, discard, sample
         self.K = (model.Ghat / self.N).astype(dtype)            # irfft is unscaled (norm='forward')
         # per-member constants (Python floats: identical alone and batched)
@@ -671,12 +685,12 @@ class _Engine:
         self.kdisc = [int(round(discard / (p["gammadot"] * dt))) for _, p, _, _ in members]
         self.scale = dt / model.tau_f
         inf = np.inf
-        self.sig = np.empty((B, L, L), dtype)
-        self.nmask = np.empty((B, L, L), dtype)      # n * dt / tau_f
-        self.sc_eff = np.empty((B, L, L), dtype)     # threshold, +inf on plastic sites
-        self.sc_next = np.empty((B, L, L), dtype)    # threshold drawn for the next yield
-        self.rec_thr = np.empty((B, L, L), dtype)    # gamma_c*G0_rec on plastic sites, +inf on elastic
-        self.acc = np.empty((B, L, L), dtype)        # |dsigma + n sigma dt/tau_f| accumulated (stress units)
+        # one stacked array (rows in lattice_numba): the compiled kernels take it as a single argument
+        self.S = np.empty((_nb.ROWS, B, L, L), dtype)
+        # stress; n dt/tau_f; threshold (+inf on plastic sites); threshold drawn for the next yield;
+        # gamma_c*G0_rec on plastic sites (+inf on elastic); accumulated |dsigma + n sigma dt/tau_f|;
+        # the plastic source n sigma dt/tau_f
+        (self.sig, self.nmask, self.sc_eff, self.sc_next, self.rec_thr, self.acc, self.tmp) = self.S
         self.rngs = []
         self.k = np.zeros(B, np.int64)
         self.jumped = np.zeros(B, np.int64)
@@ -699,7 +713,6 @@ class _Engine:
         self.rec_k = [[] for _ in range(B)]
         self.rec_s = [[] for _ in range(B)]
         self.rec_pf = [[] for _ in range(B)]
-        self.tmp = np.empty((B, L, L), dtype)
         self.yb = np.empty((B, L, L), bool)
         self.rb = np.empty((B, L, L), bool)
         self.wall_before = 0.0
@@ -832,6 +845,38 @@ class _Engine:
                 self.acc[b] += d
             self.k[idx] += 1
 
+    # -- the same two stages, fused into compiled kernels (backend='numba') -------------
+    def _transitions_fused(self, all_active):
+        k = _nb.transitions(self.S2, self.active, self.rec_arr, self.scale, self.N, self.ybuf, self.ycount,
+                            self.nplastic)
+        if not k:
+            return
+        if self.B == 1:
+            draws = self.members[0][0]._draw(self.rngs[0], k, self.Gthr[0])
+        else:  # yields come in flat order, so each member's block is contiguous
+            draws = np.empty(k)
+            pos = 0
+            for b in np.nonzero(self.ycount)[0]:
+                c = int(self.ycount[b])
+                draws[pos:pos + c] = self.members[b][0]._draw(self.rngs[b], c, self.Gthr[b])
+                pos += c
+        self.f_sc_next[self.ybuf[:k]] = draws
+
+    def _step_fused(self, idx, all_step):
+        # the source p was written by the transitions
+        _r2c(self.tmp, (1, 2), True, 0, self.P, 1)
+        _nb.spectral(self.Pv, self.K2, self.load_arr)
+        _c2r(self.P, (1, 2), self.L, False, 0, self.ds, 1)
+        N = self.N
+        if all_step:
+            for b in range(self.B):
+                _nb.advance(self.S2, self.f_ds, b, N)
+            self.k += 1
+        else:
+            for b in idx:
+                _nb.advance(self.S2, self.f_ds, b, N)
+            self.k[idx] += 1
+
     def run(self, checkpoint, checkpoint_every, resume, max_wall_s, show):
         t_start = _now()
         if checkpoint is not None and resume and os.path.exists(checkpoint):
@@ -845,6 +890,12 @@ class _Engine:
         self.f_nmask, self.f_sc_eff, self.f_sc_next, self.f_rec_thr, self.f_acc = (
             a.reshape(-1) for a in (self.nmask, self.sc_eff, self.sc_next, self.rec_thr, self.acc))
         self.rec_arr = np.asarray(self.rec, dtype=float)
+        if self.backend == "numba" and _r2c is not None:
+            self.S2 = self.S.reshape(_nb.ROWS, -1)
+            self.f_ds = self.ds.reshape(-1)
+            self.ybuf = np.empty(B * N, np.int64)
+            self.ycount = np.zeros(B, np.int64)
+            self._transitions, self._step = self._transitions_fused, self._step_fused
         self.load_arr = np.asarray(self.load, dtype=float)
         total = np.asarray(self.total, np.int64)
         every = np.asarray(self.every, np.int64)
@@ -944,4 +995,4 @@ class _Engine:
                           blocking=info, transient={"strain": strain[~steady], "stress": stress[~steady]},
                           steps=int(self.k[b]), steps_jumped=int(self.jumped[b]), wall_s=wall,
                           final_state=final, params=params, seed=_seed_record(ss), version=__version__,
-                          method="lattice", error_estimate=err)
+                          method="lattice", backend=self.backend, error_estimate=err)

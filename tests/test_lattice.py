@@ -163,8 +163,57 @@ def test_public_fft_fallback_gives_the_same_run(monkeypatch):
     np.testing.assert_allclose(public.stress, fast.stress, rtol=1e-9, atol=1e-12)
 
 
-def test_seeded_regression_value():
-    r = LatticeModel(16).run(0.02, 1.0, 42, discard=0.5, progress=False)
+# ----------------------------------------------------------------------------- backends
+
+@pytest.fixture
+def fused(monkeypatch):
+    """``backend='numba'``; without numba the same kernels run as plain Python (slow, but the logic is tested)."""
+    import numerics.lattice_numba as nb
+    if not nb.available():
+        monkeypatch.setattr(nb, "available", lambda: True)
+    return "numba"
+
+
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+def test_fused_kernels_give_the_numpy_engine_bit_for_bit(fused, dtype):
+    # a batch whose members yield, recover, jump (the low rate) and finish at different steps
+    kw = dict(dtype=dtype, E_mean=3e-3)
+    gds, gcs = [0.02, 0.003, 0.05], [0.01, 0.02, 0.01]
+    ref = LatticeModel(12, backend="numpy", **kw).run_batch(gds, 0.3, 8, discard=0.1, gamma_c=gcs, progress=False)
+    new = LatticeModel(12, backend=fused, **kw).run_batch(gds, 0.3, 8, discard=0.1, gamma_c=gcs, progress=False)
+    assert ref[0].backend == "numpy" and new[0].backend == "numba"
+    assert ref[1].steps_jumped > 0 and ref[0].plastic_fraction.max() > 0
+    for a, b in zip(ref, new):
+        assert a.steps == b.steps and a.steps_jumped == b.steps_jumped
+        assert np.array_equal(a.stress, b.stress) and np.array_equal(a.plastic_fraction, b.plastic_fraction)
+        for key in ("sigma", "plastic", "threshold", "strain_since_yield"):
+            assert np.array_equal(a.final_state[key], b.final_state[key]), key
+        assert a.final_state.rng == b.final_state.rng
+
+
+def test_checkpoint_resumes_across_backends(fused, tmp_path):
+    ck = tmp_path / "ck.npz"
+    full = LatticeModel(12, backend="numpy").run(0.02, 0.3, 4, discard=0.1, progress=False)
+    part = LatticeModel(12, backend=fused).run(0.02, 0.3, 4, discard=0.1, progress=False, checkpoint=ck,
+                                               max_wall_s=0.0)
+    assert part.status == 1
+    rest = LatticeModel(12, backend="numpy").run(0.02, 0.3, 4, discard=0.1, progress=False, checkpoint=ck)
+    assert np.array_equal(rest.stress, full.stress) and rest.sigma_M == full.sigma_M
+
+
+def test_backend_choice_is_validated(monkeypatch):
+    import numerics.lattice_numba as nb
+    with pytest.raises(ValueError, match="backend must be"):
+        LatticeModel(8, backend="cuda")
+    monkeypatch.setattr(nb, "available", lambda: False)
+    with pytest.raises(ImportError, match=r"alys\[fast\]"):
+        LatticeModel(8, backend="numba")
+    assert LatticeModel(8).backend == "numpy"            # 'auto' falls back to numpy
+
+
+@pytest.mark.parametrize("backend", ["numpy", "auto"])
+def test_seeded_regression_value(backend):
+    r = LatticeModel(16, backend=backend).run(0.02, 1.0, 42, discard=0.5, progress=False)
     assert r.steps == 5000 and r.steps_jumped == 104
     assert r.sigma_M == pytest.approx(0.09093012896501056, rel=1e-12)
     assert r.sigma_M_err == pytest.approx(0.000465138674748669, rel=1e-9)

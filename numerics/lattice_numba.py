@@ -1,0 +1,105 @@
+"""Compiled per-step kernels of the lattice model (optional: ``pip install 'alys[fast]'``).
+
+The numpy engine spends a step in the FFT pair plus about ten element-wise
+passes and their call overhead. These numba kernels fuse the passes into
+one loop before the FFT (transitions, then the plastic source ``n sigma dt``),
+one on the spectrum (propagator and drive) and one after it (stress and
+local-strain updates). They perform exactly the
+floating-point operations of the numpy path, in the same order, without
+fast-math, so both backends give bitwise-identical runs (tested).
+
+The arrays are rows of one stacked state array, so a call type-checks a
+handful of arguments instead of a dozen.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+try:
+    import numba
+except ImportError:  # the numpy engine is used instead
+    numba = None
+
+__all__ = ["available", "transitions", "spectral", "advance", "SIG", "NMASK", "SC_EFF", "SC_NEXT", "REC_THR", "ACC", "TMP",
+           "ROWS"]
+
+#: Rows of the stacked state, shape (ROWS, B*N): stress, ``n dt/tau_f``, threshold
+#: (+inf on plastic sites), next threshold, recovery bound (+inf on elastic sites),
+#: accumulated local strain (stress units) and the plastic source ``n sigma dt/tau_f``.
+SIG, NMASK, SC_EFF, SC_NEXT, REC_THR, ACC, TMP = range(7)
+ROWS = 7
+
+
+def available():
+    """Whether numba is importable (then ``backend='auto'`` compiles these kernels)."""
+    return numba is not None
+
+
+def _transitions(S, active, rec, scale, N, yields, ycount, nplastic):
+    """Yield/recovery from the state before the step, then the source ``TMP = SIG * NMASK``.
+
+    Writes the flat indices of the yielding sites (increasing) into ``yields`` and
+    their number per member into ``ycount``; returns the total. The caller draws
+    the new thresholds (``SC_NEXT``) so that the random stream is numpy's.
+    """
+    inf = np.inf
+    k = 0
+    for b in range(ycount.size):
+        # per-member views indexed from 0: LLVM then drops the negative-index checks
+        lo = b * N
+        sig, nmask, sc_eff = S[SIG, lo:lo + N], S[NMASK, lo:lo + N], S[SC_EFF, lo:lo + N]
+        sc_next, rec_thr, acc, tmp = S[SC_NEXT, lo:lo + N], S[REC_THR, lo:lo + N], S[ACC, lo:lo + N], S[TMP, lo:lo + N]
+        ycount[b] = 0
+        if active[b]:
+            for j in range(N):
+                if acc[j] >= rec_thr[j]:              # plastic site recovers (bound is +inf on elastic)
+                    nmask[j] = 0.0
+                    rec_thr[j] = inf
+                    sc_eff[j] = sc_next[j]
+                    nplastic[b] -= 1
+                elif abs(sig[j]) >= sc_eff[j]:        # elastic site yields (threshold is +inf on plastic)
+                    nmask[j] = scale
+                    sc_eff[j] = inf
+                    rec_thr[j] = rec[b]
+                    acc[j] = 0.0
+                    yields[k] = lo + j
+                    k += 1
+                    ycount[b] += 1
+                    nplastic[b] += 1
+                tmp[j] = sig[j] * nmask[j]
+        else:
+            for j in range(N):
+                tmp[j] = sig[j] * nmask[j]
+    return k
+
+
+def _spectral(Pv, K2, load):
+    """``P *= Ghat/N`` on the real view of the spectrum, then the drive on q = 0.
+
+    The drive is added as the numpy engine adds a real number to a complex one:
+    ``+ load`` on the real part and ``+ 0.0`` on the imaginary part (which turns a
+    ``-0.0`` into ``0.0``).
+    """
+    B, n0, n1 = Pv.shape
+    for b in range(B):
+        for i in range(n0):
+            for j in range(n1):
+                Pv[b, i, j] *= K2[i, j]
+        Pv[b, 0, 0] += load[b]
+        Pv[b, 0, 1] += 0.0
+
+
+def _advance(S, ds, b, N):
+    """Member ``b``: ``SIG += ds`` and ``ACC += |ds + TMP|``."""
+    lo = b * N
+    sig, acc, tmp, d = S[SIG, lo:lo + N], S[ACC, lo:lo + N], S[TMP, lo:lo + N], ds[lo:lo + N]
+    for j in range(N):
+        sig[j] += d[j]
+        acc[j] += abs(d[j] + tmp[j])
+
+
+if numba is not None:
+    _jit = numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy")
+    transitions, spectral, advance = _jit(_transitions), _jit(_spectral), _jit(_advance)
+else:
+    transitions, spectral, advance = _transitions, _spectral, _advance
