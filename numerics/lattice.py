@@ -102,7 +102,10 @@ drive added to the q = 0 mode, an unnormalised inverse real FFT, and four
 in-place passes; the yield test is a single comparison because plastic sites
 carry an infinite threshold (and elastic sites an infinite recovery bound).
 The FFTs are pocketfft's ``r2c``/``c2r`` with ``out=`` buffers and one thread
-(two threads are slower at these sizes). Memory is O(B L^2).
+(two threads are slower at these sizes). With numba installed (``backend='auto'``
+or ``'numba'``) the passes around the FFTs are fused into three compiled loops
+(:mod:`numerics.lattice_numba`) doing the same floating-point operations, so the
+runs are bitwise those of the numpy path. Memory is O(B L^2).
 """
 from __future__ import annotations
 
