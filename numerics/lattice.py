@@ -755,8 +755,8 @@ class _Engine:
         np.greater_equal(self.tmp, self.sc_eff, out=self.yb)
         np.greater_equal(self.acc, self.rec_thr, out=self.rb)
         N = self.N
-        if self.rb.any():
-            flat = np.flatnonzero(self.rb)
+        flat = self.f_rb.nonzero()[0]               # (no .any() pass first: the hits are sparse)
+        if flat.size:
             if not all_active:
                 flat = flat[self.active[flat // N]]
             self.f_nmask[flat] = 0
@@ -766,8 +766,8 @@ class _Engine:
                 self.nplastic[0] -= flat.size
             else:
                 self.nplastic -= np.bincount(flat // N, minlength=self.B)
-        if self.yb.any():
-            flat = np.flatnonzero(self.yb)
+        flat = self.f_yb.nonzero()[0]
+        if flat.size:
             if not all_active:
                 flat = flat[self.active[flat // N]]
             if not flat.size:
@@ -893,6 +893,7 @@ class _Engine:
         self.f_nmask, self.f_sc_eff, self.f_sc_next, self.f_rec_thr, self.f_acc = (
             a.reshape(-1) for a in (self.nmask, self.sc_eff, self.sc_next, self.rec_thr, self.acc))
         self.rec_arr = np.asarray(self.rec, dtype=float)
+        self.f_yb, self.f_rb = self.yb.reshape(-1), self.rb.reshape(-1)
         if self.backend == "numba" and _r2c is not None:
             self.S2 = self.S.reshape(_nb.ROWS, -1)
             self.f_ds = self.ds.reshape(-1)
