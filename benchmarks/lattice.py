@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import time
 
@@ -382,6 +383,19 @@ def summary(out=os.path.join(RESULTS, "lattice_summary.md")):
                      if r["window"] == w]
             L.append(f"| {w[0]:g}-{w[1]:g} | " + " | ".join(cells) + " |")
         L.append("")
+        base = _load("lattice_fig3_L32.json") if Ls != 32 else None
+        if base:
+            L += [f"Finite size, L = {Ls} against L = 32 (same rates and protocol): "
+                  "(sigma_L - sigma_32) / combined error", "",
+                  "| gammadot | " + " | ".join(f"gamma_c={c['params']['gamma_c']:g}" for c in f3["curves"]) + " |",
+                  "|---|" + "---|" * len(f3["curves"])]
+            for i, gd in enumerate(f3["curves"][0]["gammadot"]):
+                cells = []
+                for c, c32 in zip(f3["curves"], base["curves"]):
+                    d = (c["sigma"][i] - c32["sigma"][i]) / math.hypot(c["sigma_err"][i], c32["sigma_err"][i])
+                    cells.append(f"{c['sigma'][i]:.5f} vs {c32['sigma'][i]:.5f} ({d:+.1f})")
+                L.append(f"| {gd:g} | " + " | ".join(cells) + " |")
+            L.append("")
     for f4name, title in (("lattice_fig4_L32.json", "Fig. 4"), ("lattice_fig4lr_L32.json",
                                                                    "Fig. 4, reading loading+recovery")):
         f4 = _load(f4name)
