@@ -201,6 +201,8 @@ def _add_lattice(sub):
     p.add_argument("--dt", type=float, default=0.01, help="Euler step (default 0.01, < 2)")
     p.add_argument("--preset", default=None, help="named parameter set (default, flat)")
     p.add_argument("--float32", action="store_true", help="single precision")
+    p.add_argument("--backend", default="auto", choices=["auto", "numpy", "numba"],
+                   help="per-step kernels (same numbers; numba needs alys[fast]; default auto)")
     p.add_argument("--checkpoint", default=None, help="checkpoint file (.npz) to write / resume")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_run_lattice)
@@ -210,7 +212,8 @@ def _run_lattice(args):
     import numpy as np
     from .lattice import LatticeModel
     model = LatticeModel(args.L, args.gamma_c, g0=args.g0, psi1=args.psi1, psi2=args.psi2, g0_in=args.g0_in,
-                         dt=args.dt, preset=args.preset, dtype=np.float32 if args.float32 else np.float64)
+                         dt=args.dt, preset=args.preset, dtype=np.float32 if args.float32 else np.float64,
+                         backend=args.backend)
     r = model.run(args.gammadot, args.strain, args.seed, discard=args.discard, checkpoint=args.checkpoint)
     payload = r.summary()
     payload["seed"] = args.seed
@@ -343,7 +346,7 @@ def main(argv=None):
     args = parser.parse_args(argv)
     try:
         status = args.func(args)
-    except (ValueError, UsageError) as err:
+    except (ValueError, UsageError, ImportError) as err:   # bad input, or an option whose extra is missing
         print(f"alys {args.command}: error: {err}", file=sys.stderr)
         return 2
     except Exception as err:  # solver failures carry their diagnostics in the message

@@ -366,7 +366,7 @@ class LatticeRun(Result):
     def summary(self):
         """Small JSON-ready dict of the headline numbers and provenance."""
         keys = ["success", "status", "message", "sigma_M", "sigma_M_err", "plastic_fraction_mean", "steps",
-                "steps_jumped", "wall_s", "method", "version"]
+                "steps_jumped", "wall_s", "method", "backend", "version"]
         out = {k: self[k] for k in keys}
         out["plastic_fraction"] = self.plastic_fraction_mean
         out["seed"] = self.seed

@@ -417,7 +417,16 @@ def test_cli_json(capsys):
     for k in ("sigma_M", "sigma_M_err", "plastic_fraction", "steps", "wall_s", "seed", "params"):
         assert k in d
     assert d["seed"] == 3 and d["params"]["L"] == 8 and d["params"]["gammadot"] == 0.01
+    assert d["backend"] in ("numpy", "numba")
     assert main(["lattice", "--L", "2"]) == 2
+
+
+def test_cli_missing_extra_is_a_clear_error(monkeypatch, capsys):
+    import numerics.lattice_numba as nb
+    from numerics.cli import main
+    monkeypatch.setattr(nb, "available", lambda: False)
+    assert main(["lattice", "--L", "8", "--strain", "0.2", "--backend", "numba"]) == 2
+    assert "alys[fast]" in capsys.readouterr().err
 
 
 # ----------------------------------------------------------------------------- slow
