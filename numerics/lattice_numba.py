@@ -4,9 +4,10 @@ The numpy engine spends a step in the FFT pair plus about ten element-wise
 passes and their call overhead. These numba kernels fuse the passes into
 one loop before the FFT (transitions, then the plastic source ``n sigma dt``),
 one on the spectrum (propagator and drive) and one after it (stress and
-local-strain updates). They perform exactly the
-floating-point operations of the numpy path, in the same order, without
-fast-math, so both backends give bitwise-identical runs (tested).
+local-strain updates). They perform exactly the floating-point operations of
+the numpy path, in the same order, without fast-math, so both backends give
+bitwise-identical runs (tested). Without numba the same functions run as plain
+Python: far too slow for production, but it lets the tests check their logic.
 
 The arrays are rows of one stacked state array, so a call type-checks a
 handful of arguments instead of a dozen.
@@ -20,8 +21,8 @@ try:
 except ImportError:  # the numpy engine is used instead
     numba = None
 
-__all__ = ["available", "transitions", "spectral", "advance", "SIG", "NMASK", "SC_EFF", "SC_NEXT", "REC_THR", "ACC", "TMP",
-           "ROWS"]
+__all__ = ["available", "transitions", "spectral", "advance", "ROWS",
+           "SIG", "NMASK", "SC_EFF", "SC_NEXT", "REC_THR", "ACC", "TMP"]
 
 #: Rows of the stacked state, shape (ROWS, B*N): stress, ``n dt/tau_f``, threshold
 #: (+inf on plastic sites), next threshold, recovery bound (+inf on elastic sites),
