@@ -396,11 +396,12 @@ def summary(out=os.path.join(RESULTS, "lattice_summary.md")):
                     cells.append(f"{c['sigma'][i]:.5f} vs {c32['sigma'][i]:.5f} ({d:+.1f})")
                 L.append(f"| {gd:g} | " + " | ".join(cells) + " |")
             L.append("")
-    for f4name, title in (("lattice_fig4_L32.json", "Fig. 4"), ("lattice_fig4lr_L32.json",
-                                                                   "Fig. 4, reading loading+recovery")):
+    figs4 = [(f"lattice_fig4_L{Ls}.json", "Fig. 4", Ls) for Ls in (32, 64, 128)]
+    figs4.append(("lattice_fig4lr_L32.json", "Fig. 4, reading loading+recovery", 32))
+    for f4name, title, Ls in figs4:
         f4 = _load(f4name)
         if f4:
-            L += [f"## {title}, L = 32 (HB window {f4['window']})", "",
+            L += [f"## {title}, L = {Ls} (HB window {f4['window']})", "",
                   "| variant | predicted (1+psi1-psi2)/2 | free HB n | (n - pred)/err | slope vs G0 gd tau (calibrated) "
                   "| slope vs gd (calibrated) | sigma_y (free) | monotonic |", "|---|---|---|---|---|---|---|---|"]
             for r in f4["table"]:
