@@ -1,5 +1,8 @@
 """Memory and disk cache of derived expansions, keyed by ``Model.key()`` and the order.
 
+:func:`asymptotics.expand` stores the derivation of the model without rate laws; the
+laws are applied to a copy after loading, so entries do not depend on ``psi1``, ``psi2``.
+
 The disk cache lives in ``$ALYS_CACHE_DIR`` or ``$XDG_CACHE_HOME/alys`` (default
 ``~/.cache/alys``), under ``asymptotics/``. It only ever holds derived results, so it is
 safe to delete at any time. Entries are pickles written atomically; an entry that
@@ -16,8 +19,9 @@ from numerics.result import atomic_write
 
 __all__ = ["cache_dir", "load", "store", "clear_memory", "SCHEMA"]
 
-#: Bumped whenever the content of a cached expansion changes.
-SCHEMA = 1
+#: Bumped whenever the content of a cached expansion changes (2: without the rate laws,
+#: coefficients in the rational-function normal form).
+SCHEMA = 2
 
 _memory = {}
 

@@ -14,16 +14,18 @@ Newtonian viscosity is ``d sigma_M / d Sigma = G_1(eps_0) / eps_0**2``.
 
 The inversions are done on placeholder symbols (``F_k^(j)`` for the Taylor coefficients,
 ``u_j`` for the unknowns), so each linear solve involves a few symbols only; the actual
-coefficient functions are substituted at the end.
+coefficient functions are substituted at the end, in the coefficient domain of the
+renewal relations (:mod:`asymptotics.domains`).
 """
 from __future__ import annotations
 
 import sympy as sp
 
 from .balance import balance_exponents
+from .domains import Expressions
 from .record import Eq as _Eq
 from .renewal import Frame, eps, renewal_relations, u, zero_shear_closure
-from .series import Series
+from .series import CANCELLED, Series
 
 __all__ = ["critical_alpha", "derive_below", "derive_critical", "derive_above", "t", "alpha_"]
 
@@ -32,6 +34,12 @@ t = sp.Symbol("t", positive=True)
 v = sp.Symbol("v_0", positive=True)
 Sigma = sp.Symbol("Sigma", positive=True)
 alpha_ = sp.Symbol("alpha", positive=True)
+
+#: Series of polynomials in placeholder symbols, kept expanded.
+PLACEHOLDERS = Expressions(sp.expand)
+
+#: Highest order ``t^j`` of the flow curve brought into normal form (sigma_Y, A and C2).
+NORMALISED_ORDER = 1
 
 
 def _binomial(x, q):
@@ -71,19 +79,31 @@ def _solve_sequence(series, unknowns, record, what):
     return values
 
 
+def _expressions(rel):
+    """The closure and stress series of ``rel`` with SymPy-expression coefficients."""
+    to_expr = rel["domain"].to_expr
+    return rel["alpha"].map(to_expr, CANCELLED), rel["stress"].map(to_expr, CANCELLED)
+
+
+def _placeholder(name, k, mm):
+    return sp.Symbol(f"{name}_{k}^({mm})")
+
+
 def derive_below(model, order, record):
     """Coefficients for alpha < alpha_c as functions of ``u = u_0`` (see module docstring)."""
     frame = Frame.make("below", order)
     rel = renewal_relations(model, frame)
-    F, G, exps = rel["alpha"], rel["stress"], rel["exponentials"]
+    F, G, exps, dom = rel["alpha"], rel["stress"], rel["exponentials"], rel["domain"]
     record.add("closure and mean stress in the layer expansion",
-               equations=tuple(_Eq(sp.Symbol(f"F_{k}"), exps.restore(F[k])) for k in range(order + 1))
-               + tuple(_Eq(sp.Symbol(f"G_{k}"), exps.restore(G[k])) for k in range(order + 1)),
+               equations=tuple(_Eq(sp.Symbol(f"F_{k}"), exps.restore(dom.to_expr(F[k])))
+                               for k in range(order + 1))
+               + tuple(_Eq(sp.Symbol(f"G_{k}"), exps.restore(dom.to_expr(G[k])))
+                       for k in range(order + 1)),
                action="Robin conditions expanded in eps, 2x2 solve per order and slice; "
                       "alpha = F(u, eps) = <phi>, sigma_M = G(u, eps)/alpha with G = <psi>",
                note="; ".join(rel["notes"]))
     Us = sp.symbols(f"u_1:{order + 1}")
-    T = Series.variable(0, (1,), order, norm=sp.expand)
+    T = Series.variable(0, (1,), order, PLACEHOLDERS)
     delta = sum((T ** j * U for j, U in enumerate(Us, start=1)), T.const(0))
     eps_t = T * _binomial(delta * (1 / u), sp.Rational(-1, 2)) * u ** sp.Rational(-1, 2)
 
@@ -93,7 +113,7 @@ def derive_below(model, order, record):
         for k in range(order + 1):
             taylor, dm = T.const(0), T.const(1)
             for mm in range(order + 1 - k):
-                taylor = taylor + dm * (sp.Symbol(f"{name}_{k}^({mm})") / sp.factorial(mm))
+                taylor = taylor + dm * (_placeholder(name, k, mm) / sp.factorial(mm))
                 dm = dm * delta
             out = out + eps_k * taylor
             eps_k = eps_k * eps_t
@@ -103,33 +123,63 @@ def derive_below(model, order, record):
     values = _solve_sequence(alpha_series, Us, record, "closure alpha = F(u(t), eps(t)) solved for u_j")
     sigma_series = composed("G").map(lambda e: sp.expand(e.subs(values)))
 
-    def actual(e):
-        reps = {}
-        for sym in e.free_symbols:
-            name = sym.name
-            if name[:2] in ("F_", "G_") and "^(" in name:
-                k, mm = name[2:].split("^(")
-                src = F if name[0] == "F" else G
-                reps[sym] = exps.diff(src[int(k)], int(mm[:-1]))
-        return e.xreplace(reps)
+    derivatives = {}
 
-    u_terms = [actual(values[U]) for U in Us]
-    sigma_terms = [actual(sigma_series[j]) / F[0] for j in range(order + 1)]   # / alpha
+    def derivative(name, k, mm):
+        """``d^mm/du^mm`` of ``F_k`` or ``G_k`` in the domain (each derivative once).
+
+        Only orders ``k + mm <= NORMALISED_ORDER`` enter a normal form; the others are
+        left unreduced (the gcd of the quotient rule is most of their cost).
+        """
+        key = (name, k, mm)
+        if key not in derivatives:
+            derivatives[key] = ({"F": F, "G": G}[name][k] if mm == 0
+                                else dom.ddu(derivative(name, k, mm - 1),
+                                             reduce=k + mm <= NORMALISED_ORDER))
+        return derivatives[key]
+
+    slots = {_placeholder(name, k, mm): (name, k, mm)
+             for name in "FG" for k in range(order + 1) for mm in range(order + 1 - k)}
+
+    def actual(e, j, over=None):
+        """Placeholder expression ``e`` of order ``t^j`` with the actual coefficients, ``/ over``.
+
+        Up to ``t^1`` (sigma_Y, A, C2) the result is a normal form: ``e`` is a sum of
+        monomials in the placeholders (negative powers of ``F_0^(1)`` from the solves), and
+        since every ``t`` comes with ``u^(-1/2)`` (``eps = t u^(-1/2) (1 + ...)``),
+        ``u^(j/2) e`` is rational in u and is summed in the domain. Higher orders stay
+        composed of the normalised pieces: their normal form is large and slow to reach.
+        """
+        if j > NORMALISED_ORDER:
+            reps = {sym: dom.to_expr(derivative(*slot)) for sym, slot in slots.items()
+                    if e.has(sym)}
+            out = e.xreplace(reps)
+            return out if over is None else out / dom.to_expr(over)
+        out = dom.zero
+        for term in sp.Add.make_args(sp.expand(e * u ** sp.Rational(j, 2))):
+            coef, mono = term.as_independent(*slots, as_Add=False)
+            value = dom.from_expr(coef)
+            for sym, p in mono.as_powers_dict().items():
+                if sym != 1:
+                    value = value * derivative(*slots[sym]) ** int(p)
+            out = out + value
+        if over is not None:
+            out = out / over
+        return u ** sp.Rational(-j, 2) * dom.to_expr(out)
+
+    u_terms = [actual(values[U], j) for j, U in enumerate(Us, start=1)]
+    sigma_terms = [actual(sigma_series[j], j, over=F[0]) for j in range(order + 1)]   # / alpha
     C2 = -u_terms[0] / u if order >= 1 else None
-    if model.thresholds.atomic and model.residual.atomic:
-        # sigma_Y, A, C2 cancel to a few terms in well under a second; higher orders, and
-        # every order after an exact integral over a Uniform Delta (minutes), stay composed
-        sigma_terms[:2] = [sp.cancel(x) for x in sigma_terms[:2]]
-        C2 = None if C2 is None else sp.cancel(C2)
+    alpha_of_u = dom.to_expr(F[0])
     shown = exps.restore
     record.add("coefficients below alpha_c",
-               equations=(_Eq(alpha_, shown(sp.cancel(F[0]))),),
+               equations=(_Eq(alpha_, shown(alpha_of_u)),),
                action="alpha = F_0(u) is transcendental: u = Sigma/(D tau) at Sigma -> 0 is the "
                       "auxiliary parameter",
                result={sp.Symbol("sigma_Y"): shown(sigma_terms[0]),
                        sp.Symbol("A"): shown(sigma_terms[1]) if order >= 1 else None,
                        sp.Symbol("C1"): 1 / u, sp.Symbol("C2"): shown(C2) if order >= 1 else None})
-    return {"parameter": u, "alpha_of_parameter": sp.cancel(F[0]), "sigma_terms": sigma_terms,
+    return {"parameter": u, "alpha_of_parameter": alpha_of_u, "sigma_terms": sigma_terms,
             "u_terms": u_terms, "C1": 1 / u, "C2": C2, "notes": rel["notes"],
             "exponentials": exps}
 
@@ -141,14 +191,15 @@ DEFECT_PROBE = 4
 def derive_critical(model, order, record):
     """Coefficients at alpha = alpha_c: prefactors of Sigma^(1/s) and of D tau ~ Sigma^(2l/s)."""
     # the pure-diffusion defect F(u, 0) - alpha_c alone: eps weighted out of the probe
-    probe = renewal_relations(model, Frame.make("critical", DEFECT_PROBE, eps_weight=DEFECT_PROBE + 1))
-    defect = [probe["alpha"][(j, 0)] for j in range(1, DEFECT_PROBE + 1)]
+    probe, _ = _expressions(renewal_relations(model, Frame.make("critical", DEFECT_PROBE,
+                                                                 eps_weight=DEFECT_PROBE + 1)))
+    defect = [probe[(j, 0)] for j in range(1, DEFECT_PROBE + 1)]
     if not any(d != 0 for d in defect):
         raise NotImplementedError(f"no solvability defect up to u^{DEFECT_PROBE} at alpha_c")
     m = next(j for j, d in enumerate(defect, start=1) if d != 0)
     frame = Frame.make("critical", m + max(order, 1) - 1, eps_weight=m)
     rel = renewal_relations(model, frame)
-    F, G = rel["alpha"], rel["stress"]
+    F, G = _expressions(rel)
     F_m0, F_01 = F[(m, 0)], F[(0, 1)]
     record.add("solvability defect at alpha_c",
                equations=(_Eq(alpha_ - sp.Symbol("alpha_c"),
@@ -164,7 +215,7 @@ def derive_critical(model, order, record):
     bal = balance_exponents("critical", m=m, record=record)
     v0 = (-F_01 / F_m0) ** sp.Rational(2, 2 * m + 1)
     N = frame.order
-    T = Series.variable(0, (1,), N, norm=sp.expand)
+    T = Series.variable(0, (1,), N, PLACEHOLDERS)
     Vs = sp.symbols(f"v_1:{N + 1}")
     w = sum((T ** j * (V / v) for j, V in enumerate(Vs, start=1)), T.const(0))
 
@@ -204,7 +255,7 @@ def derive_above(model, order, record):
     """
     frame = Frame.make("above", 1)
     rel = renewal_relations(model, frame)
-    F, G = rel["alpha"], rel["stress"]
+    F, G = _expressions(rel)
     closure = _Eq(alpha_, F[0])
     roots = [r for r in sp.solve(closure, eps) if r.subs(alpha_, model.alpha).is_positive]
     if len(roots) != 1:

@@ -23,11 +23,15 @@ from numerics.result import Result
 from . import cache
 from .balance import balance_exponents
 from .coefficients import alpha_, critical_alpha, derive_above, derive_below, derive_critical
+from .model import Laws
 from .rates import rate_law
 from .record import Eq as _Eq, Record
 from .renewal import problem_statement, u
 
 __all__ = ["expand", "Expansion"]
+
+#: The coefficient the rate law scales, by regime (``rates.rate_law``'s ``amplitude``).
+AMPLITUDE = {"below": "A", "critical": "prefactor", "above": "viscosity"}
 
 #: Fields that carry closed forms (SymPy) in an Expansion, by regime.
 CLOSED_FORMS = {
@@ -126,8 +130,7 @@ class Expansion(Result):
         if regime == "above":
             for name, expr in self["_of_alpha"].items():
                 out[name] = sp.radsimp(sp.expand(expr.subs(alpha_, model.alpha)))
-        amplitude = out["A"] if regime == "below" else out["viscosity"]
-        out["rates"] = rate_law(model.laws, self.exponent, amplitude)
+        out["rates"] = rate_law(model.laws, self.exponent, out[AMPLITUDE[regime]])
         return out
 
     # -- evaluators ----------------------------------------------------------------
@@ -243,7 +246,7 @@ def _mpf(x):
 
 
 def _derive(model, order):
-    """Run the derivation (no cache)."""
+    """Run the derivation (no cache) for a model without rate laws."""
     rec = Record(f"Matched asymptotic expansion of {model.key()}")
     rec.add("slice problem and its renewal form", equations=problem_statement(),
             action="steady eq. (6) per slice c (units of tau, d = D tau = eps^2, u = Sigma/d); "
@@ -273,32 +276,42 @@ def _derive(model, order):
                     sigma_M_terms=[exps.restore(x) for x in d["sigma_terms"]],
                     u_terms=[exps.restore(x) for x in d["u_terms"]],
                     _rational=rational, _exponentials=exps, notes=d["notes"])
-        amplitude = data["A"]
     elif regime == "critical":
         d = derive_critical(model, order, rec)
         bal = d["balance"]
         data.update(prefactor=d["prefactor"], D_prefactor=d["D_prefactor"], v0=d["v0"],
                     sigma_M_terms=d["sigma_terms"], notes=d["notes"])
-        amplitude = d["prefactor"]
     else:
         bal = balance_exponents("above", record=rec)
         d = derive_above(model, order, rec)
         data.update(viscosity=d["viscosity"], D0=d["D0"], eps0=d["eps0"], notes=d["notes"],
                     _of_alpha=d["of_alpha"])
-        amplitude = d["viscosity"]
     data.update(l=bal["l"], s=bal["s"], exponent=bal["exponent"], D_exponent=bal["D_exponent"])
-    data["rates"] = rate_law(model.laws, bal["exponent"], amplitude)
-    rec.add("shear-rate dependent G0 and tau",
-            equations=(_Eq(sp.Symbol("Sigma"), data["rates"]["Sigma"]),),
-            action="Sigma = g0 tau0 gammadot^(1 + psi1 - psi2) substituted in the leading law",
-            result=data["rates"].get("law", sp.Symbol("invalid")),
-            note=data["rates"].get("reason", ""))
     data["record"] = rec
     return data
 
 
+def _with_laws(data, model):
+    """The derived payload of the law-free model, completed for ``model``'s rate laws.
+
+    Only :func:`asymptotics.rates.rate_law` depends on ``G0(gammadot)`` and
+    ``tau(gammadot)``; the cached record is copied, never extended in place.
+    """
+    rates = rate_law(model.laws, data["exponent"], data.get(AMPLITUDE[data["regime"]]))
+    rec = Record(f"Matched asymptotic expansion of {model.key()}", list(data["record"].steps))
+    rec.add("shear-rate dependent G0 and tau",
+            equations=(_Eq(sp.Symbol("Sigma"), rates["Sigma"]),),
+            action="Sigma = g0 tau0 gammadot^(1 + psi1 - psi2) substituted in the leading law",
+            result=rates.get("law", sp.Symbol("invalid")),
+            note=rates.get("reason", ""))
+    return {**data, "model": model, "rates": rates, "record": rec}
+
+
 def expand(model, order=2, cache_on_disk=True):
     """The matched asymptotic expansion of ``model`` as ``Sigma -> 0``.
+
+    The derivation is cached for the model without its rate laws (``Laws()``), since only
+    the law in ``gammadot`` depends on them; changing ``psi1`` or ``psi2`` reuses it.
 
     Parameters
     ----------
@@ -317,11 +330,12 @@ def expand(model, order=2, cache_on_disk=True):
     if order < 0:
         raise ValueError(f"order must be >= 0, got {order}")
     t0 = time.perf_counter()
-    data = cache.load(model.key(), order, disk=cache_on_disk)
+    law_free = model.replace(laws=Laws())
+    data = cache.load(law_free.key(), order, disk=cache_on_disk)
     cached = data is not None
     if data is None:
-        data = cache.store(model.key(), order, _derive(model, order), disk=cache_on_disk)
-    ex = Expansion(model=model, **data)
+        data = cache.store(law_free.key(), order, _derive(law_free, order), disk=cache_on_disk)
+    ex = Expansion(_with_laws(data, model))
     ex["cached"], ex["wall_s"] = cached, time.perf_counter() - t0
     ex["success"], ex["message"], ex["method"] = True, "derived" if not cached else "from cache", "matched asymptotics"
     ex["error_estimate"] = math.nan

@@ -32,12 +32,13 @@ from functools import lru_cache
 
 import sympy as sp
 
+from .domains import Expressions, RationalFunctions
 from .layer import penetration_depths
 from .model import Uniform
-from .series import Series
+from .series import CANCELLED, Series
 
-__all__ = ["Frame", "FUNCTIONALS", "solve_slice", "renewal_relations", "zero_shear_closure",
-           "problem_statement",
+__all__ = ["Frame", "FUNCTIONALS", "solve_slice", "renewal_relations", "coefficient_domain",
+           "zero_shear_closure", "problem_statement",
            "u", "eps", "s", "y", "c"]
 
 u, eps = sp.symbols("u epsilon", positive=True)
@@ -206,8 +207,8 @@ class Exponentials:
 
     Slices are solved with symbolic ``c`` and ``y``; each ``exp(u (a c + b y))`` then
     becomes the monomial ``Z_c**a * Z_y**b`` of independent symbols before the numbers are
-    substituted. Coefficients stay rational functions of low degree, which ``cancel``
-    handles quickly (``exp(u/10)`` as a common base would give degrees of tens); atoms that
+    substituted. Coefficients stay rational functions of low degree in these symbols
+    (``exp(u/10)`` as a common base would give degrees of tens); atoms that
     are small multiples of one base share its symbol (``exp(2u) = Z**2``), and
     ``d/du`` follows from ``dZ_x/du = x Z_x`` (:meth:`diff`).
     """
@@ -267,24 +268,57 @@ ya, yb = sp.symbols("y_a y_b", real=True)
 
 @lru_cache(maxsize=None)
 def _y_integral(monomial):
-    """``int_{y_a}^{y_b}`` of one ``y**k exp(beta y)`` piece (termwise: no Risch on sums)."""
-    return sp.integrate(monomial, (y, ya, yb), conds="none")
+    """``int_{y_a}^{y_b}`` of one ``y**k exp(beta y + gamma)`` piece.
+
+    By parts, ``int y^k e^(beta y) = e^(beta y) sum_i (-1)^i k!/(k-i)! y^(k-i)/beta^(i+1)``
+    (``y^(k+1)/(k+1)`` for ``beta = 0``): exact, and without SymPy's Risch algorithm,
+    which took most of the time of a Uniform Delta. ``expand`` may have moved an
+    ``exp(u y)`` into a denominator (``1/(D exp(u y))``); it is taken out again. Other
+    shapes go to ``integrate``.
+    """
+    k, arg, scale = 0, sp.Integer(0), sp.Integer(1)
+    for factor in sp.Mul.make_args(monomial):
+        base, power = factor.as_base_exp()
+        if base == y and power.is_Integer and power > 0:
+            k += int(power)
+        elif isinstance(factor, sp.exp):
+            arg += factor.args[0]
+        elif base.is_Add and power.is_Integer and power < 0:
+            rest, dependent = sp.factor_terms(base).as_independent(y, as_Add=False)
+            exps = sp.Mul.make_args(dependent)
+            if not all(isinstance(x, sp.exp) for x in exps):
+                return sp.integrate(monomial, (y, ya, yb), conds="none")
+            arg += power * sp.Add(*[x.args[0] for x in exps])
+            scale *= rest ** power
+        else:
+            return sp.integrate(monomial, (y, ya, yb), conds="none")
+    beta = sp.expand(sp.diff(arg, y))
+    if beta.has(y):
+        return sp.integrate(monomial, (y, ya, yb), conds="none")
+    if beta == 0:
+        return scale * sp.exp(arg) * (yb ** (k + 1) - ya ** (k + 1)) / (k + 1)
+    primitive = sp.exp(arg) * sp.Add(*[(-1) ** i * sp.factorial(k) / sp.factorial(k - i)
+                                       * y ** (k - i) / beta ** (i + 1) for i in range(k + 1)])
+    return scale * (primitive.subs(y, yb) - primitive.subs(y, ya))
 
 
-def _average_residual(series, residual, exps, cval):
-    """Average the start point ``y`` over ``residual`` (atoms, or an exact SymPy integral)."""
+def _average_residual(series, residual, exps, cval, domain):
+    """Average the start point ``y`` over ``residual`` (atoms, or an exact SymPy integral).
+
+    The slice series holds expressions; the averages are brought into ``domain``.
+    """
     at_c = {c: cval} if cval != c else {}
     if residual.atomic:
         vals, wts = residual.atoms()
-        return series.map(lambda e: sp.cancel(sp.Add(*[
-            w * exps.rationalize(e, {**at_c, y: v}) for v, w in zip(vals, wts)])))
+        return series.map(lambda e: domain.from_expr(sp.Add(*[
+            w * exps.rationalize(e, {**at_c, y: v}) for v, w in zip(vals, wts)])), domain)
     a, b = residual.support
 
     def integral(e):
         terms = [term.as_independent(y, as_Add=False) for term in sp.Add.make_args(sp.expand(e))]
         val = sp.Add(*[coef * _y_integral(dep) for coef, dep in terms]) / (yb - ya)
-        return sp.cancel(exps.rationalize(val, {**at_c, ya: a, yb: b}))
-    return series.map(integral)
+        return domain.from_expr(exps.rationalize(val, {**at_c, ya: a, yb: b}))
+    return series.map(integral, domain)
 
 
 def _average_thresholds(frame, per_slice, thresholds, notes):
@@ -323,6 +357,22 @@ def _check_supported(model):
                                       "and Uniform; other continuous densities are not implemented")
 
 
+def coefficient_domain(model, exps, frame):
+    """Where the averaged coefficients of ``frame`` live for ``model``.
+
+    With point-mass thresholds every average is a rational function of the variables the
+    frame keeps exact (``u`` or ``eps``) and of the exponential symbols (also after an
+    exact integral over a Uniform Delta), so the series algebra runs in that field; an
+    integral over a Uniform rho is not one, and stays a SymPy expression.
+    """
+    if not model.thresholds.atomic:
+        return Expressions(sp.cancel, exps)
+    for atom in _atoms(model):                 # the field needs all its symbols up front
+        exps.monomial(atom)
+    exact = {"below": (u,), "critical": (), "above": (eps,)}[frame.name]
+    return RationalFunctions(exact, exps)
+
+
 def renewal_relations(model, frame):
     """The closure relation and the mean stress as series of ``frame``.
 
@@ -331,22 +381,25 @@ def renewal_relations(model, frame):
     dict
         ``alpha`` (the series of ``<phi>``, equal to alpha on the steady branch),
         ``stress`` (``<psi>``; ``sigma_M = <psi>/<phi> = <psi>/alpha`` on the branch),
-        ``pi_plus``,
+        ``pi_plus``, all with coefficients in ``domain`` (see :func:`coefficient_domain`;
+        ``domain.to_expr`` gives SymPy expressions),
         ``exponentials`` (the :class:`Exponentials` naming ``exp(u x)``) and ``notes``.
     """
     _check_supported(model)
     notes = set()
     exps = Exponentials(_atoms(model))
+    domain = coefficient_domain(model, exps, frame)
     res_p, res_m = model.residual, model.residual.mirror()
     symmetric = res_p == res_m
+
     def averaged(name, residual):
         return _average_thresholds(
-            frame, lambda cv: _average_residual(solve_slice(frame, name), residual, exps, cv),
+            frame, lambda cv: _average_residual(solve_slice(frame, name), residual, exps, cv, domain),
             model.thresholds, notes)
 
     phi_p, psi_p = averaged("phi", res_p), averaged("psi", res_p)
     if symmetric:
-        pi_plus = frame.algebra().const(sp.Rational(1, 2))
+        pi_plus = phi_p.const(sp.Rational(1, 2))
         phi, psi = phi_p, psi_p
     else:
         phi_m, psi_m = averaged("phi", res_m), averaged("psi", res_m)
@@ -357,7 +410,7 @@ def renewal_relations(model, frame):
         psi = pi_plus * psi_p + pi_minus * psi_m
     if not model.residual.atomic:
         notes.add("residual: exact SymPy integrals over Uniform Delta")
-    return {"alpha": phi, "stress": psi, "pi_plus": pi_plus,
+    return {"alpha": phi, "stress": psi, "pi_plus": pi_plus, "domain": domain,
             "exponentials": exps, "notes": sorted(notes)}
 
 
@@ -371,7 +424,7 @@ def zero_shear_closure(model):
     frame, notes = Frame.make("critical", 0), set()
     exps = Exponentials()
     halves = [_average_thresholds(frame, lambda cv: _average_residual(
-        solve_slice(frame, "phi"), res, exps, cv), model.thresholds, notes).constant
+        solve_slice(frame, "phi"), res, exps, cv, CANCELLED), model.thresholds, notes).constant
         for res in (model.residual, model.residual.mirror())]
     return sp.nsimplify((halves[0] + halves[1]) / 2), sorted(notes)
 

@@ -1,9 +1,10 @@
-"""Truncated multivariate power series with SymPy coefficients.
+"""Truncated multivariate power series whose coefficients live in a domain.
 
 The matched expansion only ever needs a handful of Taylor coefficients of small
 pieces (Robin coefficients, 2x2 solves, ratios). Carrying them as truncated series
-and normalising each coefficient with ``cancel`` keeps every expression small, where
-``series`` of a closed form would expand a large expression and simplify it afterwards.
+and keeping each coefficient in a normal form (:mod:`asymptotics.domains`) keeps every
+expression small, where ``series`` of a closed form would expand a large expression and
+simplify it afterwards.
 """
 from __future__ import annotations
 
@@ -11,7 +12,12 @@ import itertools
 
 import sympy as sp
 
+from .domains import Expressions
+
 __all__ = ["Series"]
+
+#: Default domain: SymPy expressions in ``cancel`` normal form.
+CANCELLED = Expressions(sp.cancel)
 
 
 class Series:
@@ -25,14 +31,15 @@ class Series:
         Weight of each variable; a monomial ``x^m`` has weight ``sum(m_i w_i)``.
     order : int
         Monomials of weight above ``order`` are dropped.
-    norm : callable, optional
-        Applied to every coefficient a product or reciprocal creates (``sp.cancel``).
+    domain : Expressions or RationalFunctions, optional
+        Where the coefficients live; its ``norm`` is applied to every coefficient a
+        product or quotient creates (default: expressions normalised by ``cancel``).
     """
 
-    __slots__ = ("terms", "weights", "order", "norm")
+    __slots__ = ("terms", "weights", "order", "domain")
 
-    def __init__(self, terms, weights, order, norm=sp.cancel):
-        self.weights, self.order, self.norm = tuple(weights), int(order), norm
+    def __init__(self, terms, weights, order, domain=CANCELLED):
+        self.weights, self.order, self.domain = tuple(weights), int(order), domain
         self.terms = {m: c for m, c in terms.items() if c != 0 and self.weight(m) <= self.order}
 
     def weight(self, m):
@@ -40,16 +47,16 @@ class Series:
 
     # -- construction ---------------------------------------------------------------
     def _like(self, terms):
-        return Series(terms, self.weights, self.order, self.norm)
+        return Series(terms, self.weights, self.order, self.domain)
 
     def const(self, value):
         """The constant ``value`` in the same algebra."""
-        return self._like({(0,) * len(self.weights): sp.sympify(value)})
+        return self._like({(0,) * len(self.weights): self.domain.from_expr(value)})
 
     @classmethod
-    def variable(cls, index, weights, order, norm=sp.cancel):
+    def variable(cls, index, weights, order, domain=CANCELLED):
         m = tuple(int(i == index) for i in range(len(weights)))
-        return cls({m: sp.Integer(1)}, weights, order, norm)
+        return cls({m: domain.one}, weights, order, domain)
 
     def _coerce(self, other):
         return other if isinstance(other, Series) else self.const(other)
@@ -58,7 +65,7 @@ class Series:
     def __getitem__(self, m):
         if isinstance(m, int):
             m = (m,)
-        return self.terms.get(tuple(m), sp.Integer(0))
+        return self.terms.get(tuple(m), self.domain.zero)
 
     @property
     def constant(self):
@@ -70,9 +77,13 @@ class Series:
         out = [m for m in itertools.product(*ranges) if self.weight(m) <= self.order]
         return sorted(out, key=lambda m: (self.weight(m), m))
 
-    def map(self, fn):
-        """Apply ``fn`` to every coefficient (e.g. a substitution or an expectation)."""
-        return self._like({m: fn(c) for m, c in self.terms.items()})
+    def map(self, fn, domain=None):
+        """Apply ``fn`` to every coefficient (e.g. a substitution or an expectation).
+
+        ``domain`` is the domain of the results when it differs from this series' own.
+        """
+        return Series({m: fn(c) for m, c in self.terms.items()}, self.weights, self.order,
+                      self.domain if domain is None else domain)
 
     def subs(self, *args):
         return self.map(lambda c: c.subs(*args))
@@ -81,7 +92,7 @@ class Series:
         return self.map(lambda c: sp.diff(c, x))
 
     def truncate(self, order):
-        return Series(self.terms, self.weights, order, self.norm)
+        return Series(self.terms, self.weights, order, self.domain)
 
     # -- arithmetic -----------------------------------------------------------------
     def __add__(self, other):
@@ -104,14 +115,14 @@ class Series:
 
     def __mul__(self, other):
         if not isinstance(other, Series):
-            other = sp.sympify(other)
-            return self._like({m: self.norm(c * other) for m, c in self.terms.items()})
+            other = self.domain.from_expr(other)
+            return self._like({m: self.domain.norm(c * other) for m, c in self.terms.items()})
         terms = {}
         for (m1, c1), (m2, c2) in itertools.product(self.terms.items(), other.terms.items()):
             m = tuple(a + b for a, b in zip(m1, m2))
             if self.weight(m) <= self.order:
                 terms[m] = terms.get(m, 0) + c1 * c2
-        return self._like({m: self.norm(c) for m, c in terms.items()})
+        return self._like({m: self.domain.norm(c) for m, c in terms.items()})
 
     __rmul__ = __mul__
 
@@ -122,11 +133,11 @@ class Series:
     def __truediv__(self, other):
         """Quotient by long division, one monomial at a time (no powers of the divisor).
 
-        ``q_m = (n_m - sum_{b != 0} d_b q_{m-b}) / d_0``: each coefficient is one small
-        ``cancel``, where ``self * (1/other)`` would cancel large products.
+        ``q_m = (n_m - sum_{b != 0} d_b q_{m-b}) / d_0``: each coefficient is normalised
+        once, where ``self * (1/other)`` would normalise large products.
         """
         if not isinstance(other, Series):
-            return self * (1 / sp.sympify(other))
+            return self * (1 / self.domain.from_expr(other))
         d0 = other.constant
         if d0 == 0:
             raise ZeroDivisionError("division by a series without constant term")
@@ -138,7 +149,7 @@ class Series:
                 if any(b) and min(rest) >= 0 and rest in q:
                     acc -= db * q[rest]
             if acc != 0:
-                q[m] = self.norm(acc / d0)
+                q[m] = self.domain.norm(acc / d0)
         return self._like(q)
 
     def __rtruediv__(self, other):

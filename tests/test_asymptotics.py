@@ -252,3 +252,67 @@ def test_cli_symbolic_prints_sympy_and_latex():
     text = _cli("coefficients", "--alpha", "0.3", "--order", "1", "--symbolic")
     assert "\\begin{align*}" in text
 
+
+
+#: Closed forms at fixed u to 45 digits, as the engine gave them when every coefficient
+#: was a SymPy expression normalised by ``cancel``. The rational-function field that
+#: replaced it is exact, so it must reproduce them to the last digit.
+CANCELLED_REFERENCE = {
+    "thresholds {1, 1.5} + Dirac(0.5)": (
+        Model("0.4", thresholds=Discrete([1, "1.5"], ["0.5", "0.5"]), residual=Dirac("0.5")), {
+            ("_alpha_of_u", "0.7"): "0.604916158747866720099776443225411150308412666",
+            ("_sigma_0", "0.7"): "0.195030194463113551497538602377486902907660481",
+            ("_sigma_1", "2.3"): "0.592862787922011040055536801836014856605300246",
+            ("C2", "2.3"): "-1.05922613944112046613616072552588745400165460",
+            ("_sigma_2", "0.7"): "-13.0636512040842182454834250324097199115037661",
+            ("_sigma_2", "7.1"): "0.326055626220209183749978592743032588599153497",
+        }),
+    "uniform residual U(-0.2, 0.4)": (
+        Model("0.3", residual=Uniform("-0.2", "0.4")), {
+            ("_alpha_of_u", "0.7"): "0.458465522687073604263556262861998025856671957",
+            ("_sigma_0", "0.7"): "0.067101095930094581447645528382618552879494204",
+            ("_sigma_1", "2.3"): "0.521364001913189307769484942003004244000565611",
+            ("C2", "2.3"): "-1.75019463934925216469468705609133368878270457",
+            ("_sigma_2", "0.7"): "-47.3634044455380721185660816707948264454405551",
+            ("_sigma_2", "7.1"): "0.338722040153148658270353511912615023597949257",
+        }),
+}
+
+
+@pytest.mark.parametrize("name", CANCELLED_REFERENCE)
+def test_normal_form_reproduces_the_cancelled_closed_forms(name):
+    model, reference = CANCELLED_REFERENCE[name]
+    ex = expand(model, order=2)
+    with mpmath.workdps(80):
+        for (coefficient, uu), value in reference.items():
+            got = ex.evaluator(coefficient, "mpmath")(mpmath.mpf(uu))
+            assert abs(got / mpmath.mpf(value) - 1) < mpmath.mpf(10) ** -42, (coefficient, uu)
+
+
+def test_field_derivative_follows_the_exponentials():
+    """d/du in the field (dZ_x/du = x Z_x) equals d/du of the restored exponentials."""
+    from asymptotics.domains import RationalFunctions
+    from asymptotics.renewal import Exponentials, u
+    exps = Exponentials([1, sp.Rational(3, 2), sp.Rational(1, 5)])
+    Z, W = exps.monomial(sp.Rational(1, 2)), exps.monomial(sp.Rational(1, 5))
+    field = RationalFunctions((u,), exps)
+    expr = (u ** 2 + Z ** 3 * W) / (u * Z - 3 * W ** 2) + 1 / Z ** 2
+    expected = sp.diff(exps.restore(expr), u)
+    for reduce in (True, False):
+        got = exps.restore(field.to_expr(field.ddu(field.from_expr(expr), reduce=reduce)))
+        assert sp.simplify(got - expected) == 0
+
+
+def test_rate_laws_reuse_the_cached_derivation(tmp_path, monkeypatch):
+    """The derivation is keyed on the law-free model: a new psi only redoes the rate law."""
+    monkeypatch.setenv("ALYS_CACHE_DIR", str(tmp_path))
+    cache.clear_memory()
+    plain = expand(Model("0.3"), order=0)
+    laws = Laws(psi1="0.2", psi2="0.1")
+    lawful = expand(Model("0.3", laws=laws), order=0)
+    assert not plain.cached and lawful.cached
+    assert lawful.model.laws == laws and lawful.rates["n"] == sp.Rational(11, 20)
+    assert plain.rates["n"] == sp.Rational(1, 2)                  # the cached entry is untouched
+    assert lawful.record.steps[-1].title == plain.record.steps[-1].title
+    assert len(lawful.record) == len(plain.record) and "psi1=1/5" in lawful.record.title
+    assert len(list((tmp_path / "asymptotics").glob("*.pkl"))) == 1

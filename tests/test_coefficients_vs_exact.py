@@ -33,12 +33,17 @@ def _critical(model):
     return model.replace(alpha=critical_alpha(model))
 
 
+#: Disorder and asymmetric partial relaxation together (the field normal form's hardest case).
+MIXED = Model("0.4", thresholds=Discrete([1, "1.5"], ["0.5", "0.5"]), residual=Dirac("0.5"))
+
 DONE = {
     **BELOW,
     "HL critical": _critical(Model("0.1")),
     "partial dirac critical": _critical(BELOW["partial dirac"]),
     "two thresholds critical": _critical(BELOW["two thresholds"]),
     "HL above": Model("1"),
+    "thresholds + partial": MIXED,
+    "thresholds + partial critical": _critical(MIXED),
 }
 
 
