@@ -1,45 +1,64 @@
 """Timings of the symbolic expansion (cold, disk-cached, memory-cached) and its agreement
 with the exact solver.
 
-Run ``python benchmarks/asymptotics.py [--agreement]`` from the repository root. Cold
-timings run in a fresh interpreter with an empty cache directory and include
-``import asymptotics``; "disk" runs a fresh interpreter on the filled cache; "memory"
-repeats the call in the same process.
+Run ``python -m benchmarks.asymptotics [--agreement]`` from the repository root; the
+table is also written to ``benchmarks/results/asymptotics.md``. Cold timings run in a
+fresh interpreter with an empty cache directory and include ``import asymptotics``;
+"disk" runs a fresh interpreter on the filled cache; "memory" repeats the call in the
+same process. Target of issue 3: under 10 s cold for the partial-relaxation and
+disorder cases (HL sigma_Y, A, C1, C2: under 2 s).
 """
 from __future__ import annotations
 
 import argparse
 import json
 import os
+import platform
 import subprocess
 import sys
 import tempfile
 import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+RESULTS = os.path.join(ROOT, "benchmarks", "results", "asymptotics.md")
 
-#: name -> (model constructor source, order). Orders: 1 gives sigma_Y, A, C1, C2.
+_TWO = "thresholds=Discrete([1, 2], ['0.5', '0.5'])"
+_MIXED = "thresholds=Discrete([1, '1.5'], ['0.5', '0.5'])"
+
+#: name -> (model constructor source, order). Orders: 1 gives sigma_Y, A, C1, C2; 2 (the
+#: default of expand, `alys coefficients` and `alys verify`) adds the O(Sigma) term.
 CASES = {
     "HL sigma_Y, A, C1, C2": ("Model('0.3')", 1),
     "HL + O(Sigma) term": ("Model('0.3')", 2),
     "partial Dirac(0.3)": ("Model('0.2', residual=Dirac('0.3'))", 1),
     "partial Dirac(0.3) + O(Sigma)": ("Model('0.2', residual=Dirac('0.3'))", 2),
-    "two thresholds": ("Model('0.5', thresholds=Discrete([1, 2], ['0.5', '0.5']))", 1),
-    "two thresholds + O(Sigma)": ("Model('0.5', thresholds=Discrete([1, 2], ['0.5', '0.5']))", 2),
-    "uniform residual": ("Model('0.25', residual=Uniform('-0.5', '0.5'))", 1),
-    "uniform thresholds (quadrature)": ("Model('0.3', thresholds=Uniform(1, 2))", 1),
+    "two thresholds": (f"Model('0.5', {_TWO})", 1),
+    "two thresholds + O(Sigma)": (f"Model('0.5', {_TWO})", 2),
+    "uniform residual U(-0.5, 0.5)": ("Model('0.25', residual=Uniform('-0.5', '0.5'))", 1),
+    "uniform residual U(-0.2, 0.4)": ("Model('0.3', residual=Uniform('-0.2', '0.4'))", 2),
+    "thresholds {1, 1.5} + Dirac(0.5)": (f"Model('0.4', {_MIXED}, residual=Dirac('0.5'))", 2),
+    "thresholds {1, 1.5} + Dirac(0.3)": (f"Model('0.4', {_MIXED}, residual=Dirac('0.3'))", 2),
+    "uniform thresholds (quadrature)": ("Model('0.3', thresholds=Uniform(1, 2))", 2),
     "HL critical": ("Model('0.5')", 2),
+    "partial Dirac(0.3) critical": ("Model('0.455', residual=Dirac('0.3'))", 2),
+    "two thresholds critical": (f"Model('1.25', {_TWO})", 2),
+    "uniform residual U(-0.2, 0.4) critical": ("Model('0.48', residual=Uniform('-0.2', '0.4'))", 2),
+    "thresholds {1, 1.5} + Dirac(0.5) critical": (f"Model('0.6875', {_MIXED}, residual=Dirac('0.5'))", 2),
+    "uniform thresholds critical": ("Model('7/6', thresholds=Uniform(1, 2))", 2),
     "HL above": ("Model('1')", 2),
 }
 
 _SNIPPET = """
 import time
 t0 = time.perf_counter()
-from asymptotics import Model, Dirac, Discrete, Uniform, expand
-ex = expand({model}, order={order})
+from asymptotics import Model, Dirac, Discrete, Laws, Uniform, expand
+model = {model}
+ex = expand(model, order={order})
 t1 = time.perf_counter()
-expand({model}, order={order})
-print(t1 - t0, time.perf_counter() - t1, ex.cached)
+expand(model, order={order})
+t2 = time.perf_counter()
+expand(model.replace(laws=Laws(psi1='0.2', psi2='0.1')), order={order})
+print(t1 - t0, t2 - t1, time.perf_counter() - t2, ex.cached, ex.regime)
 """
 
 
@@ -48,19 +67,49 @@ def _run(model, order, cache_dir):
     code = _SNIPPET.format(model=model, order=order)
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
                          check=True, cwd=ROOT)
-    first, again, cached = out.stdout.split()
-    return float(first), float(again), cached == "True"
+    first, again, laws, cached, regime = out.stdout.split()
+    return float(first), float(again), float(laws), cached == "True", regime
 
 
-def timings():
+def timings(names=None):
+    """One row per case of :data:`CASES` (or of ``names``), each in fresh interpreters."""
     rows = []
-    for name, (model, order) in CASES.items():
+    for name in names or CASES:
+        model, order = CASES[name]
         with tempfile.TemporaryDirectory() as cache_dir:
-            cold, memory, _ = _run(model, order, cache_dir)
-            disk, _, cached = _run(model, order, cache_dir)
-        rows.append({"case": name, "order": order, "cold_s": cold, "disk_s": disk, "memory_s": memory,
-                     "disk_hit": cached})
+            cold, memory, laws, _, regime = _run(model, order, cache_dir)
+            disk, _, _, cached, _ = _run(model, order, cache_dir)
+        rows.append({"case": name, "model": model, "order": order, "regime": regime, "cold_s": cold,
+                     "disk_s": disk, "memory_s": memory, "other_laws_s": laws, "disk_hit": cached})
     return rows
+
+
+def table(rows):
+    """Markdown table of :func:`timings` rows."""
+    lines = ["| case | order | regime | cold [s] | disk [s] | memory [ms] | other psi [ms] |",
+             "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['case']} | {r['order']} | {r['regime']} | {r['cold_s']:.2f} | "
+                     f"{r['disk_s']:.2f}{'' if r['disk_hit'] else ' (miss)'} | "
+                     f"{1e3 * r['memory_s']:.2f} | {1e3 * r['other_laws_s']:.2f} |")
+    return "\n".join(lines)
+
+
+def write_results(rows, path=RESULTS):
+    """``benchmarks/results/asymptotics.md``: the timing table and how it was measured."""
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    text = ("# Symbolic expansion: derivation time\n\n"
+            "`python -m benchmarks.asymptotics`. cold = fresh interpreter, empty cache directory, "
+            "including `import asymptotics`; disk = fresh interpreter on the filled cache; "
+            "memory = the same call again in the process; other psi = the same model with "
+            "`Laws(psi1=0.2, psi2=0.1)` right after (the derivation is cached without the rate "
+            "laws, so only the rate law is redone). "
+            f"Python {platform.python_version()}, {os.cpu_count()}-core machine shared with "
+            f"other jobs (load average at start {load:.1f}).\n\n"
+            + table(rows) + "\n\nModels:\n\n"
+            + "\n".join(f"- {r['case']}: `{r['model']}`" for r in rows) + "\n")
+    with open(path, "w") as fh:
+        fh.write(text)
 
 
 def agreement_table(dps=40, points=8):
@@ -93,17 +142,18 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--agreement", action="store_true", help="also compare with the exact solver")
     p.add_argument("--json", action="store_true")
+    p.add_argument("--case", action="append", choices=list(CASES),
+                   help="time only these cases (repeatable); the results file is then not written")
     args = p.parse_args(argv)
-    out = {"timings": timings()}
+    out = {"timings": timings(args.case)}
+    if not args.case:
+        write_results(out["timings"])
     if args.agreement:
         out["agreement"] = agreement_table()
     if args.json:
         print(json.dumps(out, indent=1))
         return
-    print(f"{'case':34s} {'order':>5s} {'cold [s]':>9s} {'disk [s]':>9s} {'memory [s]':>11s}")
-    for r in out["timings"]:
-        print(f"{r['case']:34s} {r['order']:5d} {r['cold_s']:9.2f} {r['disk_s']:9.3f} {r['memory_s']:11.5f}"
-              + ("" if r["disk_hit"] else "  (disk miss)"))
+    print(table(out["timings"]))
     if args.agreement:
         print(f"\n{'model':32s} {'coefficient':12s} {'closed form':>22s} {'rel. error':>10s} {'extrap.':>9s}")
         for r in out["agreement"]:
