@@ -480,6 +480,12 @@ def _check_sigma(Sigma):
     return S
 
 
+def _sensitivity(prob, S, d, sigma_M, h=1e-6):
+    """``|dln sigma_M / dln d|`` at fixed Sigma by a central difference in float64."""
+    up, down = prob.solve(S, d * (1 + h))["sigma_M"], prob.solve(S, d * (1 - h))["sigma_M"]
+    return np.abs((up - down) / (2 * h * sigma_M))
+
+
 def _solve(model, Sigma, S64, dps, nodes, tol):
     prob = _Problem(model, _Float, nodes)
     d, iters, slope = _root_d(prob, S64)
@@ -489,18 +495,22 @@ def _solve(model, Sigma, S64, dps, nodes, tol):
     cond = np.maximum(cond_m, cond_d)
     if dps is None:
         refined = 8 * _EPS * (1 + cond) > tol
+        err = 8 * _EPS * (1 + cond)
         if refined.any():
-            # Re-solve the root only where it is ill-conditioned; elsewhere the float64 d
-            # is exact enough and only the first moment needs the digits.
+            # Re-solve the root only where its float64 error, carried into sigma_M through
+            # the sensitivity s = dln sigma_M/dln d, could exceed tol; elsewhere the float64
+            # d is exact enough and only the first moment needs the digits.
+            s = _sensitivity(prob, S64[refined], d[refined], sol["sigma_M"][refined])
+            root_err = 8 * _EPS * (1 + cond_d[refined]) * np.maximum(1.0, s)
+            polish = bool((root_err > tol).any())
             need = int(18 + np.log10(cond[refined].max()) + 4)
-            polish = bool((8 * _EPS * (1 + cond_d[refined]) > tol).any())
             mp_sol, mp_d, _ = _solve_mp(model, S64[refined], d[refined], need, nodes, polish)
             sol = {k: v.copy() for k, v in sol.items()}
             d = d.copy()
             for key in sol:
                 sol[key][refined] = _f(mp_sol[key])
             d[refined] = _f(mp_d)
-        err = np.where(refined, 8 * _EPS, 8 * _EPS * (1 + cond))
+            err[refined] = 8 * _EPS if polish else np.maximum(8 * _EPS, root_err)
         Sig, precision = S64, "float64"
     else:
         refined = np.ones(S64.shape, bool)

@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, strategies as st
+from hypothesis import example, given, strategies as st
 from scipy.integrate import quad
 
 from asymptotics.model import Dirac, Discrete, Laws, Model, Uniform
@@ -156,6 +156,8 @@ thresholds = st.one_of(
 
 @given(alpha=st.floats(1e-3, 4.0), th=thresholds, frac=st.floats(-0.9, 0.9),
        logS=st.lists(st.floats(-14, 3), min_size=1, max_size=3))
+# refined first moment on an unpolished root: the root's error must enter the estimate
+@example(alpha=1.25, th=Discrete((9 / 8, 15 / 8), (0.5, 0.5)), frac=0.0, logS=[-4.0])
 def test_float64_agrees_with_mpmath(alpha, th, frac, logS):
     model = Model(alpha, th, Dirac(frac * float(th.support[0])))
     S = 10.0 ** np.array(logS)
