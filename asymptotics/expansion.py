@@ -97,13 +97,19 @@ class Expansion(Result):
             alpha = self.alpha
         if np.ndim(alpha) > 0:
             return np.array([float(self.parameter_of_alpha(a, dps=dps)) for a in np.ravel(alpha)]).reshape(np.shape(alpha))
-        work = 30 if dps is None else dps + 10
-        with mpmath.workdps(work):
-            F0 = self.evaluator("_alpha_of_u", "mpmath")
+        F0 = self.evaluator("_alpha_of_u", "mpmath")
+        with mpmath.workdps(60):
             a = mpmath.mpf(sp.Rational(alpha).p) / sp.Rational(alpha).q if isinstance(alpha, (sp.Rational, int)) \
                 else mpmath.mpf(alpha)
-            if not 0 < a < mpmath.mpf(float(self.alpha_c)):
+            ac = _mpf(self.alpha_c)
+            if not 0 < a < ac:
                 raise ValueError(f"alpha = {alpha} is not in (0, alpha_c = {self.alpha_c})")
+            closeness = float(-mpmath.log10(1 - a / ac))
+        # alpha_c - F0(u) ~ u^2: the root loses about log10(alpha_c/(alpha_c - alpha)) digits
+        work = (30 if dps is None else dps + 10) + max(0, int(closeness) + 1)
+        with mpmath.workdps(work):
+            a = mpmath.mpf(sp.Rational(alpha).p) / sp.Rational(alpha).q if isinstance(alpha, (sp.Rational, int)) \
+                else mpmath.mpf(alpha)
             lo, hi = mpmath.mpf(1), mpmath.mpf(1)
             while F0(hi) > a:
                 hi *= 2
@@ -137,10 +143,12 @@ class Expansion(Result):
     def evaluator(self, name, backend="numpy"):
         """A callable of the parameter ``u`` for closed form ``name`` (below alpha_c).
 
-        ``backend='numpy'`` lambdifies for arrays; entries that overflow float64 (``exp(u c)``
-        for very small alpha) are recomputed with mpmath, and closed forms holding integrals
-        over a continuous rho are evaluated by mpmath quadrature point by point.
-        ``backend='mpmath'`` works at the current ``mpmath.mp.dps``.
+        ``backend='numpy'`` lambdifies for arrays and is accurate to :data:`FLOAT64_RTOL`:
+        outside the range of ``u`` where float64 is measured to reach it (``fn.float64_range``;
+        cancellation near alpha_c, overflow of ``exp(u c)`` for very small alpha) values are
+        computed with mpmath. Closed forms holding integrals over a continuous rho are
+        evaluated by mpmath quadrature point by point. ``backend='mpmath'`` is correct to
+        the current ``mpmath.mp.dps`` (the working precision is raised as needed).
         """
         key = (name, backend)
         store = self.setdefault("_evaluators", {})
@@ -149,28 +157,31 @@ class Expansion(Result):
         expr = self["_rational"][name]
         exps = self._exps()
         restored = exps.restore(expr)
-        mp_fn = sp.lambdify(u, restored, "mpmath")
+        raw = _precise(restored)
+
+        def mp_fn(x, _raw=raw):
+            return _raw(x, mpmath.mp.dps)
         if backend == "mpmath":
             fn = mp_fn
         elif backend == "numpy" and restored.has(sp.Integral):
             # integrals over a continuous rho: mpmath quadrature per point, at float precision
-            def fn(x, _mp=mp_fn):
-                with mpmath.workdps(17):
-                    out = np.vectorize(lambda xi: float(_mp(mpmath.mpf(float(xi)))))(x)
+            def fn(x, _raw=raw):
+                out = np.vectorize(lambda xi: float(_raw(float(xi), 17)))(x)
                 return float(out) if np.ndim(out) == 0 else out
         elif backend == "numpy":
             np_fn = sp.lambdify(u, restored, "numpy")
+            lo, hi = _float64_range(np_fn, raw)
 
-            def fn(x, _np=np_fn, _mp=mp_fn):
+            def fn(x, _np=np_fn, _raw=raw):
                 scalar = np.ndim(x) == 0
                 x = np.atleast_1d(np.asarray(x, dtype=float))
                 with np.errstate(all="ignore"):
                     out = np.asarray(_np(x), dtype=float) * np.ones_like(x)
-                bad = ~np.isfinite(out)
-                if bad.any():
-                    with mpmath.workdps(30):
-                        out[bad] = [float(_mp(mpmath.mpf(float(xi)))) for xi in x[bad]]
+                # mpmath where float64 cancels (small u, near alpha_c) or overflows (alpha -> 0)
+                bad = ~np.isfinite(out) | (x < lo) | (x >= hi)
+                out[bad] = [float(_raw(float(xi), 17)) for xi in x[bad]]
                 return float(out[0]) if scalar else out
+            fn.float64_range = (lo, hi)
         else:
             raise ValueError(f"backend must be 'numpy' or 'mpmath', got {backend!r}")
         store[key] = fn
@@ -231,6 +242,100 @@ class Expansion(Result):
         if self.regime == "below":
             head.append(f"parameter u = lim Sigma/(D tau): {sp.sstr(self.parameter_relation)}")
         return "\n".join(head + [f"{k} = {sp.sstr(v)}" for k, v in self.closed_forms().items()])
+
+
+def _precise(expr):
+    """``f(x, dps)``: the closed form ``expr(u)`` at ``u = x`` correct to ``dps`` digits.
+
+    The closed forms are rational functions of ``u`` and ``exp(u x)`` whose numerator and
+    denominator both vanish to high order as ``u -> 0`` (alpha -> alpha_c): at a fixed
+    working precision the result silently loses every digit, or divides by an exact zero,
+    and the garbage can even repeat from one precision to the next (both parts are then
+    small multiples of the last bit). So the form is evaluated in interval arithmetic
+    (``mpmath.iv``), doubling the precision until the enclosure is ``dps + 1`` digits wide.
+    Forms holding integrals (quadrature over a continuous rho) cannot run on intervals;
+    they are accepted when three successive precisions agree.
+    """
+    if expr.has(sp.Integral):
+        fn = sp.lambdify(u, expr, "mpmath")
+
+        def evaluate(x, dps):
+            x, work, vals = mpmath.mpf(x), dps + 10, []
+            while work <= 64 * (dps + 10):
+                with mpmath.workdps(work):
+                    vals.append(fn(x))
+                    if len(vals) >= 3 and all(abs(v - vals[-1]) <= abs(vals[-1]) * mpmath.mpf(10) ** (-dps - 2)
+                                              for v in vals[-3:-1]):
+                        with mpmath.workdps(dps):
+                            return +vals[-1]
+                work *= 2
+            raise ArithmeticError(f"closed form not resolved at u = {x} with {work // 2} digits")
+        return evaluate
+    iv = mpmath.iv
+    fn = sp.lambdify(u, expr, [{"exp": iv.exp, "sqrt": iv.sqrt, "mpf": iv.mpf}, "mpmath"])
+
+    def evaluate(x, dps):
+        work, old = dps + 10, iv.dps
+        try:
+            while work <= 64 * (dps + 10):
+                iv.dps = work
+                try:
+                    r = fn(iv.mpf(x))
+                except ZeroDivisionError:
+                    r = None
+                if r is not None and not isinstance(r, iv.mpf):      # a constant form
+                    return mpmath.mpf(r)
+                if r is not None:
+                    with mpmath.workdps(work):
+                        a, b = (mpmath.mpf(e) for e in r._mpi_)      # the enclosure's endpoints
+                        if mpmath.isfinite(a) and mpmath.isfinite(b) and \
+                                b - a <= abs(a + b) / 2 * mpmath.mpf(10) ** (-dps - 1):
+                            mid = (a + b) / 2
+                            with mpmath.workdps(dps):
+                                return +mid
+                work *= 2
+        finally:
+            iv.dps = old
+        raise ArithmeticError(f"closed form not resolved at u = {x} with {work // 2} digits")
+    return evaluate
+
+
+#: Relative accuracy the float64 evaluators guarantee (mpmath takes over where they cannot).
+FLOAT64_RTOL = 1e-12
+
+
+def _float64_range(np_fn, precise, grid=np.logspace(-4, 3, 36)):
+    """The interval of ``u`` in which the float64 form meets :data:`FLOAT64_RTOL`.
+
+    Below it the terms cancel (alpha -> alpha_c): the error grows like a power of
+    ``1/u``, so the largest failing grid point, plus one grid step of margin, bounds the
+    region handed to mpmath. Above it some ``exp(u x)`` product overflows (alpha -> 0),
+    which can give a finite wrong value as well as inf or NaN; the first overflow is
+    located by bisection among ``u >= 1``, overflow being monotonic in ``u``.
+    """
+    def overflows(x):
+        with np.errstate(over="raise", invalid="raise", divide="raise", under="ignore"):
+            try:
+                return not np.isfinite(float(np_fn(np.float64(x))))
+            except (FloatingPointError, OverflowError, ZeroDivisionError):
+                return True
+    over = np.array([g >= 1 and overflows(g) for g in grid])   # below 1 a failure is cancellation
+    hi = math.inf
+    if over.any():
+        k = int(np.argmax(over))
+        a, b = (float(grid[k - 1]) if k else 0.0), float(grid[k])
+        for _ in range(50):
+            m = (a + b) / 2
+            a, b = (a, m) if overflows(m) else (m, b)
+        hi, grid = a, grid[:k]
+    with np.errstate(all="ignore"):
+        f64 = np.asarray(np_fn(grid), dtype=float) * np.ones_like(grid)
+    ref = np.array([float(precise(g, 20)) for g in grid])
+    bad = ~(np.abs(f64 - ref) <= FLOAT64_RTOL * np.abs(ref))
+    if not bad.any():
+        return 0.0, hi
+    k = int(np.nonzero(bad)[0].max())
+    return (float(grid[k + 2]), hi) if k + 2 < len(grid) else (math.inf, math.inf)
 
 
 _TEX = {"alpha_c": r"\alpha_c", "alpha": r"\alpha", "sigma_Y": r"\sigma_Y", "A": "A",

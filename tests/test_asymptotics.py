@@ -124,6 +124,40 @@ def test_parameter_inversion_roundtrip(alpha):
         assert abs(ex.alpha_of_parameter("mpmath")(uu) - mpmath.mpf(alpha)) < mpmath.mpf(10) ** -25
 
 
+NEAR_CRITICAL = ["HL", "partial dirac", "two thresholds", "uniform residual"]
+
+
+@pytest.mark.parametrize("name", NEAR_CRITICAL)
+@pytest.mark.parametrize("closeness", [2, 6, 10, 14])
+def test_coefficients_stay_exact_as_alpha_approaches_alpha_c(name, closeness):
+    """The closed forms cancel as u -> 0: evaluation must raise its precision, not lose digits.
+
+    At alpha = alpha_c (1 - 10^-k), u ~ 10^(-k/2): a fixed 30-digit evaluation of the
+    Uniform-Delta forms divided by an exact zero from k = 6, and float64 lost all digits.
+    """
+    base = expand(FAMILIES[name])
+    ex = base.at_alpha(base.alpha_c * (1 - sp.Rational(1, 10 ** closeness)))
+    got, ref = ex.evaluate(), ex.evaluate(dps=60)
+    assert abs(got["parameter"] / float(ref["parameter"]) - 1) < 1e-14
+    for key in ("sigma_Y", "A", "C1", "C2"):
+        assert abs(got[key] / float(ref[key]) - 1) < 1e-14, key
+    with mpmath.workdps(60):
+        a = mpmath.mpf(ex.alpha.p) / ex.alpha.q
+        assert abs(ex.alpha_of_parameter("mpmath")(ref["parameter"]) / a - 1) < mpmath.mpf(10) ** -50
+
+
+@pytest.mark.parametrize("name", NEAR_CRITICAL)
+def test_float64_evaluators_meet_their_tolerance_at_every_u(name):
+    from asymptotics.expansion import FLOAT64_RTOL
+    ex = expand(FAMILIES[name])
+    uu = np.logspace(-7, 2.5, 23)
+    for key in ("sigma_Y", "A", "C1", "C2", "_sigma_2"):
+        f64 = ex.evaluator(key, "numpy")(uu)
+        with mpmath.workdps(40):
+            ref = np.array([float(ex.evaluator(key, "mpmath")(mpmath.mpf(x))) for x in uu])
+        assert np.all(np.abs(f64 / ref - 1) <= FLOAT64_RTOL), (key, np.abs(f64 / ref - 1).max())
+
+
 def test_small_alpha_evaluates_without_overflow():
     ex = expand(Model("0.3"), order=1).at_alpha("0.001")
     uu = ex.parameter_of_alpha()
