@@ -401,14 +401,24 @@ def summary(out=os.path.join(RESULTS, "lattice_summary.md")):
     for f4name, title, Ls in figs4:
         f4 = _load(f4name)
         if f4:
+            base = next((r for r in f4["table"] if r["variant"] == "psi1=0,psi2=0"), None)
             L += [f"## {title}, L = {Ls} (HB window {f4['window']})", "",
-                  "| variant | predicted (1+psi1-psi2)/2 | free HB n | (n - pred)/err | slope vs G0 gd tau (calibrated) "
-                  "| slope vs gd (calibrated) | sigma_y (free) | monotonic |", "|---|---|---|---|---|---|---|---|"]
+                  "The 'n0 (1+psi1-psi2)' column scales the lattice's own constant-parameter exponent n0 "
+                  "(the psi1 = psi2 = 0 row) instead of 1/2: for G0 in the loading only, the model is exactly "
+                  "the constant-G0 model at rate G0 gammadot, so n = n0 (1 + psi1) if that curve is HB.", "",
+                  "| variant | predicted (1+psi1-psi2)/2 | free HB n | (n - pred)/err | n0 (1+psi1-psi2) | "
+                  "(n - that)/err | slope vs G0 gd tau (calibrated) | slope vs gd (calibrated) | sigma_y (free) "
+                  "| monotonic |", "|---|---|---|---|---|---|---|---|---|---|"]
             for r in f4["table"]:
                 r = {k: (float(v) if v in ("nan", "inf", "-inf") else v) for k, v in r.items()}
                 dev = r.get("deviation_in_err", float("nan"))
+                scaled = scaled_dev = float("nan")
+                if base is not None and r is not base and r["variant"] != "psi1=0,psi2=0":
+                    k = 2 * r["predicted_n"]
+                    scaled = base["n"] * k
+                    scaled_dev = (r["n"] - scaled) / math.hypot(r["n_err"], base["n_err"] * k)
                 L.append(f"| {r['variant']} | {r['predicted_n']:.3f} | {r['n']:.3f} +- {r['n_err']:.3f} | "
-                         f"{dev if isinstance(dev, str) else f'{dev:+.1f}'} | "
+                         f"{dev if isinstance(dev, str) else f'{dev:+.1f}'} | {scaled:.3f} | {scaled_dev:+.1f} | "
                          f"{r.get('slope_vs_G0_gd_tau', float('nan')):.3f} +- {r.get('slope_vs_G0_gd_tau_err', float('nan')):.3f} | "
                          f"{r.get('slope_vs_gd', float('nan')):.3f} +- {r.get('slope_vs_gd_err', float('nan')):.3f} | "
                          f"{r['sigma_y']:.5f} | {r.get('monotonic', '')} |")
