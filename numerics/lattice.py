@@ -409,8 +409,8 @@ class LatticeModel:
     preset : str, optional
         Name in :data:`PRESETS`; explicit keyword arguments override it.
     backend : {'auto', 'numpy', 'numba'}
-        Per-step kernels: numpy ufuncs, or two fused numba loops (optional extra
-        ``alys[fast]``). Both give bitwise-identical runs; ``'auto'`` (default)
+        Per-step kernels: numpy ufuncs, or fused compiled loops (numba, the optional
+        extra ``alys[fast]``). Both give bitwise-identical runs; ``'auto'`` (default)
         takes numba when it is installed.
 
     Raises
@@ -773,18 +773,13 @@ class _Engine:
             if not flat.size:
                 return
             if self.B == 1:
-                draws = self.members[0][0]._draw(self.rngs[0], flat.size, self.Gthr[0])
+                draws = self._thresholds((flat.size,))
                 self.f_rec_thr[flat] = self.rec[0]
                 self.nplastic[0] += flat.size
             else:
                 bs = flat // N
                 counts = np.bincount(bs, minlength=self.B)
-                draws = np.empty(flat.size)
-                pos = 0
-                for b in np.nonzero(counts)[0]:
-                    c = int(counts[b])
-                    draws[pos:pos + c] = self.members[b][0]._draw(self.rngs[b], c, self.Gthr[b])
-                    pos += c
+                draws = self._thresholds(counts)
                 self.f_rec_thr[flat] = self.rec_arr[bs]
                 self.nplastic += counts
             self.f_nmask[flat] = self.scale
@@ -852,18 +847,20 @@ class _Engine:
     def _transitions_fused(self, all_active):
         k = _nb.transitions(self.S2, self.active, self.rec_arr, self.scale, self.N, self.ybuf, self.ycount,
                             self.nplastic)
-        if not k:
-            return
+        if k:
+            self.f_sc_next[self.ybuf[:k]] = self._thresholds(self.ycount)
+
+    def _thresholds(self, counts):
+        """New thresholds for ``counts[b]`` yields of each member, in flat (member-major) order."""
         if self.B == 1:
-            draws = self.members[0][0]._draw(self.rngs[0], k, self.Gthr[0])
-        else:  # yields come in flat order, so each member's block is contiguous
-            draws = np.empty(k)
-            pos = 0
-            for b in np.nonzero(self.ycount)[0]:
-                c = int(self.ycount[b])
-                draws[pos:pos + c] = self.members[b][0]._draw(self.rngs[b], c, self.Gthr[b])
-                pos += c
-        self.f_sc_next[self.ybuf[:k]] = draws
+            return self.members[0][0]._draw(self.rngs[0], int(counts[0]), self.Gthr[0])
+        draws = np.empty(int(np.sum(counts)))
+        pos = 0
+        for b in np.nonzero(counts)[0]:
+            c = int(counts[b])
+            draws[pos:pos + c] = self.members[b][0]._draw(self.rngs[b], c, self.Gthr[b])
+            pos += c
+        return draws
 
     def _step_fused(self, idx, all_step):
         # the source p was written by the transitions
