@@ -98,18 +98,16 @@ class Expansion(Result):
         if np.ndim(alpha) > 0:
             return np.array([float(self.parameter_of_alpha(a, dps=dps)) for a in np.ravel(alpha)]).reshape(np.shape(alpha))
         F0 = self.evaluator("_alpha_of_u", "mpmath")
+        alpha = sp.Rational(alpha) if isinstance(alpha, (sp.Rational, int)) else float(alpha)
         with mpmath.workdps(60):
-            a = mpmath.mpf(sp.Rational(alpha).p) / sp.Rational(alpha).q if isinstance(alpha, (sp.Rational, int)) \
-                else mpmath.mpf(alpha)
-            ac = _mpf(self.alpha_c)
+            a, ac = _mpf(alpha), _mpf(self.alpha_c)
             if not 0 < a < ac:
                 raise ValueError(f"alpha = {alpha} is not in (0, alpha_c = {self.alpha_c})")
             closeness = float(-mpmath.log10(1 - a / ac))
         # alpha_c - F0(u) ~ u^2: the root loses about log10(alpha_c/(alpha_c - alpha)) digits
         work = (30 if dps is None else dps + 10) + max(0, int(closeness) + 1)
         with mpmath.workdps(work):
-            a = mpmath.mpf(sp.Rational(alpha).p) / sp.Rational(alpha).q if isinstance(alpha, (sp.Rational, int)) \
-                else mpmath.mpf(alpha)
+            a = _mpf(alpha)
             lo, hi = mpmath.mpf(1), mpmath.mpf(1)
             while F0(hi) > a:
                 hi *= 2
