@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 
 import mpmath
 import numpy as np
@@ -131,6 +132,7 @@ class Expansion(Result):
             raise ValueError(f"alpha = {model.alpha} is not in the {self.regime!r} regime of this expansion")
         out = Expansion(self)
         out["model"], out["alpha"] = model, model.alpha
+        out["record"] = _at_alpha(self, model.alpha)["record"]
         if regime == "above":
             for name, expr in self["_of_alpha"].items():
                 out[name] = sp.radsimp(sp.expand(expr.subs(alpha_, model.alpha)))
@@ -394,6 +396,13 @@ def _derive(model, order):
     return data
 
 
+def _at_alpha(data, alpha):
+    """The payload with ``alpha`` in place of the one it was derived at (regime unchanged)."""
+    steps = [replace(st, equations=(_Eq(sp.Symbol("alpha"), alpha),)) if st.title == "regime" else st
+             for st in data["record"].steps]
+    return {**data, "alpha": alpha, "record": Record(data["record"].title, steps)}
+
+
 def _with_laws(data, model):
     """The derived payload of the law-free model, completed for ``model``'s rate laws.
 
@@ -414,7 +423,9 @@ def expand(model, order=2, cache_on_disk=True):
     """The matched asymptotic expansion of ``model`` as ``Sigma -> 0``.
 
     The derivation is cached for the model without its rate laws (``Laws()``), since only
-    the law in ``gammadot`` depends on them; changing ``psi1`` or ``psi2`` reuses it.
+    the law in ``gammadot`` depends on them; changing ``psi1`` or ``psi2`` reuses it. Below
+    alpha_c it is also cached independently of alpha (the closed forms are functions of
+    ``u``): every alpha of a family reuses one derivation.
 
     Parameters
     ----------
@@ -434,10 +445,17 @@ def expand(model, order=2, cache_on_disk=True):
         raise ValueError(f"order must be >= 0, got {order}")
     t0 = time.perf_counter()
     law_free = model.replace(laws=Laws())
-    data = cache.load(law_free.key(), order, disk=cache_on_disk)
+    # Below alpha_c nothing in the derivation depends on alpha but the regime step, so one
+    # entry (derived at alpha_c/2) serves every alpha of the family.
+    alpha_c = critical_alpha(law_free)
+    below = law_free.alpha < alpha_c
+    derived = law_free.replace(alpha=alpha_c / 2) if below else law_free
+    data = cache.load(derived.key(), order, disk=cache_on_disk)
     cached = data is not None
     if data is None:
-        data = cache.store(law_free.key(), order, _derive(law_free, order), disk=cache_on_disk)
+        data = cache.store(derived.key(), order, _derive(derived, order), disk=cache_on_disk)
+    if below:
+        data = _at_alpha(data, law_free.alpha)
     ex = Expansion(_with_laws(data, model))
     ex["cached"], ex["wall_s"] = cached, time.perf_counter() - t0
     ex["success"], ex["message"], ex["method"] = True, "derived" if not cached else "from cache", "matched asymptotics"

@@ -210,7 +210,7 @@ def test_cache_memory_disk_and_corrupt_entries(tmp_path, monkeypatch):
     rebuilt = expand(model, order=0)
     assert not rebuilt.cached and rebuilt.sigma_Y == first.sigma_Y
     with open(files[0], "rb") as fh:                   # rewritten, readable again
-        assert pickle.load(fh)[0].endswith(model.key())
+        assert pickle.load(fh)[0].endswith(Model("0.25").key())   # below alpha_c: keyed at alpha_c/2
 
 
 def test_cache_dir_respects_xdg(monkeypatch, tmp_path):
@@ -350,3 +350,21 @@ def test_rate_laws_reuse_the_cached_derivation(tmp_path, monkeypatch):
     assert lawful.record.steps[-1].title == plain.record.steps[-1].title
     assert len(lawful.record) == len(plain.record) and "psi1=1/5" in lawful.record.title
     assert len(list((tmp_path / "asymptotics").glob("*.pkl"))) == 1
+
+
+def test_every_alpha_below_alpha_c_reuses_one_derivation(tmp_path, monkeypatch):
+    """Below alpha_c the closed forms are functions of u only: a new alpha is a cache hit."""
+    monkeypatch.setenv("ALYS_CACHE_DIR", str(tmp_path))
+    cache.clear_memory()
+    first = expand(Model("0.3", residual=Dirac("0.2")), order=1)
+    other = expand(Model("0.1", residual=Dirac("0.2")), order=1)
+    assert not first.cached and other.cached
+    assert other.alpha == sp.Rational(1, 10) and other.model.alpha == sp.Rational(1, 10)
+    regime = [st for st in other.record if st.title == "regime"]
+    assert regime[0].equations[0].rhs == sp.Rational(1, 10)
+    assert other.evaluate()["sigma_Y"] == pytest.approx(first.at_alpha("0.1").evaluate()["sigma_Y"], rel=1e-15)
+    moved = first.at_alpha("0.1")
+    assert [st for st in moved.record if st.title == "regime"][0].equations[0].rhs == sp.Rational(1, 10)
+    # the critical point and the Newtonian side keep their own entries
+    assert not expand(Model("0.48", residual=Dirac("0.2")), order=1).cached
+    assert len(list((tmp_path / "asymptotics").glob("*.pkl"))) == 2
