@@ -138,13 +138,82 @@ def agreement_table(dps=40, points=8):
     return rows
 
 
+EVALUATION = os.path.join(ROOT, "benchmarks", "results", "asymptotics_evaluation.md")
+
+
+def evaluation_table(points=100, seed=0):
+    """Accuracy of the evaluators: float64 over random u, and ``evaluate()`` as alpha -> alpha_c.
+
+    float64 values are compared with 30-digit mpmath at ``points`` log-uniform u in
+    [1e-7, 1e3] (alpha from alpha_c (1 - 1e-14) down to ~1e-3). The error is relative to the
+    largest |value| within +-5 % in u, so that a zero crossing of a coefficient does not
+    count as a lost digit. ``evaluate()`` (floats) is compared with ``evaluate(dps=60)`` at
+    alpha = alpha_c (1 - 10^-k).
+    """
+    import mpmath
+    import numpy as np
+    import sympy as sp
+    from asymptotics import Dirac, Discrete, Model, Uniform, expand
+    families = {
+        "HL": Model("0.3"),
+        "partial Dirac(0.3)": Model("0.2", residual=Dirac("0.3")),
+        "two thresholds": Model("0.5", thresholds=Discrete([1, 2], ["0.5", "0.5"])),
+        "uniform residual U(-0.5, 0.5)": Model("0.25", residual=Uniform("-0.5", "0.5")),
+        "thresholds {1, 1.5} + Dirac(0.5)": Model("0.4", thresholds=Discrete([1, "1.5"], ["0.5", "0.5"]),
+                                                  residual=Dirac("0.5")),
+        "HL sigma_c = 3": Model("1", thresholds=Dirac(3)),
+    }
+    rng = np.random.default_rng(seed)
+    rows = []
+    for name, model in families.items():
+        ex = expand(model)
+        uu = 10 ** rng.uniform(-7, 3, points)
+        row = {"family": name}
+        for key in ("sigma_Y", "A", "C1", "C2", "_sigma_2"):
+            mp_fn = ex.evaluator(key, "mpmath")
+            with mpmath.workdps(30):
+                ref = np.array([[float(mp_fn(mpmath.mpf(x) * f)) for f in (0.95, 1, 1.05)] for x in uu])
+            f64 = ex.evaluator(key, "numpy")(uu)
+            row[key] = float(np.max(np.abs(f64 - ref[:, 1]) / np.abs(ref).max(axis=1)))
+        near = []
+        for k in (2, 6, 10, 14):
+            at = ex.at_alpha(ex.alpha_c * (1 - sp.Rational(1, 10 ** k)))
+            got, exact = at.evaluate(), at.evaluate(dps=60)
+            near.append(max(abs(got[c] / float(exact[c]) - 1) for c in ("sigma_Y", "A", "C1", "C2")))
+        row["near_alpha_c"] = max(near)
+        rows.append(row)
+    return rows
+
+
+def write_evaluation(rows, path=EVALUATION):
+    keys = ("sigma_Y", "A", "C1", "C2", "_sigma_2")
+    text = ("# Symbolic expansion: accuracy of the evaluators\n\n"
+            "`python -m benchmarks.asymptotics --evaluation`. float64 evaluators (`Expansion.evaluator(name, "
+            "'numpy')`) against 30-digit mpmath at 100 log-uniform u in [1e-7, 1e3] (alpha from alpha_c "
+            "(1 - 1e-14) to about 1e-3), error relative to the largest |value| within +-5 % in u (a zero "
+            "crossing is not a lost digit); the promised tolerance is 1e-12. Last column: `evaluate()` against "
+            "`evaluate(dps=60)` at alpha = alpha_c (1 - 10^-k), k = 2, 6, 10, 14, worst of sigma_Y, A, C1, C2.\n\n"
+            "| family | " + " | ".join(keys) + " | evaluate() near alpha_c |\n"
+            "|---|" + "---|" * (len(keys) + 1) + "\n"
+            + "".join(f"| {r['family']} | " + " | ".join(f"{r[k]:.0e}" for k in keys)
+                      + f" | {r['near_alpha_c']:.0e} |\n" for r in rows))
+    with open(path, "w") as fh:
+        fh.write(text)
+    return text
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--agreement", action="store_true", help="also compare with the exact solver")
+    p.add_argument("--evaluation", action="store_true",
+                   help="only the accuracy of the float64 and mpmath evaluators (writes its own results file)")
     p.add_argument("--json", action="store_true")
     p.add_argument("--case", action="append", choices=list(CASES),
                    help="time only these cases (repeatable); the results file is then not written")
     args = p.parse_args(argv)
+    if args.evaluation:
+        print(write_evaluation(evaluation_table()))
+        return
     out = {"timings": timings(args.case)}
     if not args.case:
         write_results(out["timings"])
