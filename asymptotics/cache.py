@@ -15,7 +15,7 @@ import os
 import pickle
 from pathlib import Path
 
-from numerics.result import atomic_write
+from alys.io import atomic_write
 
 __all__ = ["cache_dir", "load", "store", "clear_memory", "SCHEMA"]
 

@@ -2,7 +2,8 @@
 
 Examples
 --------
->>> from asymptotics import Model, expand
+>>> from alys.model import Model
+>>> from asymptotics import expand
 >>> ex = expand(Model("0.3"))                     # HL, sigma_c = 1, full relaxation
 >>> ex.regime, ex.alpha_c, (ex.l, ex.s)
 ('below', 1/2, (1, 2))
@@ -19,12 +20,12 @@ import mpmath
 import numpy as np
 import sympy as sp
 
-from numerics.result import Result
+from alys.result import Result
 
 from . import cache
 from .balance import balance_exponents
 from .coefficients import alpha_, critical_alpha, derive_above, derive_below, derive_critical
-from .model import Laws
+from alys.model import Laws
 from .rates import rate_law
 from .record import Eq as _Eq, Record
 from .renewal import problem_statement, u

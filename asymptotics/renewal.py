@@ -34,7 +34,7 @@ import sympy as sp
 
 from .domains import Expressions, RationalFunctions
 from .layer import penetration_depths
-from .model import Uniform
+from alys.model import Uniform
 from .series import CANCELLED, Series
 
 __all__ = ["Frame", "FUNCTIONALS", "solve_slice", "renewal_relations", "coefficient_domain",

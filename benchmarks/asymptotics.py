@@ -51,7 +51,8 @@ CASES = {
 _SNIPPET = """
 import time
 t0 = time.perf_counter()
-from asymptotics import Model, Dirac, Discrete, Laws, Uniform, expand
+from alys.model import Model, Dirac, Discrete, Laws, Uniform
+from asymptotics import expand
 model = {model}
 ex = expand(model, order={order})
 t1 = time.perf_counter()
@@ -113,8 +114,9 @@ def write_results(rows, path=RESULTS):
 
 
 def agreement_table(dps=40, points=8):
-    from asymptotics import Dirac, Discrete, Model, expand
-    from asymptotics.check import measure
+    from alys.model import Dirac, Discrete, Model
+    from asymptotics import expand
+    from numerics.verify.agreement import measure
     from asymptotics.coefficients import critical_alpha
     models = {
         "HL alpha=0.3": Model("0.3"),
@@ -153,7 +155,8 @@ def evaluation_table(points=100, seed=0):
     import mpmath
     import numpy as np
     import sympy as sp
-    from asymptotics import Dirac, Discrete, Model, Uniform, expand
+    from alys.model import Dirac, Discrete, Model, Uniform
+    from asymptotics import expand
     families = {
         "HL": Model("0.3"),
         "partial Dirac(0.3)": Model("0.2", residual=Dirac("0.3")),

@@ -19,9 +19,9 @@ import time
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-from asymptotics.model import Dirac, Model
-from numerics import bvp, exact
-from numerics.result import atomic_write
+from alys.model import Dirac, Model
+from numerics.meanfield import bvp, exact
+from alys.io import atomic_write
 
 RESULTS = os.path.join(HERE, "results")
 SIGMA = np.logspace(-10, 1, 23)

@@ -15,9 +15,9 @@ import pathlib
 import mpmath
 import numpy as np
 
-from asymptotics.model import Dirac, Discrete, Model, Uniform
-from numerics.exact import steady_state
-from numerics.result import atomic_write
+from alys.model import Dirac, Discrete, Model, Uniform
+from numerics.meanfield.exact import steady_state
+from alys.io import atomic_write
 from benchmarks.timing import best_time
 
 MODELS = {

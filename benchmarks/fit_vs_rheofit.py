@@ -65,9 +65,9 @@ def main(argv=None):
 
     import scipy
 
-    from numerics.data import read_flow_curves
-    from numerics.fit import fit_hb, window_scan
-    from numerics.result import atomic_write
+    from numerics.fitting.data import read_flow_curves
+    from numerics.fitting.hb import fit_hb, window_scan
+    from alys.io import atomic_write
 
     if args.from_json:
         import json

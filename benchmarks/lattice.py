@@ -26,9 +26,10 @@ import time
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-from numerics.lattice import LatticeModel, propagator
-from numerics.lattice_flow import (DEFAULT_RATES, FIG4_RATES, LatticeFlowCurve, figure3, figure4)
-from numerics.result import Result, atomic_write
+from numerics.lattice.engine import LatticeModel, propagator
+from numerics.lattice.sweep import (DEFAULT_RATES, FIG4_RATES, LatticeFlowCurve, figure3, figure4)
+from alys.result import Result
+from alys.io import atomic_write
 
 RESULTS = os.path.join(HERE, "results")
 
@@ -99,7 +100,7 @@ def bench(sizes=(32, 64, 128, 256), reps=5, out=os.path.join(RESULTS, "lattice.m
     the median speed-up of the paired repetitions. Without numba the compiled
     columns are left empty.
     """
-    from numerics import lattice_numba
+    from numerics.lattice import kernels as lattice_numba
     compiled = lattice_numba.available()
     best = "numba" if compiled else "numpy"
     rows = []
@@ -239,7 +240,7 @@ def all_figures(workers=2, strain=3.0, discard=1.0, L_fig3=(32,), L_fig4=32, L_p
     ``figure3``/``figure4`` use), so a rerun only analyses.
     """
     from concurrent.futures import ProcessPoolExecutor
-    from numerics.lattice_flow import _curve, _sweep_job, _log
+    from numerics.lattice.sweep import _curve, _sweep_job, _log
     jobs = []          # (cost guess, cache path, model, seed, name)
     for L in L_fig3:
         gcs = (0.01, 0.02, 0.04)
@@ -282,7 +283,7 @@ def all_figures(workers=2, strain=3.0, discard=1.0, L_fig3=(32,), L_fig4=32, L_p
 
 def finite_size(L=64, gamma_c=0.01, strain=3.0, discard=1.0, seed=1, window=(5e-4, 2e-2)):
     """The gamma_c = 0.01 flow curve at a larger L (rates down to 5e-4), compared with L = 32 (Fig. 3 data)."""
-    from numerics.lattice_flow import _log, flow_curve, _hb_fit
+    from numerics.lattice.sweep import _log, flow_curve, _hb_fit
     path = os.path.join(RESULTS, f"lattice_fs_L{L}_gc{gamma_c:g}.json")
     d = _load(os.path.basename(path))
     if d is None:

@@ -17,10 +17,10 @@ import pathlib
 
 import numpy as np
 
-from numerics.data import read_flow_curves
-from numerics.fit import fit_hb
-from numerics.modelfit import fit_model, model_stress
-from numerics.result import atomic_write
+from numerics.fitting.data import read_flow_curves
+from numerics.fitting.hb import fit_hb
+from numerics.fitting.modelfit import fit_model, model_stress
+from alys.io import atomic_write
 from benchmarks.timing import best_time
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]

@@ -27,10 +27,10 @@ import mpmath
 import numpy as np
 
 from asymptotics import expand
-from asymptotics.model import Dirac, Model
-from numerics.exact import steady_state
-from numerics.flow import flow_curve
-from numerics.result import atomic_write
+from alys.model import Dirac, Model
+from numerics.meanfield.exact import steady_state
+from numerics.meanfield.flow import flow_curve
+from alys.io import atomic_write
 from benchmarks.timing import best_time
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]

@@ -5,7 +5,8 @@ Run from the repository root: ``python derivations/make_hl.py``.
 import os
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-from asymptotics import Model, expand
+from alys.model import Model
+from asymptotics import expand
 
 
 def main():

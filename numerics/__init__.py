@@ -1,7 +1,10 @@
-"""Numerical side of alys: exact steady states, flow curves and their checks."""
-from importlib.metadata import PackageNotFoundError, version as _version
+"""Numerical side of alys, one subpackage per idea.
 
-try:
-    __version__ = _version("alys")
-except PackageNotFoundError:  # running from a source tree
-    __version__ = "0.1.0+src"
+meanfield   steady states of eq. (1): the exact solver, the BVP solver and flow curves
+lattice     the 2-D elasto-plastic lattice model of section 5, eqs. (9)-(10)
+fitting     Herschel-Bulkley and model fits, rheometer data import
+verify      every predicted exponent beside its measured value
+"""
+from alys._version import __version__
+
+__all__ = ["__version__"]

@@ -8,15 +8,15 @@ import time
 import numpy as np
 import pytest
 
-from asymptotics.model import Dirac, Model
-from numerics.cli import main
-from numerics.data import read_flow_curves
-from numerics.exact import steady_state
-from numerics.fit import fit_hb
-from numerics.modelfit import ModelFit, fit_model, model_stress
-from numerics.result import Result, SolverError
+from alys.model import Dirac, Model
+from alys.cli import main
+from numerics.fitting.data import read_flow_curves
+from numerics.meanfield.exact import steady_state
+from numerics.fitting.hb import fit_hb
+from numerics.fitting.modelfit import ModelFit, fit_model, model_stress
+from alys.result import Result, SolverError
 
-DATA = pathlib.Path(__file__).parent / "data"
+DATA = pathlib.Path(__file__).parents[2] / "data"
 X = np.geomspace(1e-3, 1e2, 16)
 SIGMA_C, G0TAU = 30.0, 3.0          # u = G0tau gammadot / sigma_c spans 1e-4 ... 10
 

@@ -5,9 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from numerics.fit import (HBFit, fit_hb, hb, hb_normalised, local_slope, plot_fit,
+from numerics.fitting.hb import (HBFit, fit_hb, hb, hb_normalised, local_slope, plot_fit,
                           plot_windows, window_scan)
-from numerics.result import Result, to_jsonable
+from alys.result import Result
+from alys.io import to_jsonable
 
 X = np.geomspace(1e-3, 1e2, 30)
 

@@ -12,8 +12,9 @@ import json
 
 import numpy as np
 
-from . import __version__
-from .result import Result, atomic_write, to_jsonable
+from alys._version import __version__
+from alys.result import Result
+from alys.io import atomic_write, to_jsonable
 
 __all__ = ["flow_curve", "FlowCurve", "METHODS", "solver"]
 

@@ -11,9 +11,9 @@ import pytest
 from hypothesis import example, given, strategies as st
 from scipy.integrate import quad
 
-from asymptotics.model import Dirac, Discrete, Laws, Model, Uniform
-from numerics.exact import steady_state
-from numerics.flow import flow_curve
+from alys.model import Dirac, Discrete, Laws, Model, Uniform
+from numerics.meanfield.exact import steady_state
+from numerics.meanfield.flow import flow_curve
 
 SIGMAS = np.logspace(-14, 3, 18)
 

@@ -10,7 +10,7 @@ import json
 import os
 import sys
 
-from .result import atomic_write, to_jsonable
+from .io import atomic_write, to_jsonable
 
 __all__ = ["main"]
 
@@ -32,7 +32,7 @@ def _model_args(p, alpha_required=True):
 
 
 def _model(args):
-    from asymptotics.model import Laws, Model, parse_spec
+    from .model import Laws, Model, parse_spec
     laws = Laws(g0=args.g0, psi1=args.psi1, tau0=args.tau0, psi2=args.psi2)
     return Model(args.alpha, thresholds=parse_spec(args.thresholds, "--thresholds"),
                  residual=parse_spec(args.residual, "--residual"), laws=laws)
@@ -80,7 +80,7 @@ def _add_flowcurve(sub):
 
 
 def _run_flowcurve(args):
-    from .flow import flow_curve
+    from numerics.meanfield.flow import flow_curve
     model = _model(args)
     if args.Sigma is None and args.gammadot is None:
         args.Sigma = ["1e-8", "1e-6", "1e-4", "1e-2", "1"]
@@ -125,8 +125,8 @@ def _add_fit(sub):
 
 
 def _run_fit(args):
-    from .data import read_flow_curves
-    from .fit import fit_hb, window_scan
+    from numerics.fitting.data import read_flow_curves
+    from numerics.fitting.hb import fit_hb, window_scan
     if args.min_points < 4:
         raise UsageError(f"--min-points must be >= 4, got {args.min_points}")
     if args.bootstrap < 0:
@@ -154,7 +154,7 @@ def _run_fit(args):
         else:
             row.update(n_err_window=None, n_err_total=None, n_range=None, windows=[])
         if args.model or args.partial:
-            from .modelfit import fit_model
+            from numerics.fitting.modelfit import fit_model
             row["model"] = fit_model(s.gammadot, s.sigma, s.sigma_err, partial=args.partial,
                                      residuals=args.residuals,
                                      source=f"{args.file}:{s.sample}").summary()
@@ -210,7 +210,7 @@ def _add_lattice(sub):
 
 def _run_lattice(args):
     import numpy as np
-    from .lattice import LatticeModel
+    from numerics.lattice.engine import LatticeModel
     model = LatticeModel(args.L, args.gamma_c, g0=args.g0, psi1=args.psi1, psi2=args.psi2, g0_in=args.g0_in,
                          dt=args.dt, preset=args.preset, dtype=np.float32 if args.float32 else np.float64,
                          backend=args.backend)
@@ -292,7 +292,7 @@ def _add_verify(sub):
 
 def _run_verify(args):
     from concurrent.futures import ProcessPoolExecutor
-    from .verify import verify, write_outputs
+    from numerics.verify.table import verify, write_outputs
     if args.workers < 1:
         raise UsageError(f"--workers must be >= 1, got {args.workers}")
 
@@ -332,7 +332,7 @@ COMMANDS = [_add_verify, _add_flowcurve, _add_coefficients, _add_fit, _add_latti
 
 def build_parser():
     parser = argparse.ArgumentParser(prog="alys", description=__doc__.splitlines()[0])
-    from . import __version__
+    from ._version import __version__
     parser.add_argument("--version", action="version", version=f"alys {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     for add in COMMANDS:

@@ -29,7 +29,7 @@ import time
 
 import numpy as np
 
-from .result import Result
+from alys.result import Result
 
 __all__ = ["HBFit", "WindowScan", "fit_hb", "hb", "hb_normalised", "window_scan",
            "local_slope", "plot_fit", "plot_windows", "N_BOUNDS"]

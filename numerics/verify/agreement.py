@@ -63,7 +63,7 @@ def measure(expansion, dps=40, t0=None, points=8, nodes=64):
     dict
         name -> ``(closed, measured, error_estimate)`` as mpf.
     """
-    from numerics.exact import steady_state
+    from numerics.meanfield.exact import steady_state
     regime = expansion.regime
     with mpmath.workdps(dps):
         closed = expansion.evaluate(dps=dps)

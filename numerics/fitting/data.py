@@ -20,7 +20,7 @@ import re
 
 import numpy as np
 
-from .result import Result
+from alys.result import Result
 
 __all__ = ["read_flow_curves", "parse_flow_curves", "RATE_UNITS", "STRESS_UNITS"]
 

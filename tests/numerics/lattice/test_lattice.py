@@ -9,9 +9,9 @@ import math
 import numpy as np
 import pytest
 
-from numerics.lattice import (LatticeModel, LatticeState, blocking_error, propagator, real_space_propagator,
+from numerics.lattice.engine import (LatticeModel, LatticeState, blocking_error, propagator, real_space_propagator,
                               run_members)
-from numerics.lattice_flow import calibrate, collapse, flow_curve, _hb_fit, LatticeFlowCurve
+from numerics.lattice.sweep import calibrate, collapse, flow_curve, _hb_fit, LatticeFlowCurve
 
 
 # ----------------------------------------------------------------------------- propagator conventions
@@ -154,7 +154,7 @@ def test_bitwise_reproducible_and_seed_dependent():
 def test_public_fft_fallback_gives_the_same_run(monkeypatch):
     # the private pocketfft entry points may vanish from scipy; the public-API branch
     # must then give the same dynamics (to round-off: different normalisation order)
-    import numerics.lattice as lat
+    import numerics.lattice.engine as lat
     fast = LatticeModel(16).run(0.02, 0.3, 5, discard=0.1, progress=False)
     monkeypatch.setattr(lat, "_r2c", None)
     monkeypatch.setattr(lat, "_c2r", None)
@@ -168,7 +168,7 @@ def test_public_fft_fallback_gives_the_same_run(monkeypatch):
 @pytest.fixture
 def fused(monkeypatch):
     """``backend='numba'``; without numba the same kernels run as plain Python (slow, but the logic is tested)."""
-    import numerics.lattice_numba as nb
+    import numerics.lattice.kernels as nb
     if not nb.available():
         monkeypatch.setattr(nb, "available", lambda: True)
     return "numba"
@@ -202,7 +202,7 @@ def test_checkpoint_resumes_across_backends(fused, tmp_path):
 
 
 def test_backend_choice_is_validated(monkeypatch):
-    import numerics.lattice_numba as nb
+    import numerics.lattice.kernels as nb
     with pytest.raises(ValueError, match="backend must be"):
         LatticeModel(8, backend="cuda")
     monkeypatch.setattr(nb, "available", lambda: False)
@@ -396,7 +396,7 @@ def Result_curve(g, s, e):
 
 
 def test_figure_pipeline_smoke(tmp_path):
-    from numerics.lattice_flow import figure3, figure4
+    from numerics.lattice.sweep import figure3, figure4
     rates = (0.05, 0.02, 0.01, 0.005)
     f3 = figure3(str(tmp_path / "f3"), L=8, rates=rates, strain=0.2, discard=0.05, window=(5e-3, 5e-2), log=None)
     assert len(f3["calibration"]) == 3 and (tmp_path / "f3_L8.csv").exists()
@@ -411,7 +411,7 @@ def test_figure_pipeline_smoke(tmp_path):
 # ----------------------------------------------------------------------------- CLI
 
 def test_cli_json(capsys):
-    from numerics.cli import main
+    from alys.cli import main
     assert main(["lattice", "--L", "8", "--strain", "0.2", "--discard", "0.1", "--seed", "3", "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
     for k in ("sigma_M", "sigma_M_err", "plastic_fraction", "steps", "wall_s", "seed", "params"):
@@ -422,8 +422,8 @@ def test_cli_json(capsys):
 
 
 def test_cli_missing_extra_is_a_clear_error(monkeypatch, capsys):
-    import numerics.lattice_numba as nb
-    from numerics.cli import main
+    import numerics.lattice.kernels as nb
+    from alys.cli import main
     monkeypatch.setattr(nb, "available", lambda: False)
     assert main(["lattice", "--L", "8", "--strain", "0.2", "--backend", "numba"]) == 2
     assert "alys[fast]" in capsys.readouterr().err

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from asymptotics import Dirac, Discrete, Laws, Model, Uniform, expand
-from asymptotics import cache
+from alys.model import Dirac, Discrete, Laws, Model, Uniform
+from asymptotics import expand, cache
 from asymptotics.balance import balance_exponents
 from asymptotics.coefficients import critical_alpha
 from asymptotics.layer import RHO_MINUS, RHO_PLUS, penetration_depths
@@ -248,13 +248,13 @@ def test_uniform_thresholds_leave_quadrature_integrals():
 
 
 def test_other_continuous_densities_are_refused():
-    from asymptotics.model import Gaussian
+    from alys.model import Gaussian
     with pytest.raises(NotImplementedError, match="Uniform"):
         expand(Model("0.3", residual=Gaussian(0, "0.2", "-0.5", "0.5")), order=0)
 
 
 def _cli(*argv):
-    from numerics.cli import main
+    from alys.cli import main
     import contextlib
     import io
     buf = io.StringIO()
@@ -275,7 +275,7 @@ def test_cli_coefficients_json_per_regime():
 
 
 def test_cli_unsupported_model_is_a_usage_error(capsys):
-    from numerics.cli import main
+    from alys.cli import main
     assert main(["coefficients", "--alpha", "0.3", "--residual", "gaussian:0,0.2,-0.5,0.5"]) == 2
     assert "not implemented" in capsys.readouterr().err
 

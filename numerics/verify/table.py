@@ -23,8 +23,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import __version__
-from .result import Result, atomic_write, to_jsonable
+from alys._version import __version__
+from alys.result import Result
+from alys.io import atomic_write, to_jsonable
 
 __all__ = ["Check", "mean_field_checks", "run_check", "verify", "VerifyResult", "write_outputs"]
 
@@ -59,7 +60,7 @@ def _grid(lo, hi, n):
 
 def mean_field_checks(quick=False):
     """The mean-field rows: 1/2 below alpha_c, 1/5 at it, and the rate-law exponent."""
-    from asymptotics.model import Dirac, Discrete, Laws, Model, Uniform
+    from alys.model import Dirac, Discrete, Laws, Model, Uniform
     low = _grid(1e-10, 1e-6, 9 if quick else 13)
     crit = _grid(1e-14, 1e-10, 9 if quick else 13)
     checks = [
@@ -119,8 +120,8 @@ def _finish(row, check, wall):
 
 
 def _measure_mean_field(check):
-    from .fit import window_scan
-    from .flow import flow_curve
+    from numerics.fitting.hb import window_scan
+    from numerics.meanfield.flow import flow_curve
     predicted, ex = predicted_exponent(check)
     curve = flow_curve(check.model, gammadot=np.array(check.gammadot), method=check.method, **check.options)
     scan = window_scan(curve.gammadot, curve.sigma)
@@ -193,7 +194,7 @@ def verify(quick=False, lattice=True, pool=None, progress=None):
     progress : callable, optional
         Called with each finished row.
     """
-    from .progress import get_map
+    from alys.progress import get_map
     t0 = time.perf_counter()
     rows = []
     for row in get_map(pool)(run_check, mean_field_checks(quick)):
@@ -201,7 +202,7 @@ def verify(quick=False, lattice=True, pool=None, progress=None):
         if progress is not None:
             progress(row)
     if lattice:
-        from .lattice_checks import lattice_checks, lattice_rows
+        from .lattice import lattice_checks, lattice_rows
         checks = lattice_checks(quick)
         t1 = time.perf_counter()
         measured = lattice_rows(checks, pool=pool)
@@ -232,6 +233,6 @@ def write_outputs(result, out):
     except ImportError:
         return written, "matplotlib not installed: figures skipped (pip install 'alys[plot]')"
     matplotlib.use("Agg")
-    from .lattice_checks import figures
+    from .lattice import figures
     written += figures(result, out)
     return written, None

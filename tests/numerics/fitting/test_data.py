@@ -7,14 +7,14 @@ import sys
 import numpy as np
 import pytest
 
-from numerics.cli import main
-from numerics.data import parse_flow_curves, read_flow_curves
-from numerics.fit import fit_hb
+from alys.cli import main
+from numerics.fitting.data import parse_flow_curves, read_flow_curves
+from numerics.fitting.hb import fit_hb
 
-DATA = os.path.join(os.path.dirname(__file__), "data")
+DATA = os.path.join(os.path.dirname(__file__), "..", "..", "data")
 DINK = os.path.join(DATA, "dinkgreve2015_fig2.csv")
 CARBOPOL = os.path.join(DATA, "caggioni_pg_carbopol_2pct.csv")
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
 
 RATES = [0.01, 0.1, 1.0, 10.0, 100.0]
 STRESS = [10.3, 10.9, 12.9, 19.5, 41.0]
@@ -239,9 +239,9 @@ def test_cli_fit_bad_file_exits_2_with_one_line(capsys, tmp_path):
     assert err.count("\n") == 0 and ":3:" in err and "shear rate must be > 0" in err
 
 
-def test_python_m_numerics_fit():
+def test_python_m_alys_fit():
     env = dict(os.environ, PYTHONPATH=ROOT)
-    out = subprocess.run([sys.executable, "-m", "numerics", "fit", CARBOPOL, "--min-points", "20"],
+    out = subprocess.run([sys.executable, "-m", "alys", "fit", CARBOPOL, "--min-points", "20"],
                          capture_output=True, text=True, env=env, timeout=120)
     assert out.returncode == 0, out.stderr
     assert "carbopol_2pct" in out.stdout and "n_err" in out.stdout

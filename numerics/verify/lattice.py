@@ -22,8 +22,8 @@ import os
 
 import numpy as np
 
-from .result import atomic_write
-from .verify import Check
+from alys.io import atomic_write
+from .table import Check
 
 __all__ = ["lattice_checks", "lattice_rows", "figures", "SETTINGS", "GAMMA_CS", "VARIANTS"]
 
@@ -65,15 +65,15 @@ def lattice_checks(quick=False):
 
 def _predicted(psi1, psi2):
     from asymptotics import expand
-    from asymptotics.model import Laws, Model
+    from alys.model import Laws, Model
     ex = expand(Model(0.3, laws=Laws(psi1=psi1, psi2=psi2)))
     return float(ex.rates["n"])
 
 
 def lattice_rows(checks, pool=None):
     """Sweep every distinct lattice model of ``checks`` once, then measure each check."""
-    from .lattice import LatticeModel
-    from .lattice_flow import flow_curves
+    from numerics.lattice.engine import LatticeModel
+    from numerics.lattice.sweep import flow_curves
     if not checks:
         return []
     s = checks[0].lattice
@@ -97,8 +97,8 @@ def _key(lat):
 
 
 def _row(check, curves):
-    from .fit import window_scan
-    from .lattice_flow import _calibrated_test, calibrate, collapse
+    from numerics.fitting.hb import window_scan
+    from numerics.lattice.sweep import _calibrated_test, calibrate, collapse
     lat = check.lattice
     if "collapse" in lat:
         group = [curves[(gc, 0.0, 0.0, "full")] for gc in lat["collapse"]]

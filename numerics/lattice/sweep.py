@@ -21,9 +21,10 @@ import time
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from . import __version__
-from .lattice import LatticeModel, _seed_record, _seed_sequence, run_members
-from .result import Result, atomic_write, to_jsonable
+from alys._version import __version__
+from .engine import LatticeModel, _seed_record, _seed_sequence, run_members
+from alys.result import Result
+from alys.io import atomic_write, to_jsonable
 
 __all__ = ["LatticeFlowCurve", "flow_curves", "flow_curve", "calibrate", "collapse", "figures",
            "figure3", "figure4", "FIG4_RATES", "analyse_fig3", "analyse_fig4",
@@ -114,7 +115,7 @@ def flow_curves(models, gammadot=DEFAULT_RATES, strain=3.0, discard=1.0, seed=0,
     if batch or len(models) == 1:
         per = _sweep(models, gds, strain, discard, seeds, **opts)
     else:
-        from .progress import get_map
+        from alys.progress import get_map
         opts["log"] = None if pool is not None else log
         jobs = [([m], gds, strain, discard, [s], opts) for m, s in zip(models, seeds)]
         per = [p[0] for p in get_map(pool)(_sweep_job, jobs)]

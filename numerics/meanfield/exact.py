@@ -39,7 +39,7 @@ from functools import lru_cache
 import mpmath
 import numpy as np
 
-from .result import Result, SolverError
+from alys.result import Result, SolverError
 
 __all__ = ["steady_state", "SteadyState", "unit_source"]
 

@@ -3,7 +3,8 @@ import json
 
 import pytest
 
-from numerics import cli, verify as V
+from alys import cli
+from numerics.verify import table as V
 
 
 def test_pass_rule_is_three_error_bars():
@@ -60,7 +61,7 @@ def test_cli_writes_json_and_csv(tmp_path, capsys):
 
 
 def test_lattice_rows_do_not_change_the_exit_status_unless_strict(monkeypatch):
-    from numerics import lattice_checks
+    from numerics.verify import lattice as lattice_checks
 
     def disagreeing(checks, pool=None):
         return [{"predicted": 0.5, "measured": 0.9, "error": 0.01, "window": [1e-3, 5e-2]} for _ in checks]

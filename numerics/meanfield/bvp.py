@@ -57,7 +57,7 @@ import warnings
 import numpy as np
 from scipy.integrate import solve_bvp
 
-from .result import SolverError
+from alys.result import SolverError
 
 from .exact import SteadyState
 

@@ -35,10 +35,10 @@ from functools import lru_cache
 
 import numpy as np
 
-from . import __version__
-from .exact import steady_state
-from .fit import _as_1d, _unpack, check_flow_curve, plot_curve_fit
-from .result import Result, SolverError
+from alys._version import __version__
+from numerics.meanfield.exact import steady_state
+from .hb import _as_1d, _unpack, check_flow_curve, plot_curve_fit
+from alys.result import Result, SolverError
 
 __all__ = ["ModelFit", "fit_model", "model_stress", "A_MAX", "XI_MAX"]
 
@@ -65,7 +65,7 @@ _LNS_STEP = math.log(10) / 8
 def _alpha_c(xi):
     """Dimensionless alpha_c of ``Model(., Dirac(1), Dirac(xi))`` from the asymptotics engine."""
     from asymptotics.coefficients import critical_alpha
-    from asymptotics.model import Dirac, Model
+    from alys.model import Dirac, Model
     return float(critical_alpha(Model(1, residual=Dirac(float(xi)))))
 
 
@@ -79,7 +79,7 @@ class _Scaled:
         self._last = {}
 
     def __call__(self, a, xi, u, tol=None):
-        from asymptotics.model import Dirac, Model
+        from alys.model import Dirac, Model
         key = (float(a), float(xi), u.tobytes(), tol)
         hit = self._last.get(key)
         if hit is not None:

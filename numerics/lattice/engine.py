@@ -118,10 +118,11 @@ import time
 import numpy as np
 import scipy.fft as sfft
 
-from . import __version__
-from . import lattice_numba as _nb
-from .progress import progress as _progress
-from .result import Result, atomic_write
+from alys._version import __version__
+from numerics.lattice import kernels as _nb
+from alys.progress import progress as _progress
+from alys.result import Result
+from alys.io import atomic_write
 
 try:  # direct pocketfft entry points: same transforms as scipy.fft, but with out= buffers
     from scipy.fft._pocketfft.pypocketfft import c2r as _c2r, r2c as _r2c
