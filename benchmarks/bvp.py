@@ -45,7 +45,7 @@ def measure(model, tol, estimate, reference):
     ratio = ss.error_estimate[resolved] / err[resolved]
     return {
         "err_max": err.max(), "err_med": np.median(err),
-        "D_err": np.max(np.abs(ss.D / reference.D - 1)),
+        "D_err": np.max(np.abs(ss.D_tau / reference.D_tau - 1)),
         "est_max": ss.error_estimate.max(),
         "est_ratio_min": ratio.min() if ratio.size else np.nan,
         "ms": best * 1e3, "nodes": (int(ss.nodes.min()), int(ss.nodes.max())),

@@ -48,7 +48,7 @@ def main(argv=None):
     for name, model in MODELS.items():
         n_ref = S if model.thresholds.atomic else S[::6]
         ref = steady_state(model, n_ref, dps=60)
-        refs = ref.sigma_M, ref.D
+        refs = ref.sigma_M, ref.D_tau
         methods = {
             "float64": dict(),
             "float64, tol=inf": dict(tol=math.inf),
@@ -60,7 +60,7 @@ def main(argv=None):
             ss, wall = best_time(lambda: steady_state(model, grid, **opts), 3 if "dps" not in opts else 1)
             pick = np.isin(grid, n_ref)
             err_s = rel_error(np.asarray(ss.sigma_M)[pick], refs[0])
-            err_d = rel_error(np.asarray(ss.D)[pick], refs[1])
+            err_d = rel_error(np.asarray(ss.D_tau)[pick], refs[1])
             est = float(np.max(ss.error_estimate))
             rows.append((name, label, 1e6 * wall / grid.size, err_s, err_d, est,
                          int(np.sum(ss.refined)) if "dps" not in opts else grid.size))

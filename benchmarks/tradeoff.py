@@ -65,7 +65,7 @@ def rows_for(name, model, S):
                      f"estimate ≤ {np.max(ss.error_estimate):.0e}"))
     for tol in (1e-4, 1e-6, 1e-8, 1e-10):
         fc, wall = best_time(lambda: flow_curve(model, Sigma=S, method="bvp", tol=tol), 1)
-        err = rel_errors(fc.sigma, ref)
+        err = rel_errors(fc.sigma_M, ref)
         rows.append((name, f"bvp tol={tol:g}", err[small].max(), err.max(), 1e6 * wall / S.size,
                      f"estimate ≤ {np.max(fc.error_estimate):.0e}"))
     return rows

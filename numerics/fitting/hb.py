@@ -70,15 +70,15 @@ def _as_1d(values, name):
 
 
 def _unpack(gammadot, sigma, sigma_err):
-    """Accept a flow-curve object (``.gammadot``, ``.sigma``, optional ``.sigma_err``)."""
-    if sigma is None and hasattr(gammadot, "sigma") and hasattr(gammadot, "gammadot"):
+    """Accept a flow-curve object (``.gammadot``, ``.sigma_M``, optional ``.sigma_M_err``)."""
+    if sigma is None and hasattr(gammadot, "sigma_M") and hasattr(gammadot, "gammadot"):
         curve = gammadot
-        err = getattr(curve, "sigma_err", None) if sigma_err is None else sigma_err
+        err = getattr(curve, "sigma_M_err", None) if sigma_err is None else sigma_err
         if err is not None and not np.any(np.asarray(err, dtype=float) > 0):
             err = None                                       # exact solvers report zero errors
-        return curve.gammadot, curve.sigma, err
+        return curve.gammadot, curve.sigma_M, err
     if sigma is None:
-        raise ValueError("sigma is required (or pass a flow curve with .gammadot and .sigma)")
+        raise ValueError("sigma is required (or pass a flow curve with .gammadot and .sigma_M)")
     return gammadot, sigma, sigma_err
 
 

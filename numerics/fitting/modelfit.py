@@ -35,10 +35,9 @@ from functools import lru_cache
 
 import numpy as np
 
-from alys._version import __version__
 from numerics.meanfield.exact import steady_state
 from .hb import _as_1d, _unpack, check_flow_curve, plot_curve_fit
-from alys.result import Result, SolverError
+from alys.result import Result, SolverError, make_provenance
 
 __all__ = ["ModelFit", "fit_model", "model_stress", "A_MAX", "XI_MAX"]
 
@@ -327,7 +326,7 @@ class ModelFit(Result):
 
     def _problem(self):
         prob = _Problem(self.gammadot, self.sigma, self.sigma_err, "relative",
-                        self.partial, _Scaled(self.provenance["solver_tol"]))
+                        self.partial, _Scaled(self._provenance["tol"]))
         return prob, np.asarray(self.p_internal, dtype=float)
 
     def eval(self, gammadot=None):
@@ -602,11 +601,12 @@ def fit_model(gammadot, sigma=None, sigma_err=None, *, partial=False, residuals=
         method=f"{how} + scipy least_squares(trf), exact float64 solver",
         nfev=int(opt.nfev), njev=int(opt.njev or 0), nsolve=F.nsolve,
         error_estimate=ratio_err, wall_s=0.0, bootstrap=None,
-        provenance={"source": source, "residuals": "errors" if err is not None else residuals,
-                    "partial": bool(partial), "a_max": a_max, "xi_max": xi_max,
-                    "solver_tol": solver_tol, "scale_covar": bool(scale_covar),
-                    "start": how, "version": __version__},
     )
+    out._provenance = make_provenance(
+        {"source": source, "residuals": "errors" if err is not None else residuals,
+         "partial": bool(partial), "a_max": a_max, "xi_max": xi_max, "scale_covar": bool(scale_covar),
+         "start": how, "bootstrap": int(bootstrap or 0)},
+        "fit_model", tol=solver_tol, precision="float64", seed=(seed.entropy if isinstance(seed, np.random.SeedSequence) else seed) if bootstrap else None)
     if bootstrap:
         out.bootstrap = _bootstrap(prob, p, lo, hi, max_nfev, int(bootstrap), seed)
 

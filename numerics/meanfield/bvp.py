@@ -699,7 +699,7 @@ def steady_state(model, Sigma, tol=1e-8, guess=None, *, nodes=RHO_NODES, estimat
         raise ValueError(f"nodes must be >= 2, got {nodes!r}")
     geo = _Geometry(model, int(nodes))
     half = None if model.thresholds.atomic or not estimate else _Geometry(model, int(nodes) // 2)
-    fields = {k: np.empty(S.size) for k in ("sigma_M", "D", "Gamma", "Gamma_plus", "Gamma_minus",
+    fields = {k: np.empty(S.size) for k in ("sigma_M", "D_tau", "Gamma_tau", "Gamma_plus_tau", "Gamma_minus_tau",
                                             "error_estimate", "normalization_residual",
                                             "closure_residual", "point_wall_s")}
     mesh = np.empty(S.size, int)
@@ -736,7 +736,7 @@ def steady_state(model, Sigma, tol=1e-8, guess=None, *, nodes=RHO_NODES, estimat
                 err = max(err, abs(coarse.observables()["sigma_M"] - sigma_M) / abs(sigma_M))
         obs = point.observables()
         for key in ("sigma_M", "D", "Gamma", "Gamma_plus", "Gamma_minus"):
-            fields[key][i] = obs[key]
+            fields[key if key == "sigma_M" else key + "_tau"][i] = obs[key]
         fields["error_estimate"][i] = max(err, 1e-16)
         fields["normalization_residual"][i] = obs["mass"] - 1
         fields["closure_residual"][i] = (obs["Gamma_plus"] + obs["Gamma_minus"]) / obs["Gamma"] - 1
@@ -747,8 +747,8 @@ def steady_state(model, Sigma, tol=1e-8, guess=None, *, nodes=RHO_NODES, estimat
                       method="bvp", precision="float64", tol=tol,
                       quadrature_nodes=None if model.thresholds.atomic else int(nodes),
                       success=True, message="solve_bvp converged at every Sigma", model=model)
-    out["_density"] = lambda sigma, point=0, slice=None: points[point].density(sigma, slice)
-    out["_seed"] = history[-1]
+    out._density = lambda sigma, point=0, slice=None: points[point].density(sigma, slice)
+    out._seed = history[-1]
     out["wall_s"] = time.perf_counter() - t0
     out["scalar"] = scalar
     return out
@@ -769,9 +769,9 @@ def _initial_history(guess, geo, Sigma0):
     if guess is None:
         return []
     if isinstance(guess, dict):
-        if "_seed" not in guess:
+        if getattr(guess, "_seed", None) is None:
             raise ValueError("guess must be D tau (> 0) or a result of numerics.bvp.steady_state")
-        return [guess["_seed"]]
+        return [guess._seed]
     d = float(guess)
     if not (math.isfinite(d) and d > 0):
         raise ValueError(f"guess (D tau) must be finite and > 0, got {guess!r}")

@@ -57,7 +57,7 @@ class SteadyState(Result):
         Effective shear rate ``G0 gammadot tau`` (stress units).
     sigma_M : ndarray, shape (N,)
         Macroscopic stress ``int int sigma P``.
-    D, Gamma, Gamma_plus, Gamma_minus : ndarray, shape (N,)
+    D_tau, Gamma_tau, Gamma_plus_tau, Gamma_minus_tau : ndarray, shape (N,)
         ``D tau``, ``Gamma tau`` and its yield-side split ``Gamma+- tau`` (``tau`` units).
     error_estimate : ndarray, shape (N,)
         Estimated relative error of ``sigma_M``.
@@ -518,15 +518,15 @@ def _solve(model, Sigma, S64, dps, nodes, tol):
         Sig, precision = prob.Sigma, prob.B.name
         err = 8 * 10.0 ** (-dps) * (1 + cond)
     ss = SteadyState(
-        Sigma=Sig, sigma_M=sol["sigma_M"], D=d, Gamma=sol["g"], Gamma_plus=sol["g"] * sol["f_plus"],
-        Gamma_minus=sol["g"] * sol["f_minus"], error_estimate=err, condition=cond,
+        Sigma=Sig, sigma_M=sol["sigma_M"], D_tau=d, Gamma_tau=sol["g"], Gamma_plus_tau=sol["g"] * sol["f_plus"],
+        Gamma_minus_tau=sol["g"] * sol["f_minus"], error_estimate=err, condition=cond,
         normalization_residual=_f(sol["mass"]) - 1, closure_residual=None, flux_residual=None,
         slices=prob.c, slice_weights=prob.w, method="exact", precision=precision, iterations=iters,
         refined=refined, success=True, message="closure root converged", model=model,
     )
     ss["closure_residual"] = _f(d) / (float(model.alpha) * _f(sol["g"])) - 1
     ss["flux_residual"] = _flux_residual(prob, S64, _f(d), _f(sol["f_plus"]), _f(sol["f_minus"]))
-    ss["_density"] = _make_density(prob, Sig, d, sol)
+    ss._density = _make_density(prob, Sig, d, sol)
     return ss
 
 

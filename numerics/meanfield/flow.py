@@ -12,8 +12,7 @@ import json
 
 import numpy as np
 
-from alys._version import __version__
-from alys.result import Result
+from alys.result import Result, make_provenance
 from alys.io import atomic_write, to_jsonable
 
 __all__ = ["flow_curve", "FlowCurve", "METHODS", "solver"]
@@ -46,7 +45,7 @@ class FlowCurve(Result):
 
     Attributes
     ----------
-    gammadot, Sigma, sigma, sigma_err : ndarray, shape (N,)
+    gammadot, Sigma, sigma_M, sigma_M_err : ndarray, shape (N,)
         Shear rate, effective rate ``G0 gammadot tau``, stress ``sigma_M`` and its
         estimated absolute error.
     D, Gamma, Gamma_plus, Gamma_minus : ndarray, shape (N,)
@@ -58,22 +57,17 @@ class FlowCurve(Result):
 
     def records(self):
         """One JSON-ready dict per point."""
-        keys = ["gammadot", "Sigma", "sigma_M", "sigma_err", "D", "Gamma", "Gamma_plus",
+        keys = ["gammadot", "Sigma", "sigma_M", "sigma_M_err", "D", "Gamma", "Gamma_plus",
                 "Gamma_minus", "error_estimate"]
         extra = [k for k in ("nodes",) if k in self.steady]
         out = []
         for n in range(len(self.Sigma)):
-            row = {k: float(self[k if k != "sigma_M" else "sigma"][n]) for k in keys}
+            row = {k: float(self[k][n]) for k in keys}
+            row["sigma_err"] = row["sigma_M_err"]          # the JSON key of earlier versions
             row.update({k: to_jsonable(np.asarray(self.steady[k])[n]) for k in extra})
             row["method"] = self.method
             out.append(row)
         return out
-
-    def provenance(self):
-        """Parameters, method, tolerance and version: what reproduces this curve."""
-        return {"model": self.model.to_dict(), "method": self.method,
-                "precision": self.steady.get("precision"), "tol": self.steady.get("tol"),
-                "version": __version__, "seed": None}
 
     def to_csv(self, path=None):
         """Write the curve as CSV (atomically) with a provenance header; return the text."""
@@ -96,7 +90,7 @@ class FlowCurve(Result):
             ax = plt.gca()
         kwargs.setdefault("marker", "o")
         kwargs.setdefault("label", self.method)
-        ax.errorbar(self.gammadot, self.sigma, yerr=self.sigma_err, **kwargs)
+        ax.errorbar(self.gammadot, self.sigma_M, yerr=self.sigma_M_err, **kwargs)
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel(r"$\dot\gamma$")
@@ -135,12 +129,15 @@ def flow_curve(model, gammadot=None, Sigma=None, method="exact", **options):
     tau = laws.tau(gammadot)
     sigma = np.asarray(ss.sigma_M, float)
     err = np.asarray(ss.error_estimate, float)
-    return FlowCurve(
-        gammadot=gammadot, Sigma=Sigma, sigma=sigma, sigma_err=err * np.abs(sigma),
+    curve = FlowCurve(
+        gammadot=gammadot, Sigma=Sigma, sigma_M=sigma, sigma_M_err=err * np.abs(sigma),
         error_estimate=err,
-        D=np.asarray(ss.D, float) / tau, Gamma=np.asarray(ss.Gamma, float) / tau,
-        Gamma_plus=np.asarray(ss.Gamma_plus, float) / tau,
-        Gamma_minus=np.asarray(ss.Gamma_minus, float) / tau,
+        D=np.asarray(ss.D_tau, float) / tau, Gamma=np.asarray(ss.Gamma_tau, float) / tau,
+        Gamma_plus=np.asarray(ss.Gamma_plus_tau, float) / tau,
+        Gamma_minus=np.asarray(ss.Gamma_minus_tau, float) / tau,
         method=ss.method, model=model, steady=ss, success=ss.success, message=ss.message,
         wall_s=ss.wall_s,
     )
+    curve._provenance = make_provenance(model.to_dict(), ss.method, tol=ss.get("tol"),
+                                        precision=ss.get("precision"))
+    return curve

@@ -73,7 +73,7 @@ def measure(expansion, dps=40, t0=None, points=8, nodes=64):
         ss = [steady_state(expansion.model, mpmath.nstr(S, dps + 5), dps=dps + 10, nodes=nodes)
               for S in Sigmas]
         sig = [mpmath.mpf(x.sigma_M[0]) for x in ss]
-        D = [mpmath.mpf(x.D[0]) for x in ss]
+        D = [mpmath.mpf(x.D_tau[0]) for x in ss]
         out = {}
 
         def put(name, series):

@@ -23,8 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from alys._version import __version__
-from alys.result import Result
+from alys.result import Result, make_provenance
 from alys.io import atomic_write, to_jsonable
 
 __all__ = ["Check", "mean_field_checks", "run_check", "verify", "VerifyResult", "write_outputs"]
@@ -124,7 +123,7 @@ def _measure_mean_field(check):
     from numerics.meanfield.flow import flow_curve
     predicted, ex = predicted_exponent(check)
     curve = flow_curve(check.model, gammadot=np.array(check.gammadot), method=check.method, **check.options)
-    scan = window_scan(curve.gammadot, curve.sigma)
+    scan = window_scan(curve.gammadot, curve.sigma_M)
     return {"predicted": predicted, "measured": float(scan.n_ref), "error": float(scan.n_total_err),
             "error_fit": float(scan.n_stat), "error_window": float(scan.n_sys),
             "window": [float(curve.gammadot.min()), float(curve.gammadot.max())],
@@ -177,7 +176,7 @@ class VerifyResult(Result):
         return to_jsonable({"rows": [{k: r.get(k) for k in keys} | {"details": {k: v for k, v in r.items()
                                                                               if k not in keys}}
                                      for r in self.rows],
-                            "ok": self.ok, "strict_ok": self.strict_ok, "provenance": self.provenance})
+                            "ok": self.ok, "strict_ok": self.strict_ok, "provenance": self.provenance()})
 
 
 def verify(quick=False, lattice=True, pool=None, progress=None):
@@ -212,13 +211,13 @@ def verify(quick=False, lattice=True, pool=None, progress=None):
             if progress is not None:
                 progress(rows[-1])
     mean_ok = all(r["pass"] for r in rows if r["kind"] == "mean-field")
-    return VerifyResult(
-        rows=rows, ok=mean_ok, strict_ok=mean_ok and all(r["pass"] for r in rows),
-        wall_s=time.perf_counter() - t0,
-        provenance={"version": __version__, "quick": quick, "lattice": lattice,
-                    "pass_rule": f"|measured - predicted| <= {PASS_SIGMAS:g} error",
-                    "error": "hypot(fit covariance, drift over sub-windows of >= 5 points)"},
-    )
+    out = VerifyResult(rows=rows, ok=mean_ok, strict_ok=mean_ok and all(r["pass"] for r in rows),
+                       wall_s=time.perf_counter() - t0)
+    out._provenance = make_provenance(
+        {"quick": quick, "lattice": lattice}, "verify",
+        pass_rule=f"|measured - predicted| <= {PASS_SIGMAS:g} error",
+        error="hypot(fit covariance, drift over sub-windows of >= 5 points)")
+    return out
 
 
 def write_outputs(result, out):

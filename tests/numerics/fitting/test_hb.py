@@ -315,11 +315,11 @@ def test_plots_return_axes():
 def test_accepts_a_flow_curve_object():
     class Curve:
         gammadot = X
-        sigma = hb(X, 10, 3, 0.5)
-        sigma_err = np.zeros(X.size)      # exact solvers report zero errors: ignored
+        sigma_M = hb(X, 10, 3, 0.5)
+        sigma_M_err = np.zeros(X.size)    # exact solvers report zero errors: ignored
     f = fit_hb(Curve())
     assert f.n == pytest.approx(0.5, abs=1e-10) and f.residual_kind == "relative"
-    Curve.sigma_err = 0.01 * Curve.sigma
+    Curve.sigma_M_err = 0.01 * Curve.sigma_M
     assert fit_hb(Curve()).residual_kind == "errors"
     assert window_scan(Curve(), min_points=20).nwindows == 66
     with pytest.raises(ValueError, match="sigma is required"):

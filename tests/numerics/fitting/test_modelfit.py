@@ -70,7 +70,7 @@ def test_noise_free_recovery_other_residuals(residuals):
     y = model_stress(X, **t)
     err = 0.01 * y if residuals == "errors" else None
     f = fit_model(X, y, err, residuals="absolute" if err is None else "relative")
-    assert f.residual_kind == residuals and f.provenance["residuals"] == residuals
+    assert f.residual_kind == residuals and f.provenance()["parameters"]["residuals"] == residuals
     for name in ("sigma_c", "alpha", "G0tau"):
         assert f[name] == pytest.approx(t[name], rel=1e-6), name
 
@@ -78,7 +78,7 @@ def test_noise_free_recovery_other_residuals(residuals):
 def test_given_start_and_flow_curve_input():
     t = truth(0.3)
     y = model_stress(X, **t)
-    curve = Result(gammadot=X, sigma=y, sigma_err=np.zeros_like(y))   # exact solvers report 0
+    curve = Result(gammadot=X, sigma_M=y, sigma_M_err=np.zeros_like(y))   # exact solvers report 0
     f = fit_model(curve, p0=dict(sigma_c=20.0, alpha=100.0, G0tau=1.0))
     assert f.method.startswith("given start") and f.residual_kind == "relative"
     assert f.alpha == pytest.approx(t["alpha"], rel=1e-6)
@@ -178,7 +178,7 @@ def test_real_emulsion_fits_below_alpha_c(dinkgreve, sample):
     f = fit_model(s.gammadot, s.sigma, source=f"dinkgreve2015_fig2.csv:{sample}")
     hb = fit_hb(s.gammadot, s.sigma)
     assert f.success, f.message
-    assert f.provenance["source"].endswith(sample)
+    assert f.provenance()["parameters"]["source"].endswith(sample)
     assert f.regime == "below" and 0.5 < f.alpha_over_alpha_c < 1
     assert f.regime_sigma > 2                            # significantly below alpha_c
     # The model's yield stress is close to HB's; its 1/2 law + Newtonian crossover
@@ -272,9 +272,10 @@ def noisy_fit():
 def test_result_contract_and_report(noisy_fit):
     f = noisy_fit
     assert isinstance(f, ModelFit) and isinstance(f, Result)
-    for key in ("success", "message", "method", "error_estimate", "wall_s", "provenance"):
+    for key in ("success", "message", "method", "error_estimate", "wall_s"):
         assert key in f
-    assert f.provenance["version"] and f.provenance["source"] == "synthetic"
+    assert set(f.provenance()) >= {"parameters", "method", "tol", "precision", "version", "seed"}
+    assert f.provenance()["version"] and f.provenance()["parameters"]["source"] == "synthetic"
     assert f.covar.shape == (3, 3) and np.allclose(np.diag(f.correl), 1)
     assert f.alpha_err == pytest.approx(math.sqrt(f.covar[1, 1]))
     text = f.fit_report()

@@ -29,7 +29,7 @@ def test_agrees_with_exact_to_1e8_over_the_done_range(model):
     ss = bvp.steady_state(model, S, tol=1e-8)
     ref = exact.steady_state(model, S)
     assert ss.method == "bvp" and ss.success
-    for key in ("sigma_M", "D", "Gamma", "Gamma_plus", "Gamma_minus"):
+    for key in ("sigma_M", "D_tau", "Gamma_tau", "Gamma_plus_tau", "Gamma_minus_tau"):
         assert rel(ss[key], ref[key]).max() < 1e-8, key
     assert np.all(ss.nodes > 0) and np.all(ss.error_estimate > 0)
     assert np.abs(ss.normalization_residual).max() < 1e-9
@@ -62,7 +62,7 @@ def test_several_threshold_atoms_match_exact():
     ss = bvp.steady_state(model, S, tol=1e-7, estimate=False)
     ref = exact.steady_state(model, S)
     assert rel(ss.sigma_M, ref.sigma_M).max() < 1e-8
-    assert rel(ss.D, ref.D).max() < 1e-8
+    assert rel(ss.D_tau, ref.D_tau).max() < 1e-8
 
 
 def test_two_atoms_stacked_equals_sliced(monkeypatch):
@@ -72,7 +72,7 @@ def test_two_atoms_stacked_equals_sliced(monkeypatch):
     monkeypatch.setattr(bvp, "SLICED_ABOVE", 1)
     sliced = bvp.steady_state(model, S, tol=1e-8, estimate=False)
     assert rel(stacked.sigma_M, sliced.sigma_M).max() < 1e-9
-    assert rel(stacked.Gamma_plus, sliced.Gamma_plus).max() < 1e-9
+    assert rel(stacked.Gamma_plus_tau, sliced.Gamma_plus_tau).max() < 1e-9
 
 
 def test_uniform_residual_matches_exact_quadrature():
@@ -110,7 +110,7 @@ def test_sigma_1e_12_and_a_lone_point_equals_continuation():
     ref = exact.steady_state(HL, 1e-12)
     assert rel(lone.sigma_M, ref.sigma_M)[0] < 1e-10
     assert rel(curve.sigma_M[-1], lone.sigma_M[0]) < 1e-10
-    assert rel(lone.D, ref.D)[0] < 1e-10
+    assert rel(lone.D_tau, ref.D_tau)[0] < 1e-10
 
 
 @pytest.mark.parametrize("alpha", ["0.01", "0.4995", "0.5", "0.7", "2"],
@@ -123,7 +123,7 @@ def test_hl_extremes_of_alpha_match_exact(alpha):
     # above alpha_c sigma_M ~ eta Sigma is far below the stress scale: the mirror split
     # must keep its relative accuracy
     assert rel(ss.sigma_M, ref.sigma_M).max() < 1e-8
-    assert rel(ss.D, ref.D).max() < 1e-8
+    assert rel(ss.D_tau, ref.D_tau).max() < 1e-8
 
 
 def test_partial_relaxation_alpha_c_is_half_c2_minus_x02():
@@ -133,9 +133,9 @@ def test_partial_relaxation_alpha_c_is_half_c2_minus_x02():
     S = np.array([1e-10, 1e-12])
     below = bvp.steady_state(Model(alpha_c * 0.99, residual=Dirac(x0)), S, tol=1e-7, estimate=False)
     above = bvp.steady_state(Model(alpha_c * 1.01, residual=Dirac(x0)), S, tol=1e-7, estimate=False)
-    assert below.D[1] / below.D[0] == pytest.approx(0.01, rel=0.05)   # d ~ C1 Sigma
-    assert above.D[1] / above.D[0] == pytest.approx(1.0, rel=0.01)    # self-sustained d0
-    assert above.D[1] > 1e-5
+    assert below.D_tau[1] / below.D_tau[0] == pytest.approx(0.01, rel=0.05)   # d ~ C1 Sigma
+    assert above.D_tau[1] / above.D_tau[0] == pytest.approx(1.0, rel=0.01)    # self-sustained d0
+    assert above.D_tau[1] > 1e-5
 
 
 def test_narrow_uniform_residual_tends_to_dirac():
@@ -178,7 +178,7 @@ def test_density_is_normalised_with_the_right_mean():
 def test_guess_seeds_and_bad_guess_is_rejected():
     first = bvp.steady_state(HL, 1e-3)
     seeded = bvp.steady_state(HL, 1.2e-3, guess=first)
-    by_d = bvp.steady_state(HL, 1.2e-3, guess=float(first.D[0]))
+    by_d = bvp.steady_state(HL, 1.2e-3, guess=float(first.D_tau[0]))
     assert rel(seeded.sigma_M, by_d.sigma_M)[0] < 1e-10
     with pytest.raises(ValueError, match="guess"):
         bvp.steady_state(HL, 1e-3, guess=-1.0)

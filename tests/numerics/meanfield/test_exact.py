@@ -48,7 +48,7 @@ def test_newtonian_above_alpha_c():
     ss = steady_state(Model(0.8), S)
     eta = ss.sigma_M / S
     assert rel(eta[:-1], eta[-1]).max() < 1e-6
-    assert rel(ss.D[0], ss.D[-1]) < 1e-6
+    assert rel(ss.D_tau[0], ss.D_tau[-1]) < 1e-6
 
 
 def test_one_fifth_law_at_alpha_c():
@@ -56,7 +56,7 @@ def test_one_fifth_law_at_alpha_c():
     ss = steady_state(Model(0.5), S)
     slope = np.diff(np.log(ss.sigma_M)) / np.diff(np.log(S))
     assert slope[0] == pytest.approx(0.2, abs=0.01)
-    slope_D = np.diff(np.log(ss.D)) / np.diff(np.log(S))
+    slope_D = np.diff(np.log(ss.D_tau)) / np.diff(np.log(S))
     assert slope_D[0] == pytest.approx(0.8, abs=0.01)
 
 
@@ -85,8 +85,8 @@ def test_normalisation_flux_balance_and_closure_at_round_off(model):
     assert np.abs(ss.normalization_residual).max() < 1e-13
     assert ss.flux_residual.max() < 1e-13
     assert np.abs(ss.closure_residual).max() < 1e-13
-    assert np.allclose(ss.Gamma_plus + ss.Gamma_minus, ss.Gamma, rtol=1e-14)
-    assert np.all(ss.Gamma_minus >= 0) and np.all(ss.Gamma_plus > ss.Gamma_minus)
+    assert np.allclose(ss.Gamma_plus_tau + ss.Gamma_minus_tau, ss.Gamma_tau, rtol=1e-14)
+    assert np.all(ss.Gamma_minus_tau >= 0) and np.all(ss.Gamma_plus_tau > ss.Gamma_minus_tau)
 
 
 @pytest.mark.parametrize("model", [Model(0.3), Model(0.7, Discrete([1, 2], [0.5, 0.5]), Dirac(0.4))],
@@ -121,8 +121,8 @@ def test_reversed_shear_mirrors_the_state(model):
     S = np.array([1e-10, 1e-3, 0.5, 20.0])
     fwd, rev = steady_state(model, S), steady_state(model, -S)
     assert np.allclose(rev.sigma_M, -fwd.sigma_M, rtol=1e-13, atol=0)
-    assert np.allclose(rev.Gamma_plus, fwd.Gamma_minus, rtol=1e-12, atol=1e-300)
-    assert np.allclose(rev.D, fwd.D, rtol=1e-14)
+    assert np.allclose(rev.Gamma_plus_tau, fwd.Gamma_minus_tau, rtol=1e-12, atol=1e-300)
+    assert np.allclose(rev.D_tau, fwd.D_tau, rtol=1e-14)
     s = np.linspace(-2, 2, 41)
     assert np.allclose(rev.P(s, point=1), fwd.P(-s, point=1), rtol=1e-12, atol=1e-300)
 
@@ -135,8 +135,8 @@ def test_threshold_scaling(lam, alpha, x0, logS):
     base = steady_state(Model(alpha, Dirac(1), Dirac(x0)), S)
     scaled = steady_state(Model(lam**2 * alpha, Dirac(lam), Dirac(lam * x0)), lam * S)
     assert rel(scaled.sigma_M, lam * base.sigma_M).max() < 1e-11
-    assert rel(scaled.D, lam**2 * base.D).max() < 1e-11
-    assert rel(scaled.Gamma, base.Gamma).max() < 1e-11
+    assert rel(scaled.D_tau, lam**2 * base.D_tau).max() < 1e-11
+    assert rel(scaled.Gamma_tau, base.Gamma_tau).max() < 1e-11
 
 
 @given(alpha=st.floats(1e-3, 3.0), x0=st.floats(-0.9, 0.9))
@@ -162,7 +162,7 @@ def test_float64_agrees_with_mpmath(alpha, th, frac, logS):
     model = Model(alpha, th, Dirac(frac * float(th.support[0])))
     S = 10.0 ** np.array(logS)
     f64, mp = steady_state(model, S), steady_state(model, S, dps=40)
-    for key in ("sigma_M", "D", "Gamma", "Gamma_plus"):
+    for key in ("sigma_M", "D_tau", "Gamma_tau", "Gamma_plus_tau"):
         err = rel(f64[key], mp[key])
         assert err.max() < 1e-12, (key, err)
     assert np.all(rel(f64.sigma_M, mp.sigma_M) <= f64.error_estimate)
@@ -173,7 +173,7 @@ def test_extremes_against_mpmath(alpha):
     S = np.array([1e-14, 1e-9, 1e-4, 1.0, 1e3])
     f64, mp = steady_state(Model(alpha), S), steady_state(Model(alpha), S, dps=40)
     assert rel(f64.sigma_M, mp.sigma_M).max() < 1e-12
-    assert rel(f64.D, mp.D).max() < 1e-12
+    assert rel(f64.D_tau, mp.D_tau).max() < 1e-12
 
 
 def test_quadrature_of_continuous_thresholds_converges():
@@ -204,8 +204,8 @@ def test_flow_curve_maps_rates_through_the_laws():
     assert np.allclose(fc.Sigma, S, rtol=1e-15)
     ss = steady_state(Model(0.3), S)
     tau = 0.5 * gd ** -0.2
-    assert np.allclose(fc.sigma, ss.sigma_M, rtol=1e-15)
-    assert np.allclose(fc.D, ss.D / tau, rtol=1e-15)
+    assert np.allclose(fc.sigma_M, ss.sigma_M, rtol=1e-15)
+    assert np.allclose(fc.D, ss.D_tau / tau, rtol=1e-15)
     back = flow_curve(model, Sigma=S)
     assert np.allclose(back.gammadot, gd, rtol=1e-13)
 
@@ -219,7 +219,7 @@ def test_flow_curve_csv_records_provenance(tmp_path):
     for needle in ('"method": "exact"', '"alpha": "3/10"', '"version"', '"tol"'):
         assert needle in header
     data = np.genfromtxt(path, delimiter=",", names=True, skip_header=1)
-    assert np.allclose(data["sigma_M"], fc.sigma)
+    assert np.allclose(data["sigma_M"], fc.sigma_M)
 
 
 # ---------------------------------------------------------------------------- bad input
