@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._version import __version__
+from .errors import SolverError
 
 __all__ = ["Result", "SolverError", "make_provenance", "PROVENANCE_KEYS"]
 
@@ -84,12 +85,3 @@ class Result(dict):
                 text = np.array2string(value, threshold=6, precision=6)
             lines.append(f"{key.rjust(width)}: {text}")
         return "\n".join(lines)
-
-
-class SolverError(RuntimeError):
-    """A solver did not converge. ``diagnostics`` holds what it knew when it gave up."""
-
-    def __init__(self, message, **diagnostics):
-        details = ", ".join(f"{k}={v!r}" for k, v in diagnostics.items())
-        super().__init__(f"{message} ({details})" if details else message)
-        self.diagnostics = diagnostics

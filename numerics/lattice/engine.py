@@ -122,6 +122,7 @@ from alys._version import __version__
 from numerics.lattice import kernels as _nb
 from alys.progress import progress as _progress
 from alys.result import Result
+from numerics.stats import blocking_error
 from alys.io import atomic_write
 
 try:  # direct pocketfft entry points: same transforms as scipy.fft, but with out= buffers
@@ -130,7 +131,7 @@ except ImportError:  # fall back to the public API (tested by forcing this branc
     _r2c = _c2r = None
 
 __all__ = ["LatticeModel", "LatticeRun", "LatticeState", "run_members", "propagator", "real_space_propagator",
-           "blocking_error", "stability_bound", "PRESETS"]
+           "stability_bound", "PRESETS"]
 
 _PLACES = ("loading", "recovery", "threshold")
 _READINGS = {"full": _PLACES, "loading": ("loading",), "loading+recovery": ("loading", "recovery"),
@@ -243,71 +244,6 @@ def _seed_sequence(seed):
 
 def _seed_record(ss):
     return {"entropy": ss.entropy, "spawn_key": list(ss.spawn_key)}
-
-
-# ----------------------------------------------------------------------------- statistics
-
-def blocking_error(x, min_blocks=4, alpha=0.01):
-    """Mean and block-averaged standard error of a correlated series (Flyvbjerg-Petersen).
-
-    The series is repeatedly halved by averaging neighbouring pairs (a trailing
-    odd sample is dropped at each level). At level ``k`` with ``n_k`` blocks the
-    naive error is ``s_k = sqrt(var_k / n_k)``; it grows with ``k`` until the
-    blocks are uncorrelated and then stays on a plateau. The plateau level is
-    chosen automatically with Jonsson's test (Phys. Rev. E 98, 043304, 2018):
-    the first level ``k`` at which ``M_k = sum_{j >= k} n_j (gamma_j / var_j)^2``
-    (``gamma_j`` the lag-1 autocovariance of the blocks) is below the ``1 - alpha``
-    quantile of chi-square with as many degrees of freedom as levels summed.
-
-    Parameters
-    ----------
-    x : array_like, shape (n,)
-    min_blocks : int
-        Deepest level used has at least this many blocks.
-    alpha : float
-        Level of the decorrelation test.
-
-    Returns
-    -------
-    mean : float
-    err : float
-        Standard error of the mean (NaN if ``n < 2``).
-    info : dict
-        ``level``, ``plateau`` (the test passed at some level), ``errors`` per
-        level, ``tau_int`` (integrated autocorrelation time in samples,
-        ``(err / s_0)^2 / 2``).
-    """
-    from scipy.stats import chi2
-    x = np.asarray(x, dtype=np.float64)
-    n = x.size
-    if n < 2:
-        return (float(x.mean()) if n else float("nan")), float("nan"), {"level": 0, "plateau": False,
-                                                                          "errors": [], "tau_int": float("nan")}
-    mean = float(x.mean())
-    errs, terms = [], []
-    y = x
-    while y.size >= max(2, min_blocks):
-        m = y.size
-        mu = y.mean()
-        var = float(np.mean((y - mu) ** 2))
-        gam = float(np.sum((y[:-1] - mu) * (y[1:] - mu)) / m)
-        errs.append(math.sqrt(var / m) if var > 0 else 0.0)
-        terms.append(m * (gam / var) ** 2 if var > 0 else 0.0)
-        m2 = m // 2
-        y = 0.5 * (y[0:2 * m2:2] + y[1:2 * m2:2])
-    if not errs:
-        s = math.sqrt(float(x.var()) / n)
-        return mean, s, {"level": 0, "plateau": False, "errors": [s], "tau_int": 0.5}
-    d = len(errs)
-    M = np.cumsum(np.asarray(terms)[::-1])[::-1]
-    level, plateau = d - 1, False
-    for k in range(d):
-        if M[k] < chi2.ppf(1 - alpha, d - k):
-            level, plateau = k, True
-            break
-    err = errs[level]
-    tau = 0.5 * (err / errs[0]) ** 2 if errs[0] > 0 else float("nan")
-    return mean, err, {"level": level, "plateau": bool(plateau), "errors": errs, "tau_int": tau}
 
 
 # ----------------------------------------------------------------------------- state and results

@@ -9,7 +9,8 @@ import math
 import numpy as np
 import pytest
 
-from numerics.lattice.engine import (LatticeModel, LatticeState, blocking_error, propagator, real_space_propagator,
+from numerics.stats import blocking_error
+from numerics.lattice.engine import (LatticeModel, LatticeState, propagator, real_space_propagator,
                               run_members)
 from numerics.lattice.sweep import calibrate, collapse, flow_curve, _hb_fit, LatticeFlowCurve
 

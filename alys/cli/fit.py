@@ -1,0 +1,90 @@
+"""``alys fit``: Herschel-Bulkley (and model) fits of measured flow curves."""
+from __future__ import annotations
+
+import sys
+
+from .common import UsageError, emit, format_table
+
+def add(sub):
+    p = sub.add_parser("fit", help="Herschel-Bulkley fit of measured flow curves, with exponent "
+                                   "error bars and their drift over fitting windows")
+    p.add_argument("file", help="CSV or whitespace text: shear-rate and stress columns, "
+                                "optional sample and stress-error columns")
+    p.add_argument("--x-col", help="shear-rate column (header name or 1-based position)")
+    p.add_argument("--y-col", help="stress column (header name or 1-based position)")
+    p.add_argument("--group-col", help="sample column (header name or 1-based position)")
+    p.add_argument("--err-col", help="stress-error column, or 'none' to ignore a detected one")
+    p.add_argument("--branches", default="split", choices=["split", "flag", "up", "down", "error"],
+                   help="up-and-down sweeps: split into two curves (default), flag, keep one, error")
+    p.add_argument("--min-points", type=int, default=5,
+                   help="smallest fitting window of the window scan (default 5)")
+    p.add_argument("--residuals", default="relative", choices=["relative", "absolute"],
+                   help="minimise relative (default) or absolute residuals")
+    p.add_argument("--bootstrap", type=int, default=0, help="residual-bootstrap refits (default 0)")
+    p.add_argument("--seed", type=int, default=0, help="bootstrap seed (default 0)")
+    p.add_argument("--model", action="store_true",
+                   help="also fit the mean-field model (sigma_c, alpha, G0*tau) and report alpha/alpha_c")
+    p.add_argument("--partial", action="store_true",
+                   help="with the model fit, free the residual stress x0 (partial relaxation); implies --model")
+    p.add_argument("--json", action="store_true", help="print JSON, one object per sample")
+    p.set_defaults(func=run)
+
+
+def run(args):
+    from numerics.fitting.data import read_flow_curves
+    from numerics.fitting.hb import fit_hb, window_scan
+    if args.min_points < 4:
+        raise UsageError(f"--min-points must be >= 4, got {args.min_points}")
+    if args.bootstrap < 0:
+        raise UsageError(f"--bootstrap must be >= 0, got {args.bootstrap}")
+    table = read_flow_curves(args.file, x_col=args.x_col, y_col=args.y_col,
+                             group_col=args.group_col, err_col=args.err_col, branches=args.branches)
+    for w in table.warnings:
+        print(f"alys fit: warning: {w}", file=sys.stderr)
+    out = []
+    for s in table.samples:
+        f = fit_hb(s.gammadot, s.sigma, s.sigma_err, residuals=args.residuals,
+                   bootstrap=args.bootstrap, seed=args.seed)
+        row = {"sample": s.sample, "branch": s.branch, "npoints": f.ndata,
+               "window": list(f.window), "sigma_y": f.sigma_y, "sigma_y_err": f.sigma_y_err,
+               "A": f.A, "A_err": f.A_err, "n": f.n, "n_err": f.n_err, "tau": f.tau,
+               "tau_err": f.tau_err, "redchi": f.redchi, "residuals": f.residual_kind,
+               "success": f.success, "message": f.message}
+        if f.bootstrap is not None:
+            row["bootstrap_std"] = dict(zip(["sigma_y", "A", "n"], f.bootstrap.std))
+        if f.ndata >= args.min_points:
+            scan = window_scan(s.gammadot, s.sigma, s.sigma_err, min_points=args.min_points,
+                               residuals=args.residuals)
+            row.update(n_err_window=scan.n_sys, n_err_total=scan.n_total_err,
+                       n_range=list(scan.n_range), windows=scan.records())
+        else:
+            row.update(n_err_window=None, n_err_total=None, n_range=None, windows=[])
+        if args.model or args.partial:
+            from numerics.fitting.modelfit import fit_model
+            row["model"] = fit_model(s.gammadot, s.sigma, s.sigma_err, partial=args.partial,
+                                     residuals=args.residuals,
+                                     source=f"{args.file}:{s.sample}").summary()
+        out.append(row)
+    units = table.units
+    head = (f"# {args.file}: shear rate {table.columns['x']!r} [{units['x'] or '?'}], "
+            f"stress {table.columns['y']!r} [{units['y'] or '?'}]"
+            + (f", errors {table.columns['err']!r}" if table.columns["err"] else "")
+            + "; values in 1/s and Pa where the unit is known"
+            + "\n# n_err: covariance; n_win: drift over windows of >= "
+            + f"{args.min_points} points; n_tot = hypot(n_err, n_win)")
+    cols = ["sample", "npoints", "sigma_y", "sigma_y_err", "A", "A_err", "n", "n_err",
+            "n_win", "n_tot", "redchi", "windows"]
+    rows = [{**r, "n_win": r["n_err_window"] if r["n_err_window"] is not None else "",
+             "n_tot": r["n_err_total"] if r["n_err_total"] is not None else "",
+             "windows": len(r["windows"])} for r in out]
+    text = head + "\n" + format_table(rows, cols)
+    if args.model or args.partial:
+        mcols = ["sample", "sigma_c", "sigma_c_err", "alpha", "alpha_err", "G0tau", "G0tau_err",
+                 "x0", "x0_err", "alpha_over_alpha_c", "alpha_over_alpha_c_err", "regime",
+                 "sigma_Y", "redchi"]
+        text += ("\n\n# mean-field model: sigma_M = sigma_c F(alpha/sigma_c^2, x0/sigma_c; "
+                 "G0tau gammadot/sigma_c)\n"
+                 + format_table([{**r["model"], "sample": r["sample"]} for r in out], mcols))
+    emit(args, out, text)
+    ok = all(r["success"] and r.get("model", {}).get("success", True) for r in out)
+    return 0 if ok else 1
