@@ -1,12 +1,20 @@
 """What every command shares: model options, number lists, tables and output."""
 from __future__ import annotations
 
+import argparse
 import json
+import math
+import re
 
 from alys.errors import InputError
 from alys.io import to_jsonable
 
-__all__ = ["UsageError", "model_args", "build_model", "floats", "format_table", "emit"]
+__all__ = ["UsageError", "model_args", "build_model", "real", "integer", "floats", "format_table", "emit"]
+
+#: A number in the usual sense: ASCII digits, optional sign, point and exponent. No
+#: underscores, no full-width digits, no nan or inf.
+_DECIMAL = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d{1,3})?\Z", re.ASCII)
+_INTEGER = re.compile(r"[+-]?\d{1,18}\Z", re.ASCII)
 
 
 class UsageError(InputError):
@@ -32,14 +40,61 @@ def build_model(args):
                  residual=parse_spec(args.residual, "--residual"), laws=laws)
 
 
-def floats(values, name):
-    out = []
-    for v in values:
+def _range(lo, hi, lo_open, hi_open):
+    left = "(" if lo_open else "["
+    right = ")" if hi_open else "]"
+    return f"{left}{'-inf' if lo is None else f'{lo:g}'}, {'inf' if hi is None else f'{hi:g}'}{right}"
+
+
+def _check_range(value, name, lo, hi, lo_open, hi_open):
+    if ((lo is not None and (value < lo or (lo_open and value == lo)))
+            or (hi is not None and (value > hi or (hi_open and value == hi)))):
+        raise UsageError(f"{name} must be in {_range(lo, hi, lo_open, hi_open)}, got {value!r}")
+    return value
+
+
+def parse_real(text, name, lo=None, hi=None, lo_open=False, hi_open=False):
+    """A finite float from ``text``, inside the range; ``UsageError`` names ``name``."""
+    text = str(text).strip()
+    if not _DECIMAL.match(text):
+        raise UsageError(f"{name} must be a finite decimal number, got {text!r}")
+    value = float(text)
+    if not math.isfinite(value):
+        raise UsageError(f"{name} must be a finite number, got {text!r}")
+    return _check_range(value, name, lo, hi, lo_open, hi_open)
+
+
+def parse_integer(text, name, lo=None, hi=None):
+    """An integer from ``text`` (ASCII digits only), inside ``[lo, hi]``."""
+    text = str(text).strip()
+    if not _INTEGER.match(text):
+        raise UsageError(f"{name} must be a whole number, got {text!r}")
+    return _check_range(int(text), name, lo, hi, False, False)
+
+
+def _argparse_type(parse, name, **bounds):
+    def convert(text):
         try:
-            out.append(float(v))
-        except ValueError:
-            raise UsageError(f"{name} must be numbers, got {v!r}") from None
-    return out
+            return parse(text, name, **bounds)
+        except UsageError as err:
+            raise argparse.ArgumentTypeError(str(err)) from None
+    convert.__name__ = name
+    return convert
+
+
+def real(name, lo=None, hi=None, lo_open=False, hi_open=False):
+    """argparse ``type=`` for a finite float in a range, e.g. ``real("--tol", 0, 0.1, lo_open=True)``."""
+    return _argparse_type(parse_real, name, lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open)
+
+
+def integer(name, lo=None, hi=None):
+    """argparse ``type=`` for a whole number in ``[lo, hi]``."""
+    return _argparse_type(parse_integer, name, lo=lo, hi=hi)
+
+
+def floats(values, name, lo=None, hi=None, lo_open=False, hi_open=False):
+    """A list of finite floats from strings, each checked like :func:`parse_real`."""
+    return [parse_real(v, name, lo, hi, lo_open, hi_open) for v in values]
 
 
 def format_table(rows, columns):
@@ -53,5 +108,11 @@ def format_table(rows, columns):
     return "\n".join(lines)
 
 
-def emit(args, payload, text):
-    print(json.dumps(to_jsonable(payload), indent=1) if args.json else text)
+def emit(args, payload, text, provenance=None):
+    """Print ``text``, or with ``--json`` the dict ``payload`` (plus ``provenance`` when given)."""
+    if args.json:
+        if provenance is not None:
+            payload = {**payload, "provenance": provenance}
+        print(json.dumps(to_jsonable(payload), indent=1))
+    else:
+        print(text)
