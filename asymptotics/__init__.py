@@ -2,8 +2,14 @@
 
 ``expand(model)`` derives the regime, alpha_c, the layer exponents (l, s) and the
 closed-form coefficients. The model description lives in :mod:`alys.model`
-(``asymptotics.model`` is the same module under its former name). The engine is
-loaded on first use, so importing the model does not load SymPy's series machinery.
+(``asymptotics.model`` re-exports it under its former name). The engine is loaded on
+first use, so importing the model does not load the derivation machinery.
+
+Modules: balance (exponents l, s of the ansatz, eq. (7)), renewal and layer (the slice
+problem of eqs. (5)-(6)), coefficients (the order-by-order solution), series and domains
+(truncated series, exact normal forms), expansion (``expand``, ``Expansion``),
+evaluation (closed forms to any precision), rates (eqs. (3)-(4)), record (the derivation
+record), cache and serial (the disk cache, plain data only).
 """
 from importlib import import_module
 

@@ -1,6 +1,6 @@
 """Exponents (l, s) of the layer ansatz by dominant balance.
 
-Ansatz (paper, sec. 4): ``P = sum_k Sigma^(k/s) R^(k)(x / Sigma^(l/s))`` in the layer
+Ansatz (paper, eq. (7)): ``P = sum_k Sigma^(k/s) R^(k)(x / Sigma^(l/s))`` in the layer
 ``x = |sigma| - sigma_c > 0`` and ``P = sum_k Sigma^(k/s) Q^(k)`` inside. Let ``k0`` be the
 first order at which ``Q`` does not vanish at ``+-sigma_c``. Every term is a power of
 ``Sigma`` whose exponent is linear in ``(k0, l, s)``:
@@ -9,7 +9,7 @@ first order at which ``Q`` does not vanish at ``+-sigma_c``. Every term is a pow
 * in the layer, diffusion ``d R''`` ~ ``Sigma^((k0 + l)/s + (k0 - 2 l)/s)``, drift
   ``Sigma R'`` ~ ``Sigma^(1 + (k0 - l)/s)``, killing ``R`` ~ ``Sigma^(k0/s)``;
 * inside, diffusion ``d Q''`` ~ ``Sigma^((k0 + l)/s)``, drift ``Sigma Q'`` ~ ``Sigma^1``;
-* flux matching at ``sigma_c``: ``d R'/Sigma^(l/s)`` against ``d Q'``.
+* flux matching at ``sigma_c``: ``d R'/Sigma^(l/s)`` against ``d Q'`` (the balance of eq. (6)).
 
 The regime decides which terms must balance. Below alpha_c drift and diffusion balance
 inside at leading order (the closure then fixes ``u = Sigma/d``). At alpha_c the leading
@@ -100,7 +100,8 @@ def balance_exponents(regime, m=None, record=None):
     if record is not None:
         record.add(title, equations=tuple(_Eq(sp.Symbol(k), sp.Pow(Sig, v, evaluate=False))
                                           for k, v in T.items()),
-                   action=f"balance: layer diffusion ~ killing, flux matching, {how}; "
+                   action=f"ansatz of eq. (7); balance: layer diffusion ~ killing, flux matching "
+                          f"(eq. (6)), {how}; "
                           "solved for k0 and l/s, smallest integers",
                    result={k0: sol[0][k0].subs({l: ell, s: ss}), l: sp.Integer(ell),
                            s: sp.Integer(ss), sp.Symbol("l/s"): ratio})

@@ -1,29 +1,42 @@
-"""Memory and disk cache of derived expansions, keyed by ``Model.key()`` and the order.
+"""Memory and disk cache of derived expansions, keyed by ``Model.key()``, the order and the version.
 
 :func:`asymptotics.expand` stores the derivation of the model without rate laws; the
 laws are applied to a copy after loading, so entries do not depend on ``psi1``, ``psi2``.
 
 The disk cache lives in ``$ALYS_CACHE_DIR`` or ``$XDG_CACHE_HOME/alys`` (default
 ``~/.cache/alys``), under ``asymptotics/``. It only ever holds derived results, so it is
-safe to delete at any time. Entries are pickles written atomically; an entry that
-cannot be read (truncated, corrupt, from another schema) is ignored and rebuilt.
+safe to delete at any time. An entry is a JSON file (written atomically) holding the
+key, the payload as plain data (SymPy objects as ``srepr`` text, see
+:mod:`asymptotics.serial`) and a SHA-256 of both. Nothing in it is ever executed: the
+text is parsed into an allow-list of SymPy classes. An entry that is truncated,
+tampered with, empty, from another version or for another key is rebuilt, with a
+one-line warning (:class:`CacheWarning`).
 """
 from __future__ import annotations
 
 import hashlib
+import json
 import os
-import pickle
+import warnings
 from pathlib import Path
 
+from alys._version import __version__
 from alys.io import atomic_write
 
-__all__ = ["cache_dir", "load", "store", "clear_memory", "SCHEMA"]
+from .serial import UnsafeData, from_data, to_data
 
-#: Bumped whenever the content of a cached expansion changes (2: without the rate laws,
-#: coefficients in the rational-function normal form).
-SCHEMA = 2
+__all__ = ["cache_dir", "load", "store", "clear_memory", "SCHEMA", "FORMAT", "CacheWarning"]
+
+#: Bumped whenever the content of a cached expansion changes (3: JSON, no pickle).
+SCHEMA = 3
+#: The ``format`` field of every entry.
+FORMAT = "alys-asymptotics-cache"
 
 _memory = {}
+
+
+class CacheWarning(UserWarning):
+    """A disk cache entry could not be used and is rebuilt."""
 
 
 def cache_dir():
@@ -36,27 +49,58 @@ def cache_dir():
 
 
 def _key(model_key, order):
-    return f"schema={SCHEMA};order={order};{model_key}"
+    return f"schema={SCHEMA};version={__version__};order={order};{model_key}"
 
 
 def _path(key):
-    return cache_dir() / (hashlib.sha256(key.encode()).hexdigest()[:32] + ".pkl")
+    return cache_dir() / (hashlib.sha256(key.encode()).hexdigest()[:32] + ".json")
+
+
+def _checksum(key, payload_text):
+    return hashlib.sha256(f"{key}\n{payload_text}".encode()).hexdigest()
+
+
+def _read(path, key):
+    """The payload stored at ``path`` for ``key``; ValueError saying why it cannot be used."""
+    try:
+        entry = json.loads(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError):
+        raise ValueError("not a JSON cache entry (truncated or foreign)") from None
+    if not isinstance(entry, dict) or entry.get("format") != FORMAT:
+        raise ValueError("not an alys cache entry")
+    if entry.get("key") != key:
+        raise ValueError("entry for another model, order or version")
+    text = entry.get("payload")
+    if not isinstance(text, str) or not text:
+        raise ValueError("empty payload")
+    if entry.get("sha256") != _checksum(key, text):
+        raise ValueError("checksum mismatch (tampered or corrupt)")
+    try:
+        payload = from_data(json.loads(text))
+    except (json.JSONDecodeError, UnsafeData, RecursionError) as err:
+        raise ValueError(f"payload does not decode: {err}") from None
+    if not isinstance(payload, dict):
+        raise ValueError("payload is not a derivation")
+    return payload
 
 
 def load(model_key, order, disk=True):
-    """The cached payload, or None when absent or unreadable."""
+    """The cached payload, or None when absent or unusable (then a :class:`CacheWarning`)."""
     key = _key(model_key, order)
     if key in _memory:
         return _memory[key]
     if not disk:
         return None
     path = _path(key)
-    try:
-        with open(path, "rb") as fh:
-            stored_key, payload = pickle.load(fh)
-    except Exception:               # absent, truncated, corrupt or foreign: rebuild it
+    if not path.exists():
         return None
-    if stored_key != key:
+    try:
+        payload = _read(path, key)
+    except OSError as err:
+        warnings.warn(f"derivation cache entry {path} unreadable ({err}); rebuilding it", CacheWarning, 2)
+        return None
+    except ValueError as err:
+        warnings.warn(f"derivation cache entry {path} ignored: {err}; rebuilding it", CacheWarning, 2)
         return None
     _memory[key] = payload
     return payload
@@ -67,8 +111,10 @@ def store(model_key, order, payload, disk=True):
     key = _key(model_key, order)
     _memory[key] = payload
     if disk:
+        text = json.dumps(to_data(payload), separators=(",", ":"))
+        entry = {"format": FORMAT, "key": key, "sha256": _checksum(key, text), "payload": text}
         try:
-            atomic_write(_path(key), pickle.dumps((key, payload), protocol=pickle.HIGHEST_PROTOCOL), mode="wb")
+            atomic_write(_path(key), json.dumps(entry), mode="w")
         except OSError:             # read-only or full disk: the memory cache still works
             pass
     return payload

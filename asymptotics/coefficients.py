@@ -175,7 +175,7 @@ def derive_below(model, order, record):
     record.add("coefficients below alpha_c",
                equations=(_Eq(alpha_, shown(alpha_of_u)),),
                action="alpha = F_0(u) is transcendental: u = Sigma/(D tau) at Sigma -> 0 is the "
-                      "auxiliary parameter",
+                      "auxiliary parameter; sigma_M = sigma_Y + A Sigma^(1/2) + O(Sigma), eq. (8)",
                result={sp.Symbol("sigma_Y"): shown(sigma_terms[0]),
                        sp.Symbol("A"): shown(sigma_terms[1]) if order >= 1 else None,
                        sp.Symbol("C1"): 1 / u, sp.Symbol("C2"): shown(C2) if order >= 1 else None})

@@ -28,6 +28,15 @@ from sympy.polys.fields import FracElement, FracField
 __all__ = ["Expressions", "RationalFunctions"]
 
 
+def as_basic(x):
+    """``x`` as a SymPy object: Python numbers are converted, text is refused (never parsed)."""
+    if isinstance(x, sp.Basic):
+        return x
+    if isinstance(x, bool) or not isinstance(x, (int, float)):
+        raise TypeError(f"expected a SymPy object or a number, got {type(x).__name__}")
+    return sp.Integer(x) if isinstance(x, int) else sp.Float(x)
+
+
 class Expressions:
     """SymPy expressions; ``norm`` is applied to every product and quotient coefficient.
 
@@ -44,7 +53,7 @@ class Expressions:
         self.zero, self.one = sp.Integer(0), sp.Integer(1)
 
     def from_expr(self, expr):
-        return self.norm(sp.sympify(expr))
+        return self.norm(as_basic(expr))
 
     def to_expr(self, coefficient):
         return coefficient
@@ -92,7 +101,7 @@ class RationalFunctions:
         if isinstance(expr, FracElement):
             return expr
         groups = {}
-        for term in sp.Add.make_args(sp.sympify(expr)):
+        for term in sp.Add.make_args(as_basic(expr)):
             numer, denom = term.as_numer_denom()
             groups.setdefault(denom, []).append(numer)
         ring, out = self.field.ring, self.zero

@@ -20,17 +20,27 @@ import mpmath
 import numpy as np
 import sympy as sp
 
-from alys.result import Result
+from alys.errors import InputError
+from alys.model import Laws
+from alys.result import Result, make_provenance
 
 from . import cache
 from .balance import balance_exponents
 from .coefficients import alpha_, critical_alpha, derive_above, derive_below, derive_critical
-from alys.model import Laws
+from .evaluation import FLOAT64_RTOL, float64_range, mpf as _mpf, precise
 from .rates import rate_law
 from .record import Eq as _Eq, Record
 from .renewal import problem_statement, u
 
-__all__ = ["expand", "Expansion"]
+__all__ = ["expand", "Expansion", "MAX_ORDER", "FLOAT64_RTOL"]
+
+#: Highest ``order`` accepted. Measured for HL on one core (benchmarks-style, no cache):
+#: order 4 derives in 1.0 s, order 5 in 5 s, order 6 in 38 s (300 MB), order 10 in more
+#: than 2 minutes; the other families cost more per order.
+MAX_ORDER = 4
+
+#: Payload entries kept as private attributes of an Expansion, off the dict.
+_PRIVATE = ("_rational", "_exponentials", "_of_alpha")
 
 #: The coefficient the rate law scales, by regime (``rates.rate_law``'s ``amplitude``).
 AMPLITUDE = {"below": "A", "critical": "prefactor", "above": "viscosity"}
@@ -76,10 +86,39 @@ class Expansion(Result):
         Ordered derivation record (``record.text()`` prints it).
     notes : list of str
         How averages were evaluated (exact integrals or quadrature).
+
+    Notes
+    -----
+    Private state (the rational normal forms ``_rational``, the exponential naming
+    ``_exponentials``, the closed forms in alpha ``_of_alpha`` and the memo of
+    evaluators) lives in attributes, off the dict. Nothing changes the dict after
+    :func:`expand` returns; :meth:`at_alpha` returns a new Expansion.
     """
 
-    def _exps(self):
-        return self["_exponentials"]
+    _rational = None
+    _exponentials = None
+    _of_alpha = None
+    _evaluators = None
+
+    @classmethod
+    def _from_payload(cls, data):
+        """An Expansion from a derivation payload: ``_``-keys become attributes."""
+        out = cls({k: v for k, v in data.items() if not k.startswith("_")})
+        for name in _PRIVATE:
+            setattr(out, name, data.get(name))
+        out._evaluators = {}
+        return out
+
+    def _payload(self):
+        return {**self, **{name: getattr(self, name) for name in _PRIVATE}}
+
+    def provenance(self):
+        """``make_provenance(model.to_dict(), "matched asymptotics", order=..., precision="exact")``.
+
+        The closed forms are exact; :meth:`evaluate` gives them to 30 digits (or ``dps``).
+        """
+        return make_provenance(self.model.to_dict(), "matched asymptotics", precision="exact",
+                               order=self.order, regime=self.regime)
 
     # -- auxiliary parameter ---------------------------------------------------------
     def alpha_of_parameter(self, backend="mpmath"):
@@ -104,7 +143,7 @@ class Expansion(Result):
         with mpmath.workdps(60):
             a, ac = _mpf(alpha), _mpf(self.alpha_c)
             if not 0 < a < ac:
-                raise ValueError(f"alpha = {alpha} is not in (0, alpha_c = {self.alpha_c})")
+                raise InputError(f"alpha = {alpha} is not in (0, alpha_c = {self.alpha_c})")
             closeness = float(-mpmath.log10(1 - a / ac))
         # alpha_c - F0(u) ~ u^2: the root loses about log10(alpha_c/(alpha_c - alpha)) digits
         work = (30 if dps is None else dps + 10) + max(0, int(closeness) + 1)
@@ -130,12 +169,14 @@ class Expansion(Result):
         model = self.model.replace(alpha=alpha)
         regime = "below" if model.alpha < self.alpha_c else "critical" if model.alpha == self.alpha_c else "above"
         if regime != self.regime or regime == "critical":
-            raise ValueError(f"alpha = {model.alpha} is not in the {self.regime!r} regime of this expansion")
-        out = Expansion(self)
+            raise InputError(f"alpha = {model.alpha} is not in the {self.regime!r} regime of this expansion")
+        out = Expansion._from_payload(self._payload())
+        if regime == "below":
+            out._evaluators = self._evaluators          # functions of u only: shared, unchanged
         out["model"], out["alpha"] = model, model.alpha
         out["record"] = _at_alpha(self, model.alpha)["record"]
         if regime == "above":
-            for name, expr in self["_of_alpha"].items():
+            for name, expr in self._of_alpha.items():
                 out[name] = sp.radsimp(sp.expand(expr.subs(alpha_, model.alpha)))
         out["rates"] = rate_law(model.laws, self.exponent, out[AMPLITUDE[regime]])
         return out
@@ -152,13 +193,17 @@ class Expansion(Result):
         the current ``mpmath.mp.dps`` (the working precision is raised as needed).
         """
         key = (name, backend)
-        store = self.setdefault("_evaluators", {})
+        if self._evaluators is None:
+            self._evaluators = {}
+        store = self._evaluators          # a memo off the dict: the expansion itself is unchanged
         if key in store:
             return store[key]
-        expr = self["_rational"][name]
-        exps = self._exps()
-        restored = exps.restore(expr)
-        raw = _precise(restored)
+        if self._rational is None or name not in self._rational:
+            raise InputError(f"no closed form {name!r} to evaluate in the {self.regime!r} regime "
+                             f"(below alpha_c: {sorted(self._rational or ())})")
+        expr = self._rational[name]
+        restored = self._exponentials.restore(expr)
+        raw = precise(restored)
 
         def mp_fn(x, _raw=raw):
             return _raw(x, mpmath.mp.dps)
@@ -171,7 +216,7 @@ class Expansion(Result):
                 return float(out) if np.ndim(out) == 0 else out
         elif backend == "numpy":
             np_fn = sp.lambdify(u, restored, "numpy")
-            lo, hi = _float64_range(np_fn, raw)
+            lo, hi = float64_range(np_fn, raw)
 
             def fn(x, _np=np_fn, _raw=raw):
                 scalar = np.ndim(x) == 0
@@ -184,7 +229,7 @@ class Expansion(Result):
                 return float(out[0]) if scalar else out
             fn.float64_range = (lo, hi)
         else:
-            raise ValueError(f"backend must be 'numpy' or 'mpmath', got {backend!r}")
+            raise InputError(f"backend must be 'numpy' or 'mpmath', got {backend!r}")
         store[key] = fn
         return fn
 
@@ -213,7 +258,7 @@ class Expansion(Result):
                 out["rate_exponent"] = conv(_mpf(self.rates["n"]))
                 if base is not None:
                     out["rate_amplitude"] = conv(_mpf(base) * _mpf(self.rates["scale"]))
-                if base is not None and self.regime == "below":   # eq. (5) prints A g0 tau0
+                if base is not None and self.regime == "below":   # eq. (4) prints A g0 tau0
                     laws = self.model.laws
                     out["rate_amplitude_paper"] = conv(_mpf(base) * _mpf(laws.g0 * laws.tau0))
             for k in ("alpha", "alpha_c", "exponent"):
@@ -245,117 +290,16 @@ class Expansion(Result):
         return "\n".join(head + [f"{k} = {sp.sstr(v)}" for k, v in self.closed_forms().items()])
 
 
-def _precise(expr):
-    """``f(x, dps)``: the closed form ``expr(u)`` at ``u = x`` correct to ``dps`` digits.
-
-    The closed forms are rational functions of ``u`` and ``exp(u x)`` whose numerator and
-    denominator both vanish to high order as ``u -> 0`` (alpha -> alpha_c): at a fixed
-    working precision the result silently loses every digit, or divides by an exact zero,
-    and the garbage can even repeat from one precision to the next (both parts are then
-    small multiples of the last bit). So the form is evaluated in interval arithmetic
-    (``mpmath.iv``), doubling the precision until the enclosure is ``dps + 1`` digits wide.
-    Forms holding integrals (quadrature over a continuous rho) cannot run on intervals;
-    they are accepted when three successive precisions agree.
-    """
-    if expr.has(sp.Integral):
-        fn = sp.lambdify(u, expr, "mpmath")
-
-        def evaluate(x, dps):
-            x, work, vals = mpmath.mpf(x), dps + 10, []
-            while work <= 64 * (dps + 10):
-                with mpmath.workdps(work):
-                    vals.append(fn(x))
-                    if len(vals) >= 3 and all(abs(v - vals[-1]) <= abs(vals[-1]) * mpmath.mpf(10) ** (-dps - 2)
-                                              for v in vals[-3:-1]):
-                        with mpmath.workdps(dps):
-                            return +vals[-1]
-                work *= 2
-            raise ArithmeticError(f"closed form not resolved at u = {x} with {work // 2} digits")
-        return evaluate
-    iv = mpmath.iv
-    fn = sp.lambdify(u, expr, [{"exp": iv.exp, "sqrt": iv.sqrt, "mpf": iv.mpf}, "mpmath"])
-
-    def evaluate(x, dps):
-        work, old = dps + 10, iv.dps
-        try:
-            while work <= 64 * (dps + 10):
-                iv.dps = work
-                try:
-                    r = fn(iv.mpf(x))
-                except ZeroDivisionError:
-                    r = None
-                if r is not None and not isinstance(r, iv.mpf):      # a constant form
-                    return mpmath.mpf(r)
-                if r is not None:
-                    with mpmath.workdps(work):
-                        a, b = (mpmath.mpf(e) for e in r._mpi_)      # the enclosure's endpoints
-                        if mpmath.isfinite(a) and mpmath.isfinite(b) and \
-                                b - a <= abs(a + b) / 2 * mpmath.mpf(10) ** (-dps - 1):
-                            mid = (a + b) / 2
-                            with mpmath.workdps(dps):
-                                return +mid
-                work *= 2
-        finally:
-            iv.dps = old
-        raise ArithmeticError(f"closed form not resolved at u = {x} with {work // 2} digits")
-    return evaluate
-
-
-#: Relative accuracy the float64 evaluators guarantee (mpmath takes over where they cannot).
-FLOAT64_RTOL = 1e-12
-
-
-def _float64_range(np_fn, precise, grid=np.logspace(-4, 3, 36)):
-    """The interval of ``u`` in which the float64 form meets :data:`FLOAT64_RTOL`.
-
-    Below it the terms cancel (alpha -> alpha_c): the error grows like a power of
-    ``1/u``, so the largest failing grid point, plus one grid step of margin, bounds the
-    region handed to mpmath. Above it some ``exp(u x)`` product overflows (alpha -> 0),
-    which can give a finite wrong value as well as inf or NaN; the first overflow is
-    located by bisection among ``u >= 1``, overflow being monotonic in ``u``.
-    """
-    def overflows(x):
-        with np.errstate(over="raise", invalid="raise", divide="raise", under="ignore"):
-            try:
-                return not np.isfinite(float(np_fn(np.float64(x))))
-            except (FloatingPointError, OverflowError, ZeroDivisionError):
-                return True
-    over = np.array([g >= 1 and overflows(g) for g in grid])   # below 1 a failure is cancellation
-    hi = math.inf
-    if over.any():
-        k = int(np.argmax(over))
-        a, b = (float(grid[k - 1]) if k else 0.0), float(grid[k])
-        for _ in range(50):
-            m = (a + b) / 2
-            a, b = (a, m) if overflows(m) else (m, b)
-        hi, grid = a, grid[:k]
-    with np.errstate(all="ignore"):
-        f64 = np.asarray(np_fn(grid), dtype=float) * np.ones_like(grid)
-    ref = np.array([float(precise(g, 20)) for g in grid])
-    bad = ~(np.abs(f64 - ref) <= FLOAT64_RTOL * np.abs(ref))
-    if not bad.any():
-        return 0.0, hi
-    k = int(np.nonzero(bad)[0].max())
-    return (float(grid[k + 2]), hi) if k + 2 < len(grid) else (math.inf, math.inf)
-
-
 _TEX = {"alpha_c": r"\alpha_c", "alpha": r"\alpha", "sigma_Y": r"\sigma_Y", "A": "A",
         "C1": "C_1", "C2": "C_2", "prefactor": r"\sigma_M/\Sigma^{1/s}",
         "D_prefactor": r"D\tau/\Sigma^{2\ell/s}", "viscosity": r"\eta", "D0": r"D\tau|_{\Sigma=0}"}
-
-
-def _mpf(x):
-    x = sp.sympify(x)
-    if x.is_Rational:
-        return mpmath.mpf(int(x.p)) / int(x.q)
-    return mpmath.mpf(str(sp.N(x, mpmath.mp.dps + 5)))
 
 
 def _derive(model, order):
     """Run the derivation (no cache) for a model without rate laws."""
     rec = Record(f"Matched asymptotic expansion of {model.key()}")
     rec.add("slice problem and its renewal form", equations=problem_statement(),
-            action="steady eq. (6) per slice c (units of tau, d = D tau = eps^2, u = Sigma/d); "
+            action="steady state, eqs. (5)-(6), per slice c (units of tau, d = D tau = eps^2, u = Sigma/d); "
                    "backward functionals phi = d*lifetime, psi = d*integral of s, p = P(yield at +c); "
                    "exact exponential tails give Robin conditions at +-c; renewal-reward averages "
                    "E over rho and the residual mixture pi_+ Delta_+ + pi_- Delta_-",
@@ -420,6 +364,15 @@ def _with_laws(data, model):
     return {**data, "model": model, "rates": rates, "record": rec}
 
 
+def _check_order(order):
+    if isinstance(order, (bool, np.bool_)) or not isinstance(order, (int, np.integer)):
+        raise InputError(f"order must be a whole number in [0, {MAX_ORDER}], got {order!r}")
+    if not 0 <= order <= MAX_ORDER:
+        raise InputError(f"order must be in [0, {MAX_ORDER}] (the derivation cost grows about "
+                         f"fivefold per order beyond 4), got {order}")
+    return int(order)
+
+
 def expand(model, order=2, cache_on_disk=True):
     """The matched asymptotic expansion of ``model`` as ``Sigma -> 0``.
 
@@ -432,18 +385,24 @@ def expand(model, order=2, cache_on_disk=True):
     ----------
     model : Model
     order : int
-        Highest power ``k`` of ``Sigma^(k/s)`` in ``sigma_M`` (2: the O(Sigma) term below
-        alpha_c). C2 needs ``order >= 1``.
+        Highest power ``k`` of ``Sigma^(k/s)`` in ``sigma_M`` (eq. (8); 2: the O(Sigma)
+        term below alpha_c), in ``[0, MAX_ORDER]``. C2 needs ``order >= 1``.
     cache_on_disk : bool
-        Also read/write the disk cache (see :mod:`asymptotics.cache`).
+        Also read/write the disk cache (see :mod:`asymptotics.cache`). A model with a
+        distribution that has no spec (a numeric callable) is never cached on disk.
 
     Returns
     -------
     Expansion
+
+    Raises
+    ------
+    InputError
+        ``order`` not a whole number in ``[0, MAX_ORDER]`` (booleans and 1.5 included).
+    NotImplementedError
+        A continuous distribution other than Uniform.
     """
-    order = int(order)
-    if order < 0:
-        raise ValueError(f"order must be >= 0, got {order}")
+    order = _check_order(order)
     t0 = time.perf_counter()
     law_free = model.replace(laws=Laws())
     # Below alpha_c nothing in the derivation depends on alpha but the regime step, so one
@@ -451,13 +410,14 @@ def expand(model, order=2, cache_on_disk=True):
     alpha_c = critical_alpha(law_free)
     below = law_free.alpha < alpha_c
     derived = law_free.replace(alpha=alpha_c / 2) if below else law_free
+    cache_on_disk = cache_on_disk and derived.cacheable
     data = cache.load(derived.key(), order, disk=cache_on_disk)
     cached = data is not None
     if data is None:
         data = cache.store(derived.key(), order, _derive(derived, order), disk=cache_on_disk)
     if below:
         data = _at_alpha(data, law_free.alpha)
-    ex = Expansion(_with_laws(data, model))
+    ex = Expansion._from_payload(_with_laws(data, model))
     ex["cached"], ex["wall_s"] = cached, time.perf_counter() - t0
     ex["success"], ex["message"], ex["method"] = True, "derived" if not cached else "from cache", "matched asymptotics"
     ex["error_estimate"] = math.nan

@@ -1,13 +1,13 @@
 """Flow curve in the shear rate when G0 and tau depend on it (paper, sec. 3).
 
-With ``G0 = g0 gammadot**psi1`` and ``tau = tau0 gammadot**(-psi2)``,
+With ``G0 = g0 gammadot**psi1`` and ``tau = tau0 gammadot**(-psi2)`` (eq. (3)),
 ``Sigma = G0 gammadot tau = g0 tau0 gammadot**e`` with ``e = 1 + psi1 - psi2``. A law
 ``sigma_M - sigma_M(0) ~ K Sigma**p`` in Sigma becomes
 
     sigma_M - sigma_M(0) ~ K (g0 tau0)**p gammadot**(p e),
 
 so below alpha_c (``p = 1/2``) ``n = (1 + psi1 - psi2)/2`` with amplitude
-``A_HB = A sqrt(g0 tau0)``. The paper's eq. (5) writes ``A g0 tau0``: since ``Sigma`` is a
+``A_HB = A sqrt(g0 tau0)``. The paper's eq. (4) writes ``A g0 tau0``: since ``Sigma`` is a
 stress and ``A Sigma^(1/2)`` must be one too, ``A`` has the dimension of a square-root
 stress, and only ``A (g0 tau0)^(1/2)`` (not ``A g0 tau0``) has the dimension of
 ``sigma_M / gammadot^n``. The expansion in Sigma holds when ``Sigma -> 0`` as
@@ -41,10 +41,10 @@ def rate_law(laws, sigma_exponent, amplitude):
     dict
         ``valid``; if valid: ``n`` (exponent in gammadot), ``scale = (g0 tau0)**p``,
         ``amplitude`` (of gammadot^n),
-        ``paper_amplitude`` (``A g0 tau0`` as printed in the paper, for comparison) and
+        ``paper_amplitude`` (``A g0 tau0`` as printed in eq. (4) of the paper, for comparison) and
         ``in_paper_range``; if not: ``reason`` saying what happens instead.
     """
-    e = sp.sympify(laws.sigma_exponent)
+    e = laws.sigma_exponent
     g0t0 = laws.g0 * laws.tau0
     out = {"sigma_exponent_in_gammadot": e, "Sigma": g0t0 * gd ** e}
     if e > 0:

@@ -32,7 +32,7 @@ from functools import lru_cache
 
 import sympy as sp
 
-from .domains import Expressions, RationalFunctions
+from .domains import Expressions, RationalFunctions, as_basic
 from .layer import penetration_depths
 from alys.model import Uniform
 from .series import CANCELLED, Series
@@ -119,8 +119,8 @@ class Frame:
 def _outside(frame, side, fun, rho):
     """Series of the right-hand side ``f_out(+-c) +- rho f_out'(+-c)`` of a Robin row."""
     value, slope = fun.right if side > 0 else fun.left
-    val = _lift(frame, sp.sympify(value).subs(s, side * c))
-    return val + rho * _lift(frame, sp.sympify(slope)) * side
+    val = _lift(frame, as_basic(value).subs(s, side * c))
+    return val + rho * _lift(frame, as_basic(slope)) * side
 
 
 def _lift(frame, expr):
@@ -170,7 +170,7 @@ def solve_slice(frame, name):
     def at(expr, point):
         return expr.subs(s, point)
 
-    ccv = sp.sympify(cval)
+    ccv = as_basic(cval)
     M = sp.Matrix([[at(b, ccv) + r0p * at(db, ccv) for b, db in zip(basis, d_basis)],
                    [at(b, -ccv) - r0m * at(db, -ccv) for b, db in zip(basis, d_basis)]])
     det = sp.cancel(M.det())
@@ -224,6 +224,13 @@ class Exponentials:
             base = sp.Rational(math.gcd(*[v.p for v in values]), math.lcm(*[v.q for v in values]))
             if max(values) / base <= self.MAX_POWER:
                 self.base = base
+
+    @classmethod
+    def from_state(cls, base, symbols):
+        """The naming with a given ``base`` and ``{value: Z symbol}`` (the derivation cache)."""
+        out = cls()
+        out.base, out.symbols = base, dict(symbols)
+        return out
 
     def monomial(self, value):
         value = sp.nsimplify(value)

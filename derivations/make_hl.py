@@ -1,12 +1,16 @@
 """Write derivations/hl.txt: the plain-text derivation record of the HL model in all three regimes.
 
-Run from the repository root: ``python derivations/make_hl.py``.
+Run from the repository root: ``python derivations/make_hl.py``. Equation numbers in the
+record are the paper's: (5)-(6) the steady state and its balance, (7) the layer ansatz,
+(8) the expansion of sigma_M.
 """
 import os
 
-HERE = os.path.dirname(os.path.abspath(__file__))
+from alys.io import atomic_write
 from alys.model import Model
 from asymptotics import expand
+
+HERE = os.path.dirname(os.path.abspath(__file__))
 
 
 def main():
@@ -17,9 +21,7 @@ def main():
                            if isinstance(v, float) and k not in ("alpha", "alpha_c", "exponent"))
         parts += [f"### Hebraud-Lequeux, sigma_c = 1, full relaxation, alpha = {alpha} ({label})", "",
                   ex.summary(), "", f"numerically: {values}", "", ex.record.text()]
-    path = os.path.join(HERE, "hl.txt")
-    with open(path, "w") as fh:
-        fh.write("\n".join(parts))
+    path = atomic_write(os.path.join(HERE, "hl.txt"), "\n".join(parts))
     print(path)
 
 

@@ -1,14 +1,20 @@
-"""``alys coefficients``: the closed-form low-rate coefficients."""
+"""``alys coefficients``: the closed-form low-rate coefficients (eq. (8)) and the rate law (eq. (4))."""
 from __future__ import annotations
 
-from .common import UsageError, build_model, emit, model_args
+from .common import UsageError, build_model, emit, integer, model_args
+
+#: Highest --order (asymptotics.expansion.MAX_ORDER; kept here so that building the parser
+#: does not load the symbolic engine).
+MAX_ORDER = 4
+
 
 def add(sub):
     p = sub.add_parser("coefficients",
                        help="closed-form low-rate coefficients (matched asymptotics) of an ALYS model")
     model_args(p)
-    p.add_argument("--order", type=int, default=2,
-                   help="highest power k of Sigma^(k/s) in sigma_M (default 2: the O(Sigma) term)")
+    p.add_argument("--order", type=integer("--order", 0, MAX_ORDER), default=2,
+                   help=f"highest power k of Sigma^(k/s) in sigma_M, eq. (8), in [0, {MAX_ORDER}] "
+                        f"(default 2: the O(Sigma) term)")
     p.add_argument("--symbolic", action="store_true", help="print the closed forms (SymPy and LaTeX)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=run)
@@ -17,8 +23,6 @@ def add(sub):
 def run(args):
     import sympy as sp
     from asymptotics import expand
-    if args.order < 0:
-        raise UsageError(f"--order must be >= 0, got {args.order}")
     model = build_model(args)
     try:
         ex = expand(model, order=args.order)
@@ -32,6 +36,8 @@ def run(args):
     rates = ex.rates
     payload["rate_law"] = ({"valid": True, "n": values.get("rate_exponent"),
                             "amplitude": values.get("rate_amplitude"),
+                            # A g0 tau0 as printed in the paper's eq. (4); the old key kept
+                            "paper_eq4_amplitude": values.get("rate_amplitude_paper"),
                             "paper_eq5_amplitude": values.get("rate_amplitude_paper")} if rates["valid"]
                            else {"valid": False, "reason": rates["reason"]})
     if args.symbolic:
@@ -49,4 +55,4 @@ def run(args):
         lines.append(f"rate law    sigma_M - sigma_M(0) ~ {law['amplitude']:.12g} gammadot^{float(law['n']):g}")
     if args.symbolic:
         lines += ["", ex.summary(), "", ex.latex()]
-    emit(args, payload, "\n".join(lines))
+    emit(args, payload, "\n".join(lines), provenance=ex.provenance())

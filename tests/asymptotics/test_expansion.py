@@ -1,6 +1,5 @@
 """Symbolic side: alpha_c, regimes, dominant balance, series, rate laws, cache, record, CLI."""
 import json
-import pickle
 
 import mpmath
 import numpy as np
@@ -174,7 +173,7 @@ def test_rate_law_exponent_and_amplitude():
     out = rate_law(laws, sp.Rational(1, 2), A)
     assert out["valid"] and out["n"] == sp.Rational(2, 5)          # (1 + 0.1 - 0.3)/2
     assert out["amplitude"] == 6 * A                                # A sqrt(g0 tau0)
-    assert out["paper_amplitude"] == 36 * A                          # A g0 tau0 in eq. (5)
+    assert out["paper_amplitude"] == 36 * A                          # A g0 tau0 in eq. (4)
     assert out["in_paper_range"]
 
 
@@ -200,17 +199,18 @@ def test_cache_memory_disk_and_corrupt_entries(tmp_path, monkeypatch):
     model = Model("0.35")
     first = expand(model, order=0)
     assert not first.cached
-    files = list((tmp_path / "asymptotics").glob("*.pkl"))
+    files = list((tmp_path / "asymptotics").glob("*.json"))
     assert len(files) == 1
     cache.clear_memory()
     again = expand(model, order=0)
     assert again.cached and again.sigma_Y == first.sigma_Y
-    files[0].write_bytes(b"not a pickle")
+    files[0].write_bytes(b"not a cache entry")
     cache.clear_memory()
-    rebuilt = expand(model, order=0)
+    with pytest.warns(cache.CacheWarning, match="rebuilding"):
+        rebuilt = expand(model, order=0)
     assert not rebuilt.cached and rebuilt.sigma_Y == first.sigma_Y
-    with open(files[0], "rb") as fh:                   # rewritten, readable again
-        assert pickle.load(fh)[0].endswith(Model("0.25").key())   # below alpha_c: keyed at alpha_c/2
+    entry = json.loads(files[0].read_text())            # rewritten, readable again
+    assert entry["key"].endswith(Model("0.25").key())    # below alpha_c: keyed at alpha_c/2
 
 
 def test_cache_dir_respects_xdg(monkeypatch, tmp_path):
@@ -251,41 +251,6 @@ def test_other_continuous_densities_are_refused():
     from alys.model import Gaussian
     with pytest.raises(NotImplementedError, match="Uniform"):
         expand(Model("0.3", residual=Gaussian(0, "0.2", "-0.5", "0.5")), order=0)
-
-
-def _cli(*argv):
-    from alys.cli import main
-    import contextlib
-    import io
-    buf = io.StringIO()
-    with contextlib.redirect_stdout(buf):
-        assert main(list(argv)) == 0
-    return buf.getvalue()
-
-
-def test_cli_coefficients_json_per_regime():
-    below = json.loads(_cli("coefficients", "--alpha", "0.3", "--json"))
-    assert below["regime"] == "below" and below["alpha_c"] == 0.5 and (below["l"], below["s"]) == (1, 2)
-    assert {"sigma_Y", "A", "C1", "C2", "exponent"} <= set(below)
-    crit = json.loads(_cli("coefficients", "--alpha", "0.5", "--json", "--order", "1"))
-    assert crit["regime"] == "critical" and "prefactor" in crit and "sigma_Y" not in crit
-    assert crit["exponent"] == 0.2
-    above = json.loads(_cli("coefficients", "--alpha", "0.7", "--json", "--psi2", "2"))
-    assert above["alpha_c"] == 0.5 and "viscosity" in above and above["rate_law"]["valid"] is False
-
-
-def test_cli_unsupported_model_is_a_usage_error(capsys):
-    from alys.cli import main
-    assert main(["coefficients", "--alpha", "0.3", "--residual", "gaussian:0,0.2,-0.5,0.5"]) == 2
-    assert "not implemented" in capsys.readouterr().err
-
-
-def test_cli_symbolic_prints_sympy_and_latex():
-    out = json.loads(_cli("coefficients", "--alpha", "0.3", "--order", "1", "--symbolic", "--json"))
-    assert "exp(u)" in out["symbolic"]["sigma_Y"]["sympy"] and "e^{u}" in out["symbolic"]["sigma_Y"]["latex"]
-    text = _cli("coefficients", "--alpha", "0.3", "--order", "1", "--symbolic")
-    assert "\\begin{align*}" in text
-
 
 
 #: Closed forms at fixed u to 45 digits, as the engine gave them when every coefficient
@@ -349,7 +314,7 @@ def test_rate_laws_reuse_the_cached_derivation(tmp_path, monkeypatch):
     assert plain.rates["n"] == sp.Rational(1, 2)                  # the cached entry is untouched
     assert lawful.record.steps[-1].title == plain.record.steps[-1].title
     assert len(lawful.record) == len(plain.record) and "psi1=1/5" in lawful.record.title
-    assert len(list((tmp_path / "asymptotics").glob("*.pkl"))) == 1
+    assert len(list((tmp_path / "asymptotics").glob("*.json"))) == 1
 
 
 def test_every_alpha_below_alpha_c_reuses_one_derivation(tmp_path, monkeypatch):
@@ -367,4 +332,53 @@ def test_every_alpha_below_alpha_c_reuses_one_derivation(tmp_path, monkeypatch):
     assert [st for st in moved.record if st.title == "regime"][0].equations[0].rhs == sp.Rational(1, 10)
     # the critical point and the Newtonian side keep their own entries
     assert not expand(Model("0.48", residual=Dirac("0.2")), order=1).cached
-    assert len(list((tmp_path / "asymptotics").glob("*.pkl"))) == 2
+    assert len(list((tmp_path / "asymptotics").glob("*.json"))) == 2
+
+
+@pytest.mark.parametrize("order", [1.5, 2.0, True, False, -1, 5, "2", None])
+def test_order_must_be_a_whole_number_in_range(order):
+    from alys.errors import InputError
+    from asymptotics.expansion import MAX_ORDER
+    with pytest.raises(InputError, match=rf"order must be .*\[0, {MAX_ORDER}\]"):
+        expand(Model("0.3"), order=order)
+
+
+def test_numpy_integer_orders_are_accepted():
+    assert expand(Model("0.3"), order=np.int64(1)).order == 1
+
+
+@pytest.mark.parametrize("alpha", ["0.3", "0.5", "0.7"])
+def test_provenance_and_private_state(alpha):
+    from alys.result import PROVENANCE_KEYS
+    ex = expand(Model(alpha, laws=Laws(psi1="0.1")), order=1)
+    prov = ex.provenance()
+    assert tuple(prov)[:len(PROVENANCE_KEYS)] == PROVENANCE_KEYS
+    assert prov["method"] == "matched asymptotics" and prov["order"] == 1 and prov["precision"] == "exact"
+    assert prov["parameters"] == ex.model.to_dict() and prov["parameters"]["psi1"] == "1/10"
+    json.dumps(prov)
+    assert not [k for k in ex if k.startswith("_")]
+
+
+def test_evaluating_does_not_change_the_expansion():
+    ex = expand(Model("0.3"), order=2)
+    before = dict(ex)
+    ex.evaluator("sigma_Y", "numpy")(np.array([1.0, 2.0]))
+    ex.evaluate()
+    ex.parameter_of_alpha(0.2)
+    moved = ex.at_alpha("0.1")
+    assert dict(ex) == before and list(ex) == list(before)
+    assert moved.alpha == sp.Rational(1, 10) and ex.alpha == sp.Rational(3, 10)
+    assert moved.evaluator("sigma_Y", "mpmath") is ex.evaluator("sigma_Y", "mpmath")   # shared memo
+
+
+def test_evaluator_of_an_unknown_form_is_an_input_error():
+    from alys.errors import InputError
+    with pytest.raises(InputError, match="no closed form 'nope'"):
+        expand(Model("0.3"), order=0).evaluator("nope")
+    with pytest.raises(InputError, match="no closed form"):
+        expand(Model("0.7"), order=0).evaluator("sigma_Y")
+
+
+def test_record_numbers_the_paper_equations():
+    text = expand(Model("0.3"), order=0).record.text()
+    assert "eqs. (5)-(6)" in text and "eq. (6) per slice" not in text

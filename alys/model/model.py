@@ -1,0 +1,149 @@
+"""The model: closure coefficient, threshold and residual distributions, rate laws."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from alys.errors import InputError
+
+from .distributions import Dirac, Distribution
+from .numbers import exact
+
+__all__ = ["Laws", "Model"]
+
+
+@dataclass(frozen=True)
+class Laws:
+    """Effective rate laws ``G0 = g0 gammadot**psi1`` and ``tau = tau0 gammadot**(-psi2)``.
+
+    These are eq. (3) of the paper; then ``Sigma = G0 gammadot tau = g0 tau0
+    gammadot**(1 + psi1 - psi2)``.
+    """
+
+    g0: object = 1
+    psi1: object = 0
+    tau0: object = 1
+    psi2: object = 0
+
+    def __post_init__(self):
+        for name in ("g0", "psi1", "tau0", "psi2"):
+            object.__setattr__(self, name, exact(getattr(self, name), name))
+        for name in ("g0", "tau0"):
+            if not getattr(self, name) > 0:
+                raise InputError(f"{name} must be > 0, got {getattr(self, name)}")
+
+    @property
+    def sigma_exponent(self):
+        """Exponent ``1 + psi1 - psi2`` of ``Sigma`` in ``gammadot``."""
+        return 1 + self.psi1 - self.psi2
+
+    def G0(self, gammadot):
+        return float(self.g0) * np.asarray(gammadot, float) ** float(self.psi1)
+
+    def tau(self, gammadot):
+        return float(self.tau0) * np.asarray(gammadot, float) ** (-float(self.psi2))
+
+    def Sigma(self, gammadot):
+        """``Sigma(gammadot)``; ``gammadot`` must be > 0."""
+        gammadot = _check_positive(gammadot, "gammadot")
+        return float(self.g0 * self.tau0) * gammadot ** float(self.sigma_exponent)
+
+    def gammadot(self, Sigma):
+        """Invert ``Sigma(gammadot)``; needs ``1 + psi1 - psi2 > 0``."""
+        Sigma = _check_positive(Sigma, "Sigma")
+        e = float(self.sigma_exponent)
+        if e <= 0:
+            raise InputError(f"1 + psi1 - psi2 must be > 0 to invert Sigma(gammadot), got {e:g}")
+        return (Sigma / float(self.g0 * self.tau0)) ** (1.0 / e)
+
+
+def _check_positive(x, name):
+    x = np.asarray(x, dtype=float)
+    if np.isnan(x).any():
+        raise InputError(f"{name} must not be NaN")
+    if (x <= 0).any() or np.isinf(x).any():
+        raise InputError(f"{name} must be finite and > 0, got {x[(x <= 0) | np.isinf(x)].ravel()[0]:g}")
+    return x
+
+
+@dataclass(frozen=True)
+class Model:
+    """An ALYS mean-field model, eq. (1) of the paper.
+
+    Parameters
+    ----------
+    alpha : number
+        Closure coefficient in ``D = alpha * Gamma``; ``alpha > 0``.
+    thresholds : Distribution
+        Yield-threshold distribution ``rho(sigma_c)`` with support in ``(0, inf)``.
+    residual : Distribution
+        Residual stress ``Delta_+`` after a yield at ``+sigma_c``; its support must lie
+        inside ``|sigma| < sigma_c_min``. ``Dirac(0)`` is full relaxation.
+    laws : Laws
+        Rate dependence of ``G0`` and ``tau``, eq. (3).
+
+    Examples
+    --------
+    >>> Model(0.3)                      # Hebraud-Lequeux, sigma_c = 1, full relaxation
+    Model(alpha=3/10, thresholds=Dirac(x=1), residual=Dirac(x=0), laws=Laws(g0=1, psi1=0, tau0=1, psi2=0))
+    """
+
+    alpha: object
+    thresholds: Distribution = field(default_factory=lambda: Dirac(1))
+    residual: Distribution = field(default_factory=lambda: Dirac(0))
+    laws: Laws = field(default_factory=Laws)
+
+    def __post_init__(self):
+        alpha = exact(self.alpha, "alpha")
+        if not alpha > 0:
+            raise InputError(f"alpha must be > 0, got {alpha}")
+        object.__setattr__(self, "alpha", alpha)
+        for name in ("thresholds", "residual"):
+            if not isinstance(getattr(self, name), Distribution):
+                raise InputError(f"{name} must be a Distribution, got {getattr(self, name)!r}")
+        if not isinstance(self.laws, Laws):
+            raise InputError(f"laws must be a Laws instance, got {self.laws!r}")
+        lo, hi = self.thresholds.support
+        if not lo > 0:
+            raise InputError(f"thresholds must be > 0, got support starting at {lo}")
+        rlo, rhi = self.residual.support
+        if not (-lo < rlo and rhi < lo):
+            raise InputError(f"residual support [{rlo}, {rhi}] must lie inside "
+                             f"|sigma| < sigma_c_min = {lo}")
+
+    @property
+    def sigma_c_min(self):
+        return self.thresholds.support[0]
+
+    @property
+    def cacheable(self):
+        """False when a distribution has no spec (a numeric callable): never cache it on disk."""
+        return self.thresholds.cacheable and self.residual.cacheable
+
+    def replace(self, **changes):
+        """A copy with some fields changed (validated again)."""
+        fields = dict(alpha=self.alpha, thresholds=self.thresholds, residual=self.residual,
+                      laws=self.laws)
+        fields.update(changes)
+        return Model(**fields)
+
+    def key(self):
+        """A string that identifies the model (the derivation cache key).
+
+        Built from the distributions' :meth:`~alys.model.Distribution.key`: their spec,
+        or a stand-in unique to an object without one, so two models never share a key.
+        """
+        law = self.laws
+        return (f"alpha={self.alpha};thresholds={self.thresholds.key()};"
+                f"residual={self.residual.key()};g0={law.g0};psi1={law.psi1};"
+                f"tau0={law.tau0};psi2={law.psi2}")
+
+    def to_dict(self):
+        """JSON-ready description (exact values as strings, with float views)."""
+        law = self.laws
+        return {
+            "alpha": str(self.alpha), "alpha_float": float(self.alpha),
+            "thresholds": self.thresholds.key(), "residual": self.residual.key(),
+            "g0": str(law.g0), "psi1": str(law.psi1), "tau0": str(law.tau0), "psi2": str(law.psi2),
+        }
