@@ -1,18 +1,20 @@
 """Boundary-value solver: error against the exact solver and wall time, versus ``tol``.
 
-Run from the repository root with ``PYTHONPATH=.``::
+Run from the repository root::
 
-    python benchmarks/bvp.py            # table -> benchmarks/results/bvp.md
+    python -m benchmarks.bvp            # table -> benchmarks/results/bvp.md
+    python -m benchmarks.bvp --quick    # two tolerances, one model, one repeat; prints only
 
 For the HL model (``alpha = 0.3``, full relaxation) and partial relaxation
 (``Delta+ = Dirac(0.3)``), a flow curve of 23 log-spaced points over
 ``Sigma in [1e-10, 10]`` is solved by continuation at each ``tol``, with and without
 the per-point error estimate. The error is the largest relative deviation of
-``sigma_M`` from ``numerics.exact.steady_state`` (float64, its own estimate ~1e-14);
+``sigma_M`` from ``numerics.meanfield.exact.steady_state`` (float64, its own estimate ~1e-14);
 the cost is the wall time of the whole continuation divided by the number of points.
 """
 from __future__ import annotations
 
+import argparse
 import os
 import time
 
@@ -33,10 +35,10 @@ MODELS = {
 REPEATS = 3
 
 
-def measure(model, tol, estimate, reference):
-    """Best-of-``REPEATS`` cost per point, and the accuracy of the last run."""
+def measure(model, tol, estimate, reference, repeats=REPEATS):
+    """Best-of-``repeats`` cost per point, and the accuracy of the last run."""
     best = np.inf
-    for _ in range(REPEATS):
+    for _ in range(repeats):
         t0 = time.perf_counter()
         ss = bvp.steady_state(model, SIGMA, tol=tol, estimate=estimate)
         best = min(best, (time.perf_counter() - t0) / SIGMA.size)
@@ -52,7 +54,14 @@ def measure(model, tol, estimate, reference):
     }
 
 
-def main():
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true",
+                    help="tol 1e-4 and 1e-6 on the HL model, one repeat; print, write nothing")
+    args = ap.parse_args(argv)
+    models = dict(list(MODELS.items())[:1]) if args.quick else MODELS
+    tols = [1e-4, 1e-6] if args.quick else TOLS
+    repeats = 1 if args.quick else REPEATS
     lines = ["# BVP solver: accuracy against the exact solver and cost", "",
              f"Flow curve of {SIGMA.size} points, Sigma = 1e-10 ... 10 (log-spaced), solved by "
              "continuation. err = max relative |sigma_M - exact| over the curve (median in brackets); "
@@ -60,22 +69,23 @@ def main():
              "error (> 1 means the estimate is an upper bound); ms/pt = best of "
              f"{REPEATS} runs of the whole curve / points, on a shared 2-core machine "
              f"(load average at start {os.getloadavg()[0]:.1f}).", ""]
-    for name, model in MODELS.items():
+    for name, model in models.items():
         reference = exact.steady_state(model, SIGMA)
         lines += [f"## {name}", "",
                   "| tol | estimate | err max (median) | D err | est max | est/err min | ms/pt "
                   "| mesh nodes |",
                   "|---|---|---|---|---|---|---|---|"]
-        for tol in TOLS:
+        for tol in tols:
             for estimate in (False, True):
-                r = measure(model, tol, estimate, reference)
+                r = measure(model, tol, estimate, reference, repeats)
                 lines.append(f"| {tol:.0e} | {'yes' if estimate else 'no'} | {r['err_max']:.1e} "
                              f"({r['err_med']:.1e}) | {r['D_err']:.1e} | {r['est_max']:.1e} | "
                              f"{r['est_ratio_min']:.2g} | {r['ms']:.1f} | {r['nodes'][0]}-{r['nodes'][1]} |")
                 print(lines[-1], flush=True)
         lines.append("")
     text = "\n".join(lines) + "\n"
-    atomic_write(os.path.join(RESULTS, "bvp.md"), text)
+    if not args.quick:
+        atomic_write(os.path.join(RESULTS, "bvp.md"), text)
     print(text)
 
 

@@ -15,6 +15,7 @@ The lattice model is a different (spatial) model, so it has no error against thi
 reference; its cost is in benchmarks/results/lattice.md.
 
     python -m benchmarks.tradeoff [--readme]    # --readme rewrites the table in README.md
+    python -m benchmarks.tradeoff --quick       # 5 points, HL only, bvp at 1e-4; prints only
 """
 from __future__ import annotations
 
@@ -28,8 +29,7 @@ import numpy as np
 
 from asymptotics import expand
 from alys.model import Dirac, Model
-from numerics.meanfield.exact import steady_state
-from numerics.meanfield.flow import flow_curve
+from numerics.meanfield import flow_curve, steady_state
 from alys.io import atomic_write
 from benchmarks.timing import best_time
 
@@ -42,7 +42,7 @@ def rel_errors(values, reference):
         return np.array([float(abs(mpmath.mpf(v) / r - 1)) for v, r in zip(values, reference)])
 
 
-def rows_for(name, model, S):
+def rows_for(name, model, S, bvp_tols=(1e-4, 1e-6, 1e-8, 1e-10)):
     ref = steady_state(model, S, dps=50).sigma_M
     small = S <= 1e-6
     rows = []
@@ -63,7 +63,7 @@ def rows_for(name, model, S):
         err = rel_errors(ss.sigma_M, ref)
         rows.append((name, label, err[small].max(), err.max(), 1e6 * wall / S.size,
                      f"estimate ≤ {np.max(ss.error_estimate):.0e}"))
-    for tol in (1e-4, 1e-6, 1e-8, 1e-10):
+    for tol in bvp_tols:
         fc, wall = best_time(lambda: flow_curve(model, Sigma=S, method="bvp", tol=tol), 1)
         err = rel_errors(fc.sigma_M, ref)
         rows.append((name, f"bvp tol={tol:g}", err[small].max(), err.max(), 1e6 * wall / S.size,
@@ -71,16 +71,25 @@ def rows_for(name, model, S):
     return rows
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--readme", action="store_true", help="rewrite the table in README.md")
-    args = ap.parse_args(argv)
-    S = np.logspace(-10, 0, 21)
-    rows = rows_for("HL α=0.3", Model(0.3), S) + rows_for("partial x0=0.3, α=0.2", Model(0.2, residual=Dirac(0.3)), S)
+def _table(rows):
     lines = ["| model | method | max rel. error, Σ ≤ 1e-6 | max rel. error, Σ ≤ 1 | µs / point | note |",
              "|---|---|---:|---:|---:|---|"]
     lines += [f"| {r[0]} | {r[1]} | {r[2]:.1e} | {r[3]:.1e} | {r[4]:,.1f} | {r[5]} |" for r in rows]
-    table = "\n".join(lines)
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--readme", action="store_true", help="rewrite the table in README.md")
+    ap.add_argument("--quick", action="store_true", help="5 points, HL only, bvp at 1e-4; print, write nothing")
+    args = ap.parse_args(argv)
+    if args.quick:
+        rows = rows_for("HL α=0.3", Model(0.3), np.logspace(-10, 0, 5), bvp_tols=(1e-4,))
+        print(_table(rows))
+        return
+    S = np.logspace(-10, 0, 21)
+    rows = rows_for("HL α=0.3", Model(0.3), S) + rows_for("partial x0=0.3, α=0.2", Model(0.2, residual=Dirac(0.3)), S)
+    table = _table(rows)
     note = ("\nσ_M over Σ = logspace(−10, 0, 21) against the exact solver at 50 digits; "
             "µs per point of the whole curve (best of repeats) on this 2-core machine. "
             "Produced by `python -m benchmarks.tradeoff --readme`.")

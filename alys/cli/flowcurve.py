@@ -1,7 +1,29 @@
-"""``alys flowcurve``: the steady-state flow curve of a mean-field model."""
+"""``alys flowcurve``: the steady-state flow curve (eq. (5)) of a mean-field model.
+
+``--json`` prints ``{"points": [...], "provenance": {...}}``: one object per point with
+the keys of :meth:`numerics.meanfield.FlowCurve.records` (``gammadot``, ``Sigma``,
+``sigma_M``, ``sigma_M_err``, ``sigma_err``, ``D``, ``Gamma``, ``Gamma_plus``,
+``Gamma_minus``, ``error_estimate``, ``method``, and ``nodes`` for bvp), and the
+provenance record of the curve.
+"""
 from __future__ import annotations
 
-from .common import build_model, emit, floats, format_table, model_args
+import math
+
+from .common import build_model, emit, floats, format_table, integer, model_args, real
+
+#: Digits of --precision: those of numerics.meanfield.base.MIN_DPS and MAX_DPS (1000 digits
+#: take 3 s on five points of the HL model; 10000 took 37 s).
+PRECISION_RANGE = (15, 1000)
+
+
+_positive = real("--tol", 0, None, lo_open=True)
+
+
+def _tol(text):
+    """A positive decimal, or ``inf`` (pure float64 for the exact solver)."""
+    return math.inf if text.strip().lower() == "inf" else _positive(text)
+
 
 def add(sub):
     p = sub.add_parser("flowcurve", help="steady-state flow curve sigma_M(Sigma) of an ALYS model")
@@ -10,20 +32,25 @@ def add(sub):
     grid.add_argument("--Sigma", nargs="+", help="effective rates Sigma = G0*gammadot*tau (> 0)")
     grid.add_argument("--gammadot", nargs="+", help="shear rates (> 0), mapped through the G0 and tau laws")
     p.add_argument("--method", default="exact", help="solver: exact (default) or bvp")
-    p.add_argument("--precision", type=int, default=None,
-                   help="decimal digits for an mpmath solve (default: float64)")
-    p.add_argument("--tol", type=float, default=None, help="solver tolerance (bvp)")
-    p.add_argument("--json", action="store_true", help="print JSON")
+    p.add_argument("--precision", type=integer("--precision", *PRECISION_RANGE), default=None,
+                   help=f"decimal digits for an mpmath solve, {PRECISION_RANGE[0]} to "
+                        f"{PRECISION_RANGE[1]} (exact only; default: float64)")
+    p.add_argument("--tol", type=_tol, default=None,
+                   help="solver tolerance: exact [1e-15, inf] (default 1e-13; inf: pure float64), "
+                        "bvp [1e-13, 0.1) (default 1e-8)")
+    p.add_argument("--json", action="store_true", help="print JSON: {points: [...], provenance: {...}}")
     p.set_defaults(func=run)
 
 
 def run(args):
-    from numerics.meanfield.flow import flow_curve
+    from numerics.meanfield import flow_curve
     model = build_model(args)
     if args.Sigma is None and args.gammadot is None:
         args.Sigma = ["1e-8", "1e-6", "1e-4", "1e-2", "1"]
-    kw = {"Sigma": floats(args.Sigma, "--Sigma")} if args.Sigma else {
-        "gammadot": floats(args.gammadot, "--gammadot")}
+    if args.Sigma:
+        kw = {"Sigma": floats(args.Sigma, "--Sigma", lo=0, lo_open=True)}
+    else:
+        kw = {"gammadot": floats(args.gammadot, "--gammadot", lo=0, lo_open=True)}
     options = {}
     if args.precision is not None:
         options["dps"] = args.precision
@@ -32,4 +59,5 @@ def run(args):
     curve = flow_curve(model, method=args.method, **kw, **options)
     rows = curve.records()
     cols = ["gammadot", "Sigma", "sigma_M", "D", "Gamma", "Gamma_plus", "Gamma_minus", "error_estimate"]
-    emit(args, rows, f"# {model.key()}  method={curve.method}\n" + format_table(rows, cols))
+    emit(args, {"points": rows}, f"# {model.key()}  method={curve.method}\n" + format_table(rows, cols),
+         provenance=curve.provenance())

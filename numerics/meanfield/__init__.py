@@ -1,5 +1,15 @@
-"""Mean-field steady states of eq. (1): exact (the reference), BVP, and flow curves."""
-from .exact import SteadyState, steady_state
-from .flow import METHODS, FlowCurve, flow_curve, solver
+"""Mean-field steady states of eq. (5): exact (the reference), BVP, and flow curves.
 
-__all__ = ["steady_state", "SteadyState", "flow_curve", "FlowCurve", "METHODS", "solver"]
+``steady_state(model, Sigma, method="exact", **options)`` and
+``flow_curve(model, gammadot=... | Sigma=..., method=...)`` dispatch through
+``METHODS`` (one :class:`SteadySolver` per method, :mod:`.registry`).
+
+Modules: :mod:`.base` (solver protocol, SteadyState, input checks), :mod:`.exact`,
+:mod:`.bvp` (driver) with :mod:`.bvp_problem` and :mod:`.bvp_solve`, :mod:`.registry`,
+:mod:`.flow` (FlowCurve).
+"""
+from .base import SteadySolver, SteadyState
+from .flow import FlowCurve, flow_curve
+from .registry import METHODS, solver, steady_state
+
+__all__ = ["steady_state", "SteadyState", "SteadySolver", "flow_curve", "FlowCurve", "METHODS", "solver"]

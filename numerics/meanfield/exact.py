@@ -1,6 +1,6 @@
 """Exact semi-analytic steady state of the ALYS model, the reference for every other method.
 
-In units of ``tau`` the steady state of eq. (6) on a slice ``c = sigma_c`` of weight ``w`` is
+In units of ``tau`` the steady state of eq. (5) on a slice ``c = sigma_c`` of weight ``w`` is
 
     d P'' - Sigma P' - theta(|s| - c) P + w (g+ Delta+(s) + g- Delta-(s)) = 0,
 
@@ -32,54 +32,22 @@ quadrature; the error estimate then includes the difference with half the nodes.
 from __future__ import annotations
 
 import math
-import time
 from fractions import Fraction
 from functools import lru_cache
 
 import mpmath
 import numpy as np
 
-from alys.result import Result, SolverError
+from alys.model import to_mpf
+from alys.result import SolverError
 
-__all__ = ["steady_state", "SteadyState", "unit_source"]
+from .base import SteadySolver, SteadyState
+
+__all__ = ["steady_state", "SteadyState", "ExactSolver", "unit_source"]
 
 #: Below this argument the phi-functions use their Taylor series.
 _SERIES_BELOW = 1.0
 _EPS = np.finfo(float).eps
-
-
-class SteadyState(Result):
-    """Steady state(s) of an ALYS model at one or many ``Sigma``.
-
-    Attributes
-    ----------
-    Sigma : ndarray, shape (N,)
-        Effective shear rate ``G0 gammadot tau`` (stress units).
-    sigma_M : ndarray, shape (N,)
-        Macroscopic stress ``int int sigma P``.
-    D_tau, Gamma_tau, Gamma_plus_tau, Gamma_minus_tau : ndarray, shape (N,)
-        ``D tau``, ``Gamma tau`` and its yield-side split ``Gamma+- tau`` (``tau`` units).
-    error_estimate : ndarray, shape (N,)
-        Estimated relative error of ``sigma_M``.
-    condition : ndarray, shape (N,)
-        Cancellation factor of the first moment (``sum |contributions| / |sigma_M|``).
-    normalization_residual, flux_residual, closure_residual : ndarray, shape (N,)
-        ``int P - 1``; the largest per-slice residual of the yield balance eq. (7)
-        relative to ``Gamma tau rho``; ``d / (alpha g) - 1``.
-    slices, slice_weights : ndarray
-        Threshold nodes ``sigma_c`` and their weights.
-    method, precision : str
-        ``"exact"`` (``"exact+gl<n>"`` with quadrature) and ``"float64"`` or ``"mp<dps>"``.
-    """
-
-    def P(self, sigma, point=0, slice=None):
-        """Density ``P(sigma, sigma_c)`` on slice ``slice`` (summed over slices if None).
-
-        A slice holds mass ``rho(sigma_c)`` times its mean lifetime over the mean
-        lifetime: thresholds are drawn from ``rho`` at each yield, but high thresholds
-        are kept longer.
-        """
-        return self._density(sigma, point, slice)
 
 
 # --------------------------------------------------------------------------- backends
@@ -174,7 +142,7 @@ def _phis(x, B, *kinds):
     """``phi1 = (1-e^-x)/x``, ``phi2 = (1-phi1)/x``, ``chi1 = phi1-phi2``,
     ``chi2 = (chi1 - e^-x/2)/x`` and ``chi3 = (1/2 - chi1)/x`` for ``x >= 0``,
     the requested ``kinds`` at once (one Horner pass over their stacked series)."""
-    small = x < _SERIES_BELOW
+    small = np.asarray(x < _SERIES_BELOW)    # a 0-d array for scalar mpf arguments too
     out_small = out_large = None
     if small.any():
         terms = 22 if B.dps is None else _terms(B.dps)
@@ -267,7 +235,7 @@ def _pieces(c, y, S, d, B, moments=False):
 
 
 def _unit_density(sig, c, y, Sigma, d, B=_Float):
-    """Pointwise ``G(sig; y, c)`` and the one-sided derivatives used by eq. (7)."""
+    """Pointwise ``G(sig; y, c)`` and the one-sided derivatives used by eq. (6)."""
     if Sigma < 0:
         return _unit_density(-sig, c, -y, -Sigma, d, B)
     q = _pieces(c, y, Sigma, d, B)
@@ -301,7 +269,7 @@ class _Problem:
 
     def __init__(self, model, B, n):
         self.B = B
-        self.alpha = B.const(float(model.alpha)) if B.dps is None else _mp_exact(model.alpha)
+        self.alpha = B.const(float(model.alpha)) if B.dps is None else to_mpf(model.alpha)
         self.c, self.w = _nodes(model.thresholds, n, B)
         self.y, self.v = _nodes(model.residual, n, B)
         self.cw = (self.w[:, None] * self.v[None, :])[None]   # (1, J, I)
@@ -334,10 +302,6 @@ class _Problem:
                   + f_minus * (W * minus["mu_abs"]).sum(axis=(1, 2)))
         return {"g": g, "f_plus": f_plus, "f_minus": f_minus, "sigma_M": g * mu,
                 "abs_sigma": g * mu_abs, "mass": T * g}
-
-
-def _mp_exact(x):
-    return mpmath.mpf(int(x.p)) / int(x.q) if x.is_Rational else mpmath.mpf(str(x))
 
 
 def _nodes(dist, n, B):
@@ -411,73 +375,83 @@ def _root_d(prob, Sigma, dps=None, x0=None, maxiter=200):
     return B.exp(x), it + 1, slope
 
 
+class ExactSolver(SteadySolver):
+    """The exact semi-analytic solver (this module's docstring); ``method="exact"``.
+
+    Options: ``dps`` (None: float64, vectorised; or digits in ``[MIN_DPS, MAX_DPS]``),
+    ``nodes`` (Gauss-Legendre nodes per continuous distribution, >= 2) and ``tol``
+    (relative error of ``sigma_M`` tolerated in float64, in ``[1e-15, inf]``).
+    Negative ``Sigma`` (reversed shear) is allowed. Besides the common fields the result
+    has ``condition``, ``flux_residual`` (eq. (6)), ``iterations`` and ``refined``.
+    """
+
+    name = "exact"
+    options = {"dps": None, "nodes": 32, "tol": 1e-13}
+    signed = True
+    # below 8 eps every float64 point would be re-solved in mpmath; inf means pure float64
+    tol_range = (1e-15, math.inf, False, True)
+
+    def _solve(self, model, Sigma, S64, dps, nodes, tol):
+        continuous = not (model.thresholds.atomic and model.residual.atomic)
+        out = _solve(model, Sigma, S64, dps, nodes, tol)
+        if continuous:
+            coarse = _solve(model, Sigma, S64, dps, max(nodes // 2, 2), tol)
+            quad = np.abs(_f(out["sigma_M"]) - _f(coarse["sigma_M"])) / np.abs(_f(out["sigma_M"]))
+            out["error_estimate"] = np.maximum(out["error_estimate"], quad)
+            out["method"] = f"exact+gl{nodes}"
+        out["tol"] = tol
+        return out
+
+
+_SOLVER = ExactSolver()
+
+
 def steady_state(model, Sigma, dps=None, nodes=32, tol=1e-13):
-    """Exact steady state of an ALYS model at effective rate(s) ``Sigma``.
+    """Exact steady state (eq. (5)) of an ALYS model at effective rate(s) ``Sigma``.
 
     Parameters
     ----------
-    model : asymptotics.model.Model
-        Any thresholds; point-mass or Uniform residual stress.
-    Sigma : float or array_like, shape (N,)
+    model : alys.model.Model
+        Any thresholds; point-mass or continuous residual stress.
+    Sigma : float, str, mpmath.mpf or array_like of them, shape (N,)
         Effective shear rate ``G0 gammadot tau``; nonzero, either sign (a negative
-        ``Sigma`` is shear in the opposite direction).
+        ``Sigma`` is shear in the opposite direction). Strings and mpf keep their full
+        precision in an mpmath solve. An empty ``Sigma`` gives an empty result.
     dps : int, optional
-        Decimal digits of an mpmath solve; float64 (vectorised) when None.
+        Decimal digits of an mpmath solve, in ``[15, 1000]``; float64 (vectorised) when None.
     nodes : int
-        Gauss-Legendre nodes per continuous distribution.
+        Gauss-Legendre nodes per continuous distribution (>= 2).
     tol : float
-        Relative error on ``sigma_M`` tolerated in float64. Points whose estimated
-        error (round-off times the condition number of the closure root or of the
-        first moment) exceeds it are re-solved in mpmath at the digits they need.
-        ``tol=inf`` gives pure float64 with its error estimate.
+        Relative error on ``sigma_M`` tolerated in float64, in ``[1e-15, inf]``. Points
+        whose estimated error (round-off times the condition number of the closure root
+        or of the first moment) exceeds it are re-solved in mpmath at the digits they
+        need. ``tol=inf`` gives pure float64 with its error estimate.
 
     Returns
     -------
     SteadyState
+        Arrays of shape (N,); see :class:`ExactSolver` for the extra diagnostics.
 
     Raises
     ------
-    ValueError
-        For ``Sigma`` that is zero, NaN or infinite.
+    InputError
+        For ``Sigma`` that is zero, NaN, infinite or not a number, or an option out of
+        its range (the message names it and the range).
     SolverError
         If the closure root cannot be bracketed or converged.
 
     Examples
     --------
-    >>> from asymptotics.model import Model
+    >>> from alys.model import Model
     >>> ss = steady_state(Model(0.3), [1e-6, 1e-2])
     >>> ss.sigma_M.round(6)
     array([0.220828, 0.263606])
     """
-    t0 = time.perf_counter()
-    S64 = _check_sigma(Sigma)
-    continuous = not (model.thresholds.atomic and model.residual.atomic)
-    out = _solve(model, Sigma, S64, dps, nodes, tol)
-    if continuous:
-        coarse = _solve(model, Sigma, S64, dps, max(nodes // 2, 2), tol)
-        quad = np.abs(_f(out["sigma_M"]) - _f(coarse["sigma_M"])) / np.abs(_f(out["sigma_M"]))
-        out["error_estimate"] = np.maximum(out["error_estimate"], quad)
-        out["method"] = f"exact+gl{nodes}"
-    out["wall_s"] = time.perf_counter() - t0
-    out["tol"] = tol
-    return out
+    return _SOLVER.solve(model, Sigma, dps=dps, nodes=nodes, tol=tol)
 
 
 def _f(x):
     return np.asarray(x, dtype=float)
-
-
-def _check_sigma(Sigma):
-    try:
-        S = np.atleast_1d(np.asarray([float(v) for v in np.ravel(np.asarray(Sigma, dtype=object))]))
-    except (TypeError, ValueError):
-        raise ValueError(f"Sigma must be numbers, got {Sigma!r}") from None
-    if np.isnan(S).any():
-        raise ValueError("Sigma must not be NaN")
-    if np.isinf(S).any() or (S == 0).any():
-        raise ValueError("Sigma must be finite and nonzero "
-                         "(the Sigma -> 0 limit is asymptotics.expand)")
-    return S
 
 
 def _sensitivity(prob, S, d, sigma_M, h=1e-6):
@@ -546,7 +520,7 @@ def _solve_mp(model, Sigma, d64, dps, nodes, polish=True):
 
 
 def _flux_residual(prob, Sigma, d, f_plus, f_minus):
-    """Largest relative residual of eq. (7) over slices: ``g w = [Sigma P - d P']_{-c}^{c}``.
+    """Largest relative residual of eq. (6) over slices: ``g w = [Sigma P - d P']_{-c}^{c}``.
 
     A slice's density is ``g w`` times a mix of unit-source responses, so the residual
     is that of the mix: each unit source must carry a flux jump of exactly 1.
@@ -559,7 +533,7 @@ def _flux_residual(prob, Sigma, d, f_plus, f_minus):
         Pc, Pmc, dPc, dPmc = _edge_values(c, yy, S, dd)
         flux = S * (Pc - Pmc) - dd * (dPc - dPmc)
         jump = jump + (frac[:, None] * (v * flux).sum(axis=2))
-    # jump is per unit g w; eq. (7) says it equals 1 on every slice.
+    # jump is per unit g w; eq. (6) says it equals 1 on every slice.
     return np.abs(jump - 1).max(axis=1)
 
 

@@ -1,7 +1,7 @@
-"""Flow curves: steady states over shear rate, through one interface for every solver.
+"""Flow curves: steady states (eq. (5)) over shear rate, through one interface for every solver.
 
 ``flow_curve(model, gammadot=...)`` maps shear rates through the model's laws,
-``Sigma = G0(gammadot) gammadot tau(gammadot)``, solves the steady state with the chosen
+``Sigma = G0(gammadot) gammadot tau(gammadot)`` (eq. (3)), solves the steady state with the chosen
 ``method`` and returns a :class:`FlowCurve` in physical units (``D`` and ``Gamma``
 per unit time, using ``tau(gammadot)``).
 """
@@ -12,32 +12,14 @@ import json
 
 import numpy as np
 
-from alys.result import Result, make_provenance
+from alys.errors import InputError
 from alys.io import atomic_write, to_jsonable
+from alys.result import Result
 
-__all__ = ["flow_curve", "FlowCurve", "METHODS", "solver"]
+from .base import check_sigma
+from .registry import solver
 
-
-def _exact(model, Sigma, **options):
-    from .exact import steady_state
-    return steady_state(model, Sigma, **options)
-
-
-def _bvp(model, Sigma, **options):
-    from .bvp import steady_state
-    return steady_state(model, Sigma, **options)
-
-
-#: Steady-state solvers by name; each is ``f(model, Sigma, **options) -> SteadyState``.
-METHODS = {"exact": _exact, "bvp": _bvp}
-
-
-def solver(method):
-    """The steady-state solver registered as ``method``."""
-    try:
-        return METHODS[method]
-    except KeyError:
-        raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}") from None
+__all__ = ["flow_curve", "FlowCurve"]
 
 
 class FlowCurve(Result):
@@ -57,9 +39,7 @@ class FlowCurve(Result):
 
     def records(self):
         """One JSON-ready dict per point."""
-        keys = ["gammadot", "Sigma", "sigma_M", "sigma_M_err", "D", "Gamma", "Gamma_plus",
-                "Gamma_minus", "error_estimate"]
-        extra = [k for k in ("nodes",) if k in self.steady]
+        keys, extra = self._columns()
         out = []
         for n in range(len(self.Sigma)):
             row = {k: float(self[k][n]) for k in keys}
@@ -69,12 +49,18 @@ class FlowCurve(Result):
             out.append(row)
         return out
 
+    def _columns(self):
+        keys = ["gammadot", "Sigma", "sigma_M", "sigma_M_err", "D", "Gamma", "Gamma_plus",
+                "Gamma_minus", "error_estimate"]
+        return keys, [k for k in ("nodes",) if k in self.steady]
+
     def to_csv(self, path=None):
         """Write the curve as CSV (atomically) with a provenance header; return the text."""
         buf = io.StringIO()
         buf.write(f"# alys flow curve {json.dumps(to_jsonable(self.provenance()))}\n")
         rows = self.records()
-        cols = [k for k in rows[0] if k != "method"]
+        keys, extra = self._columns()
+        cols = [k for k in rows[0] if k != "method"] if rows else keys + ["sigma_err"] + extra
         buf.write(",".join(cols) + "\n")
         for r in rows:
             buf.write(",".join(repr(r[k]) for k in cols) + "\n")
@@ -103,29 +89,40 @@ def flow_curve(model, gammadot=None, Sigma=None, method="exact", **options):
 
     Parameters
     ----------
-    model : asymptotics.model.Model
-    gammadot, Sigma : array_like
-        Exactly one: shear rates (> 0), or effective rates ``Sigma`` (> 0), from which
-        ``gammadot`` is recovered by inverting the laws.
+    model : alys.model.Model
+    gammadot, Sigma : array_like, shape (N,)
+        Exactly one: shear rates in ``(0, inf)``, or effective rates ``Sigma`` in
+        ``(0, inf)``, from which ``gammadot`` is recovered by inverting the laws
+        (eq. (3)). An empty array gives an empty curve (every field of shape (0,)).
     method : {"exact", "bvp"}
+        A key of ``numerics.meanfield.METHODS``.
     **options
-        Passed to the solver (``dps``, ``nodes``, ``tol``, ...).
+        Passed to the solver (``dps``, ``nodes``, ``tol``, ...); checked by it.
 
     Returns
     -------
     FlowCurve
+        Its ``provenance()`` is that of the steady state it was built from.
+
+    Raises
+    ------
+    InputError
+        Neither or both of ``gammadot`` and ``Sigma``; a value outside ``(0, inf)``; an
+        unknown method or option.
+    SolverError
+        The method could not solve valid input.
     """
     if (gammadot is None) == (Sigma is None):
-        raise ValueError("give exactly one of gammadot or Sigma")
+        raise InputError("give exactly one of gammadot or Sigma")
     run = solver(method)
     laws = model.laws
     if gammadot is not None:
-        gammadot = np.atleast_1d(np.asarray(gammadot, float))
+        gammadot = check_sigma(gammadot, "gammadot")
         Sigma = laws.Sigma(gammadot)
     else:
-        Sigma = np.atleast_1d(np.asarray(Sigma, float))
+        Sigma = check_sigma(Sigma, "Sigma")
         gammadot = laws.gammadot(Sigma)
-    ss = run(model, Sigma, **options)
+    ss = run.solve(model, Sigma, **options)
     tau = laws.tau(gammadot)
     sigma = np.asarray(ss.sigma_M, float)
     err = np.asarray(ss.error_estimate, float)
@@ -138,6 +135,5 @@ def flow_curve(model, gammadot=None, Sigma=None, method="exact", **options):
         method=ss.method, model=model, steady=ss, success=ss.success, message=ss.message,
         wall_s=ss.wall_s,
     )
-    curve._provenance = make_provenance(model.to_dict(), ss.method, tol=ss.get("tol"),
-                                        precision=ss.get("precision"))
+    curve._provenance = ss.provenance()
     return curve

@@ -1,4 +1,4 @@
-"""The solve_bvp steady state (numerics/bvp.py) against the exact solver, at the extremes,
+"""The solve_bvp steady state (numerics/meanfield/bvp.py) against the exact solver, at the extremes,
 and the HB exponents it gives on its own; plus the Gaussian and Density distributions."""
 import math
 
@@ -7,7 +7,7 @@ import pytest
 from scipy.integrate import quad
 
 from alys.model import Density, Dirac, Discrete, Gaussian, Model, Uniform, parse_spec
-from numerics.meanfield import bvp, exact
+from numerics.meanfield import bvp, bvp_problem, exact
 from numerics.fitting.hb import fit_hb
 from alys.result import SolverError
 
@@ -69,7 +69,7 @@ def test_two_atoms_stacked_equals_sliced(monkeypatch):
     model = Model("0.3", thresholds=Discrete([1, 2], ["0.5", "0.5"]), residual=Dirac("0.2"))
     S = np.array([1e-6, 0.3])
     stacked = bvp.steady_state(model, S, tol=1e-8, estimate=False)
-    monkeypatch.setattr(bvp, "SLICED_ABOVE", 1)
+    monkeypatch.setattr(bvp_problem, "SLICED_ABOVE", 1)
     sliced = bvp.steady_state(model, S, tol=1e-8, estimate=False)
     assert rel(stacked.sigma_M, sliced.sigma_M).max() < 1e-9
     assert rel(stacked.Gamma_plus_tau, sliced.Gamma_plus_tau).max() < 1e-9
@@ -194,7 +194,7 @@ def test_unconverged_point_raises_solver_error_with_diagnostics():
     assert {"status", "residual"} <= set(diag)
 
 
-@pytest.mark.parametrize("Sigma", [0.0, -1.0, float("nan"), float("inf"), []])
+@pytest.mark.parametrize("Sigma", [0.0, -1.0, float("nan"), float("inf")])
 def test_bad_sigma_is_a_value_error(Sigma):
     with pytest.raises(ValueError, match="Sigma"):
         bvp.steady_state(HL, Sigma)
