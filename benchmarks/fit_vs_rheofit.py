@@ -1,4 +1,4 @@
-"""Benchmark: ``numerics.fit.fit_hb`` against rheofit's Herschel–Bulkley fit on real flow curves.
+"""Benchmark: ``numerics.fitting.hb.fit_hb`` against rheofit's Herschel–Bulkley fit on real flow curves.
 
 The curves are every yield-stress flow curve shipped by ``rheopy-rheodata`` (installed with
 rheofit; MIT licence): measured rheometer sweeps contributed to rheofit, and curves digitised
@@ -66,7 +66,8 @@ def main(argv=None):
     import scipy
 
     from numerics.fitting.data import read_flow_curves
-    from numerics.fitting.hb import fit_hb, window_scan
+    from numerics.fitting.hb import fit_hb
+    from numerics.fitting.window import window_scan
     from alys.io import atomic_write
 
     if args.from_json:
@@ -103,7 +104,7 @@ def main(argv=None):
             x, y = x[keep], y[keep]
             imported = by_name.get(sid)
             same_input = imported is not None and np.allclose(np.sort(imported.gammadot), np.sort(x)) \
-                and np.allclose(np.sort(imported.sigma), np.sort(y))
+                and np.allclose(np.sort(imported.sigma_M), np.sort(y))
 
             t0 = time.perf_counter()
             r = rheofit.fit(df, "herschel_bulkley", effort=args.effort, seed=0)
@@ -169,7 +170,8 @@ def _markdown(rows, args, version, scipy):
         "covariance by the reduced χ²; error bars are 1σ.",
         "- `agree`: |n_alys − n_rheofit| ≤ the smaller of the two error bars.",
         "- Times: rheofit one call; alys the median of "
-        f"{args.repeats} calls (warm). `alys+scan` adds the window scan over all windows of ≥ 5 points.",
+        f"{args.repeats} calls (warm). `alys+scan` adds the window scan over the windows of ≥ 5 points "
+        "(every window up to 1000 of them, else a weighted log grid; see benchmarks/window_scan.py).",
         "- `n_win` is the alys window-drift error (Paule–Mandel spread of n over windows), which the "
         "covariance error bars of both tools leave out.",
         "",

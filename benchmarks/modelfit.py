@@ -1,4 +1,4 @@
-"""Cost and accuracy of the mean-field model fit (numerics.modelfit).
+"""Cost and accuracy of the mean-field model fit (numerics.fitting.modelfit).
 
 Synthetic curves from the exact solver (16 rates over 5 decades, u = G0 tau gammadot /
 sigma_c in 1e-4 ... 10), noise-free and with seeded 1 % noise, in several regimes with
@@ -70,9 +70,9 @@ def real(repeat):
     rows = []
     for fname in FILES:
         for s in read_flow_curves(ROOT / "tests" / "data" / fname).samples:
-            hb = fit_hb(s.gammadot, s.sigma)
+            hb = fit_hb(s.gammadot, s.sigma_M)
             for partial in (False, True):
-                f, wall = best_time(lambda: fit_model(s.gammadot, s.sigma, partial=partial,
+                f, wall = best_time(lambda: fit_model(s.gammadot, s.sigma_M, partial=partial,
                                                   source=f"{fname}:{s.sample}"), repeat)
                 rms = math.sqrt(float(np.mean(f.residuals ** 2)))
                 rows.append((s.sample, "partial" if partial else "full", f, rms, hb, wall))
@@ -103,7 +103,7 @@ def main(argv=None):
     syn = synthetic(args.repeat)
     rl = real(args.repeat)
     text = "\n".join(
-        ["# Mean-field model fit (`numerics.modelfit.fit_model`)", "",
+        ["# Mean-field model fit (`numerics.fitting.modelfit.fit_model`)", "",
          f"Machine: {os.cpu_count()} cores, load average {load:.1f} at start "
          f"(wall times are best of {args.repeat}; shared runners inflate them).", "",
          "## Synthetic curves from the exact solver", "",

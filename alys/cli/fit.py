@@ -3,7 +3,8 @@ from __future__ import annotations
 
 import sys
 
-from .common import UsageError, emit, format_table
+from .common import emit, format_table, integer
+
 
 def add(sub):
     p = sub.add_parser("fit", help="Herschel-Bulkley fit of measured flow curves, with exponent "
@@ -16,34 +17,34 @@ def add(sub):
     p.add_argument("--err-col", help="stress-error column, or 'none' to ignore a detected one")
     p.add_argument("--branches", default="split", choices=["split", "flag", "up", "down", "error"],
                    help="up-and-down sweeps: split into two curves (default), flag, keep one, error")
-    p.add_argument("--min-points", type=int, default=5,
+    p.add_argument("--min-points", type=integer("--min-points", 4, 100000), default=5,
                    help="smallest fitting window of the window scan (default 5)")
     p.add_argument("--residuals", default="relative", choices=["relative", "absolute"],
                    help="minimise relative (default) or absolute residuals")
-    p.add_argument("--bootstrap", type=int, default=0, help="residual-bootstrap refits (default 0)")
-    p.add_argument("--seed", type=int, default=0, help="bootstrap seed (default 0)")
+    p.add_argument("--bootstrap", type=integer("--bootstrap", 0, 100000), default=0,
+                   help="residual-bootstrap refits (default 0)")
+    p.add_argument("--seed", type=integer("--seed", 0), default=0, help="bootstrap seed (default 0)")
     p.add_argument("--model", action="store_true",
                    help="also fit the mean-field model (sigma_c, alpha, G0*tau) and report alpha/alpha_c")
     p.add_argument("--partial", action="store_true",
                    help="with the model fit, free the residual stress x0 (partial relaxation); implies --model")
-    p.add_argument("--json", action="store_true", help="print JSON, one object per sample")
+    p.add_argument("--json", action="store_true",
+                   help="print JSON, one object per sample (each with its 'provenance')")
     p.set_defaults(func=run)
 
 
 def run(args):
     from numerics.fitting.data import read_flow_curves
-    from numerics.fitting.hb import fit_hb, window_scan
-    if args.min_points < 4:
-        raise UsageError(f"--min-points must be >= 4, got {args.min_points}")
-    if args.bootstrap < 0:
-        raise UsageError(f"--bootstrap must be >= 0, got {args.bootstrap}")
+    from numerics.fitting.hb import fit_hb
+    from numerics.fitting.modelfit import fit_model
+    from numerics.fitting.window import window_scan
     table = read_flow_curves(args.file, x_col=args.x_col, y_col=args.y_col,
                              group_col=args.group_col, err_col=args.err_col, branches=args.branches)
     for w in table.warnings:
         print(f"alys fit: warning: {w}", file=sys.stderr)
-    out = []
+    out, bounded = [], []
     for s in table.samples:
-        f = fit_hb(s.gammadot, s.sigma, s.sigma_err, residuals=args.residuals,
+        f = fit_hb(s.gammadot, s.sigma_M, s.sigma_M_err, residuals=args.residuals,
                    bootstrap=args.bootstrap, seed=args.seed)
         row = {"sample": s.sample, "branch": s.branch, "npoints": f.ndata,
                "window": list(f.window), "sigma_y": f.sigma_y, "sigma_y_err": f.sigma_y_err,
@@ -52,18 +53,23 @@ def run(args):
                "success": f.success, "message": f.message}
         if f.bootstrap is not None:
             row["bootstrap_std"] = dict(zip(["sigma_y", "A", "n"], f.bootstrap.std))
+        scan = None
         if f.ndata >= args.min_points:
-            scan = window_scan(s.gammadot, s.sigma, s.sigma_err, min_points=args.min_points,
-                               residuals=args.residuals)
+            scan = window_scan(s.gammadot, s.sigma_M, s.sigma_M_err, min_points=args.min_points,
+                               residuals=args.residuals, show_progress=True)
             row.update(n_err_window=scan.n_sys, n_err_total=scan.n_total_err,
                        n_range=list(scan.n_range), windows=scan.records())
+            if not scan.all_windows:
+                bounded.append(f"{s.sample}: {scan.provenance()['method']}")
         else:
             row.update(n_err_window=None, n_err_total=None, n_range=None, windows=[])
+        model = None
         if args.model or args.partial:
-            from numerics.fitting.modelfit import fit_model
-            row["model"] = fit_model(s.gammadot, s.sigma, s.sigma_err, partial=args.partial,
-                                     residuals=args.residuals,
-                                     source=f"{args.file}:{s.sample}").summary()
+            model = fit_model(s.gammadot, s.sigma_M, s.sigma_M_err, partial=args.partial,
+                              residuals=args.residuals,
+                              source=f"{args.file}:{s.sample}")
+            row["model"] = model.summary()
+        row["provenance"] = _provenance(args, s, f, scan, model)
         out.append(row)
     units = table.units
     head = (f"# {args.file}: shear rate {table.columns['x']!r} [{units['x'] or '?'}], "
@@ -71,7 +77,8 @@ def run(args):
             + (f", errors {table.columns['err']!r}" if table.columns["err"] else "")
             + "; values in 1/s and Pa where the unit is known"
             + "\n# n_err: covariance; n_win: drift over windows of >= "
-            + f"{args.min_points} points; n_tot = hypot(n_err, n_win)")
+            + f"{args.min_points} points; n_tot = hypot(n_err, n_win)"
+            + "".join(f"\n# window scan of {b}" for b in bounded))
     cols = ["sample", "npoints", "sigma_y", "sigma_y_err", "A", "A_err", "n", "n_err",
             "n_win", "n_tot", "redchi", "windows"]
     rows = [{**r, "n_win": r["n_err_window"] if r["n_err_window"] is not None else "",
@@ -86,5 +93,20 @@ def run(args):
                  "G0tau gammadot/sigma_c)\n"
                  + format_table([{**r["model"], "sample": r["sample"]} for r in out], mcols))
     emit(args, out, text)
-    ok = all(r["success"] and r.get("model", {}).get("success", True) for r in out)
-    return 0 if ok else 1
+    failed = [r["sample"] for r in out if not (r["success"] and r.get("model", {}).get("success", True))]
+    if failed:   # valid input on which a fit could not succeed: the solver status
+        print(f"alys fit: fit did not succeed for {', '.join(map(str, failed))} (see 'message')", file=sys.stderr)
+        return 3
+    return 0
+
+
+def _provenance(args, sample, fit, scan, model):
+    """The per-sample record: the HB fit's provenance, with the source and the scan's and
+    model fit's own records."""
+    prov = fit.provenance()
+    prov["parameters"] = {"source": f"{args.file}:{sample.sample}", "branch": sample.branch,
+                          **prov["parameters"]}
+    prov["window_scan"] = None if scan is None else scan.provenance()
+    if model is not None:
+        prov["model"] = model.provenance()
+    return prov

@@ -1,18 +1,13 @@
 """Fit the mean-field (ALYS) model's flow curve to a measured one.
 
-The fitted model is the Hébraud–Lequeux family of eq. (2) of the paper: one yield
+The fitted model is the Hébraud–Lequeux family of eq. (1) of the paper: one yield
 threshold ``sigma_c``, closure ``D = alpha Gamma``, ``Sigma = G0 tau gammadot`` with a
 constant ``G0 tau``, and a residual stress ``Delta+ = delta(sigma - x0)`` after a yield
 (``x0 = 0``: full relaxation, the default; ``partial=True`` frees ``x0``).
 
-The steady state is invariant under ``sigma -> lam sigma``, ``alpha -> lam**2 alpha``,
-``Sigma -> lam Sigma`` (and ``x0 -> lam x0``), so
-
-    sigma_M(gammadot) = sigma_c * F(a, xi; u),   a = alpha / sigma_c**2,
-                        xi = x0 / sigma_c,       u = (G0 tau / sigma_c) gammadot,
-
-and only the dimensionless ``F`` (the exact solver on ``Model(a, Dirac(1), Dirac(xi))``)
-is ever computed. The optimiser works on ``p = (ln sigma_c, ln s, a[, xi])`` with
+By the scaling symmetry of the steady state (see :mod:`numerics.fitting.scaled_curve`),
+``sigma_M(gammadot) = sigma_c * F(a, xi; u)`` with ``a = alpha / sigma_c**2``,
+``xi = x0 / sigma_c`` and ``u = (G0 tau / sigma_c) gammadot``. The optimiser works on ``p = (ln sigma_c, ln s, a[, xi])`` with
 ``s = G0 tau / sigma_c``: ``sigma_c`` is a pure amplitude (``d sigma_M / d ln sigma_c =
 sigma_M`` exactly) and ``ln s`` shifts the curve along ``ln gammadot``, so the
 Jacobian needs finite differences only in ``ln u``, ``a`` and ``xi``.
@@ -31,13 +26,16 @@ from __future__ import annotations
 
 import math
 import time
-from functools import lru_cache
 
 import numpy as np
 
-from numerics.meanfield.exact import steady_state
-from .hb import _as_1d, _unpack, check_flow_curve, plot_curve_fit
+from alys.errors import InputError
 from alys.result import Result, SolverError, make_provenance
+from numerics.stats import covariance, propagate, residual_bootstrap
+from .least_squares import (as_1d, bootstrap_result, check_count, check_flow_curve, chi_square,
+                            correlation, format_report, seed_record, unpack_curve, weights)
+from .plots import plot_curve_fit
+from .scaled_curve import U_RANGE, ScaledCurve, alpha_c, model_stress
 
 __all__ = ["ModelFit", "fit_model", "model_stress", "A_MAX", "XI_MAX"]
 
@@ -49,114 +47,27 @@ XI_MAX = 0.9
 _A_MIN = 1e-4
 #: Above this |correlation| the message warns that the covariance is only a linear estimate.
 _DEGENERATE = 0.999
-#: Range of ``u = Sigma / sigma_c`` the solver is asked about (float64-safe, see exact.py).
-_U_RANGE = (1e-14, 1e4)
-#: Finite-difference steps: central differences, truncation ~h**2, round-off ~1e-13/h.
-_H_LNU, _H_A, _H_XI = 1e-4, 1e-5, 1e-5
 #: The start grid: ``a`` as fractions of alpha_c, ``xi`` values (partial fits).
 _A_GRID = (0.02, 0.1, 0.25, 0.4, 0.55, 0.7, 0.8, 0.88, 0.94, 0.98, 1.0, 1.05, 1.2, 1.5, 2.0)
 _XI_GRID = (-0.5, 0.0, 0.5)
-_MASTER = np.geomspace(*_U_RANGE, 109)   # 6 nodes per decade for the start grid
+_MASTER = np.geomspace(*U_RANGE, 109)   # 6 nodes per decade for the start grid
 _LNS_STEP = math.log(10) / 8
-
-
-@lru_cache(maxsize=256)
-def _alpha_c(xi):
-    """Dimensionless alpha_c of ``Model(., Dirac(1), Dirac(xi))`` from the asymptotics engine."""
-    from asymptotics.coefficients import critical_alpha
-    from alys.model import Dirac, Model
-    return float(critical_alpha(Model(1, residual=Dirac(float(xi)))))
-
-
-class _Scaled:
-    """The dimensionless flow curve ``F(a, xi; u)``, with a few recent solves cached
-    (the optimiser asks for the residual, then the Jacobian, at the same point)."""
-
-    def __init__(self, tol):
-        self.tol = tol
-        self.nsolve = 0
-        self._last = {}
-
-    def __call__(self, a, xi, u, tol=None):
-        from alys.model import Dirac, Model
-        key = (float(a), float(xi), u.tobytes(), tol)
-        hit = self._last.get(key)
-        if hit is not None:
-            return hit
-        model = Model(float(a), residual=Dirac(float(xi)))
-        ss = steady_state(model, u, tol=self.tol if tol is None else tol)
-        self.nsolve += 1
-        out = (np.asarray(ss.sigma_M, dtype=float), np.asarray(ss.error_estimate, dtype=float))
-        if len(self._last) > 8:
-            self._last.clear()
-        self._last[key] = out
-        return out
-
-    def value(self, a, xi, u):
-        return self(a, xi, u)[0]
-
-    def gradient(self, a, xi, u, partial):
-        """``F`` and its derivatives in ``ln u``, ``a`` (and ``xi``) at the points ``u``."""
-        F = self.value(a, xi, u)
-        e = math.exp(_H_LNU)
-        both = self.value(a, xi, np.concatenate([u * e, u / e]))
-        cols = [(both[:u.size] - both[u.size:]) / (2 * _H_LNU)]
-        h = _H_A * max(a, 1e-2)
-        cols.append((self.value(a + h, xi, u) - self.value(a - h, xi, u)) / (2 * h))
-        if partial:
-            cols.append((self.value(a, xi + _H_XI, u) - self.value(a, xi - _H_XI, u)) / (2 * _H_XI))
-        return F, np.column_stack(cols)
-
-
-def model_stress(gammadot, sigma_c, alpha, G0tau, x0=0.0, tol=1e-10):
-    """Steady-state stress of the fitted model family, in physical units.
-
-    Parameters
-    ----------
-    gammadot : array_like, shape (N,)
-        Shear rates, > 0.
-    sigma_c : float
-        Yield threshold (stress), > 0.
-    alpha : float
-        Closure coefficient (stress**2), > 0.
-    G0tau : float
-        ``G0 * tau`` (stress times time), > 0, so that ``Sigma = G0tau * gammadot``.
-    x0 : float
-        Residual stress after a yield, ``|x0| < sigma_c`` (0: full relaxation).
-    tol : float
-        Relative tolerance passed to :func:`numerics.exact.steady_state`.
-
-    Returns
-    -------
-    ndarray, shape (N,)
-        ``sigma_M = sigma_c * F(alpha / sigma_c**2, x0 / sigma_c; G0tau gammadot / sigma_c)``.
-    """
-    x = np.atleast_1d(_as_1d(gammadot, "gammadot"))
-    if (x <= 0).any():
-        raise ValueError(f"shear rates must be > 0, got {x[x <= 0][0]:g}")
-    for name, v in (("sigma_c", sigma_c), ("alpha", alpha), ("G0tau", G0tau)):
-        if not (np.isfinite(v) and v > 0):
-            raise ValueError(f"{name} must be finite and > 0, got {v!r}")
-    if not abs(x0) < sigma_c:
-        raise ValueError(f"|x0| must be < sigma_c, got x0={x0!r}, sigma_c={sigma_c!r}")
-    F = _Scaled(tol).value(alpha / sigma_c ** 2, x0 / sigma_c, G0tau / sigma_c * x)
-    return sigma_c * F
 
 
 # --- input checks ----------------------------------------------------------------------
 
 def _check(gammadot, sigma, sigma_err, residuals, nparams):
-    """Validated float arrays; every failure is one ValueError naming the problem."""
+    """Validated float arrays; every failure is one InputError naming the problem."""
     names = ("sigma_c", "alpha", "G0tau", "x0")[:nparams]
     x, y, err = check_flow_curve(gammadot, sigma, sigma_err, residuals, names, kind="model")
     if (y <= 0).any():
         i = int(np.flatnonzero(y <= 0)[0])
-        raise ValueError(f"stresses must be > 0: the model stress is positive at every "
+        raise InputError(f"stresses must be > 0: the model stress is positive at every "
                          f"rate (sigma[{i}] = {y[i]:g})")
     span = math.log10(x.max() / x.min())
-    if span > math.log10(_U_RANGE[1] / _U_RANGE[0]) - 2:
-        raise ValueError(f"the shear rates span {span:.1f} decades, more than the "
-                         f"{math.log10(_U_RANGE[1] / _U_RANGE[0]) - 2:.0f} the fit supports")
+    if span > math.log10(U_RANGE[1] / U_RANGE[0]) - 2:
+        raise InputError(f"the shear rates span {span:.1f} decades, more than the "
+                         f"{math.log10(U_RANGE[1] / U_RANGE[0]) - 2:.0f} the fit supports")
     return x, y, err
 
 
@@ -174,12 +85,7 @@ class _Problem:
         self.x, self.y, self.err, self.partial, self.F = x, y, err, partial, F
         self.residuals = residuals
         self.y_ref = float(np.median(y))
-        if err is not None:
-            self.c = 1.0 / err
-        elif residuals == "relative":
-            self.c = 1.0 / y
-        else:
-            self.c = np.full_like(y, 1.0 / self.y_ref)
+        self.c = weights(y, err, residuals, absolute=1.0 / self.y_ref)
         self.npar = 4 if partial else 3
 
     def unpack(self, p):
@@ -203,8 +109,8 @@ class _Problem:
 
 
 def _bounds(x, a_max, xi_max, partial):
-    lo_s = math.log(_U_RANGE[0] / x.min())
-    hi_s = math.log(_U_RANGE[1] / x.max())
+    lo_s = math.log(U_RANGE[0] / x.min())
+    hi_s = math.log(U_RANGE[1] / x.max())
     lo = [-np.inf, lo_s, _A_MIN] + ([-xi_max] if partial else [])
     hi = [np.inf, hi_s, a_max] + ([xi_max] if partial else [])
     return np.array(lo), np.array(hi)
@@ -214,7 +120,7 @@ def _start(prob, a_max, xi_max):
     """Best grid node over ``(a, xi, ln s)``, with ``sigma_c`` profiled in closed form.
 
     For each ``(a, xi)`` node one solve on a master grid of ``u`` (6 per decade over
-    ``_U_RANGE``) gives ``F``; every ``ln s`` on a 1/8-decade grid is then a log-log
+    ``U_RANGE``) gives ``F``; every ``ln s`` on a 1/8-decade grid is then a log-log
     interpolation, and the best amplitude ``sigma_c`` of ``c (sigma_c F - y)`` is linear.
     Points whose float64 value is unreliable (Newtonian branch at tiny ``u``) are skipped.
     """
@@ -228,7 +134,7 @@ def _start(prob, a_max, xi_max):
     xis = [x0 for x0 in _XI_GRID if abs(x0) <= xi_max] if prob.partial else [0.0]
     best = (np.inf, None)
     for xi in xis:
-        ac = _alpha_c(xi)
+        ac = alpha_c(xi)
         for frac in _A_GRID:
             a = frac * ac
             if not _A_MIN <= a <= a_max:
@@ -251,18 +157,6 @@ def _start(prob, a_max, xi_max):
         raise SolverError("model fit: no start point on the (alpha, G0tau) grid gave a "
                           "finite cost", npoints=x.size, a_max=a_max)
     return best[1]
-
-
-def _cov(J, scale):
-    """Pseudo-inverse of ``J^T J`` (SVD, tiny singular values dropped) times ``scale``."""
-    _, sv, Vt = np.linalg.svd(J, full_matrices=False)
-    keep = sv > np.finfo(float).eps * max(J.shape) * sv[0]
-    inv = np.where(keep, 1.0 / np.where(keep, sv, 1.0) ** 2, 0.0)
-    inv[~keep] = np.inf          # an undetermined direction has an infinite error, not zero
-    with np.errstate(invalid="ignore"):
-        cov = (Vt.T * inv) @ Vt * scale
-    cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else math.inf
-    return cov, cond
 
 
 # --- result -----------------------------------------------------------------------------
@@ -320,75 +214,52 @@ class ModelFit(Result):
     bootstrap : Result or None
         With ``bootstrap=n``: ``names`` (sigma_c, alpha, G0tau, x0, alpha_over_alpha_c),
         ``samples`` (n_ok, 5), ``std``, ``ci95``, ``nboot``, ``nfail``, ``seed``.
-    provenance : dict
-        Data source, residual kind, bounds, solver tolerance, package version.
+    gammadot, sigma_M, sigma_M_err : ndarray or None
+        The fitted data, sorted by rate (``sigma_M_err`` None without given errors).
+
+    ``provenance()`` records the data source, residual kind, bounds, start, solver
+    tolerance, bootstrap seed and package version.
     """
 
     def _problem(self):
-        prob = _Problem(self.gammadot, self.sigma, self.sigma_err, "relative",
-                        self.partial, _Scaled(self._provenance["tol"]))
-        return prob, np.asarray(self.p_internal, dtype=float)
+        prob = _Problem(self.gammadot, self.sigma_M, self.sigma_M_err, "relative",
+                        self.partial, ScaledCurve(self._provenance["tol"]))
+        return prob, self._p_internal
 
     def eval(self, gammadot=None):
         """Model stress at ``gammadot`` (default: the fitted rates)."""
-        x = self.gammadot if gammadot is None else np.atleast_1d(_as_1d(gammadot, "gammadot"))
+        x = self.gammadot if gammadot is None else np.atleast_1d(as_1d(gammadot, "gammadot"))
         prob, p = self._problem()
         return prob.model(p, x)
 
     def eval_uncertainty(self, gammadot=None, sigma=1.0):
         """Delta-method standard error of the model stress, times ``sigma``."""
-        x = self.gammadot if gammadot is None else np.atleast_1d(_as_1d(gammadot, "gammadot"))
+        x = self.gammadot if gammadot is None else np.atleast_1d(as_1d(gammadot, "gammadot"))
         prob, p = self._problem()
         G = prob.model_jac(p, x)
-        var = np.einsum("ij,jk,ik->i", G, np.asarray(self.covar_internal), G)
+        var = np.einsum("ij,jk,ik->i", G, self._covar_internal, G)
         return sigma * np.sqrt(np.maximum(var, 0.0))
 
     def fit_report(self):
         """Human-readable report, in the style of ``lmfit.ModelResult.fit_report``."""
-        relax = "partial relaxation, x0 free" if self.partial else "full relaxation, x0 = 0"
-        lines = ["[[Model]]",
-                 "    ALYS mean field (Hebraud-Lequeux): sigma_M = sigma_c * F(alpha/sigma_c^2, "
+        model = ["ALYS mean field (Hebraud-Lequeux, eq. 1): sigma_M = sigma_c * F(alpha/sigma_c^2, "
                  "x0/sigma_c; G0tau*gammadot/sigma_c)",
-                 f"    {relax}",
-                 "[[Fit Statistics]]",
-                 f"    method             = {self.method}",
-                 f"    residuals          = {self.residual_kind}",
-                 f"    # data points      = {self.ndata}",
-                 f"    # variables        = {len(self.param_names)}",
-                 f"    window             = [{self.window[0]:.6g}, {self.window[1]:.6g}]"
-                 f"  (Sigma/sigma_c in [{self.Sigma_range[0]:.3g}, {self.Sigma_range[1]:.3g}])",
-                 f"    chi-square         = {self.chisqr:.6g}",
-                 f"    reduced chi-square = {self.redchi:.6g}",
-                 f"    evaluations        = {self.nfev} residual, {self.njev} jacobian, "
-                 f"{self.nsolve} solver calls",
-                 f"    wall time          = {self.wall_s:.3g} s",
-                 f"    success            = {self.success}  ({self.message})",
-                 "[[Variables]]"]
-        for name in ("sigma_c", "alpha", "G0tau", "x0"):
-            v, e = self[name], self[name + "_err"]
-            fixed = name not in self.param_names
-            rel = f" ({100 * e / abs(v):.3g}%)" if v and np.isfinite(e) and not fixed else ""
-            lines.append(f"    {name + ':':9s} {v:.10g}" + (" (fixed)" if fixed else f" +/- {e:.4g}{rel}"))
-        lines.append("[[Derived]]")
-        for name, label in (("a", "alpha/sigma_c^2"), ("alpha_c", "alpha_c"),
-                            ("alpha_over_alpha_c", "alpha/alpha_c"), ("sigma_Y", "sigma_Y")):
-            lines.append(f"    {label + ':':17s} {self[name]:.10g} +/- {self[name + '_err']:.4g}")
-        lines.append(f"    regime:           {self.regime} alpha_c "
-                     f"({abs(self.regime_sigma):.3g} standard errors {'below' if self.regime_sigma > 0 else 'above'})")
-        if self.get("bootstrap"):
-            b = self.bootstrap
-            lines.append(f"[[Bootstrap]] ({b.nboot} resamples, {b.nfail} failed, seed {b.seed})")
-            for i, name in enumerate(b.names):
-                lines.append(f"    {name + ':':19s} std {b.std[i]:.4g}, "
-                             f"95% [{b.ci95[0][i]:.6g}, {b.ci95[1][i]:.6g}]")
-        lines.append("[[Correlations]] (|corr| > 0.1)")
-        k = len(self.param_names)
-        for i in range(k):
-            for j in range(i + 1, k):
-                rho = self.correl[i, j]
-                if np.isfinite(rho) and abs(rho) > 0.1:
-                    lines.append(f"    C({self.param_names[i]}, {self.param_names[j]}) = {rho:+.4f}")
-        return "\n".join(lines)
+                 "partial relaxation, x0 free" if self.partial else "full relaxation, x0 = 0"]
+        stats = [("method", self.method), ("residuals", self.residual_kind),
+                 ("# data points", self.ndata), ("# variables", len(self.param_names)),
+                 ("window", f"[{self.window[0]:.6g}, {self.window[1]:.6g}]  (Sigma/sigma_c in "
+                  f"[{self.Sigma_range[0]:.3g}, {self.Sigma_range[1]:.3g}])"),
+                 ("chi-square", f"{self.chisqr:.6g}"), ("reduced chi-square", f"{self.redchi:.6g}"),
+                 ("evaluations", f"{self.nfev} residual, {self.njev} jacobian, {self.nsolve} solver calls"),
+                 ("wall time", f"{self.wall_s:.3g} s"), ("success", f"{self.success}  ({self.message})")]
+        variables = [(nm, self[nm], self[nm + "_err"], nm not in self.param_names) for nm in _PHYSICAL]
+        derived = [(label, self[nm], self[nm + "_err"])
+                   for nm, label in (("a", "alpha/sigma_c^2"), ("alpha_c", "alpha_c"),
+                                     ("alpha_over_alpha_c", "alpha/alpha_c"), ("sigma_Y", "sigma_Y"))]
+        derived.append(f"    regime:           {self.regime} alpha_c ({abs(self.regime_sigma):.3g} standard "
+                       f"errors {'below' if self.regime_sigma > 0 else 'above'})")
+        return format_report(model, stats, variables, derived, self.bootstrap,
+                             (self.param_names, self.correl))
 
     def plot(self, ax=None, band=2.0):
         """Data and fitted model flow curve on log-log axes.
@@ -429,8 +300,8 @@ def fit_model(gammadot, sigma=None, sigma_err=None, *, partial=False, residuals=
     Parameters
     ----------
     gammadot : array_like, shape (N,), or flow curve
-        Shear rates, > 0. A flow-curve object (``.gammadot``, ``.sigma``, optional
-        ``.sigma_err``) may be passed instead, with ``sigma`` omitted.
+        Shear rates, > 0. A flow-curve object (``.gammadot``, ``.sigma_M``, optional
+        ``.sigma_M_err``) may be passed instead, with ``sigma`` omitted.
     sigma : array_like, shape (N,)
         Stresses, > 0.
     sigma_err : array_like, shape (N,), optional
@@ -440,7 +311,7 @@ def fit_model(gammadot, sigma=None, sigma_err=None, *, partial=False, residuals=
         Free the residual stress ``x0`` (partial relaxation); default ``x0 = 0``.
     residuals : {'relative', 'absolute'}
         Without ``sigma_err``: minimise ``(model - data)/data`` (default) or
-        ``model - data``, as in :func:`numerics.fit.fit_hb`.
+        ``model - data``, as in :func:`numerics.fitting.hb.fit_hb`.
     a_max : float
         Upper bound of ``a = alpha / sigma_c**2`` (default 1, twice ``alpha_c`` of
         full relaxation, so data on the Newtonian branch are fitted there, not clipped).
@@ -470,9 +341,10 @@ def fit_model(gammadot, sigma=None, sigma_err=None, *, partial=False, residuals=
 
     Raises
     ------
-    ValueError
+    alys.errors.InputError
         NaN or inf values, non-positive rates or stresses, mismatched lengths, fewer
-        points (or distinct rates) than parameters, a bad ``p0`` or option.
+        points (or distinct rates) than parameters, a bad ``p0`` or option
+        (``a_max``, ``xi_max``, ``solver_tol``, ``max_nfev``, ``bootstrap``, ``residuals``).
     SolverError
         If the optimiser or the exact solver inside it fails; ``diagnostics`` holds the
         last parameters, the cost and the optimiser's message.
@@ -490,20 +362,20 @@ def fit_model(gammadot, sigma=None, sigma_err=None, *, partial=False, residuals=
     """
     t0 = time.perf_counter()
     npar = 4 if partial else 3
-    if not (_A_MIN < a_max):
-        raise ValueError(f"a_max must be > {_A_MIN:g}, got {a_max!r}")
+    if not (_A_MIN < a_max < math.inf):
+        raise InputError(f"a_max must be finite and > {_A_MIN:g}, got {a_max!r}")
     if not (0 < xi_max < 1):
-        raise ValueError(f"xi_max must be in (0, 1), got {xi_max!r}")
+        raise InputError(f"xi_max must be in (0, 1), got {xi_max!r}")
     if not (solver_tol > 0):
-        raise ValueError(f"solver_tol must be > 0, got {solver_tol!r}")
-    if int(bootstrap) < 0:
-        raise ValueError(f"bootstrap must be >= 0, got {bootstrap!r}")
+        raise InputError(f"solver_tol must be > 0, got {solver_tol!r}")
+    max_nfev = check_count(max_nfev, "max_nfev", 1)
+    nboot = check_count(bootstrap, "bootstrap", 0)
 
-    x, y, err = _check(*_unpack(gammadot, sigma, sigma_err), residuals, npar)
+    x, y, err = _check(*unpack_curve(gammadot, sigma, sigma_err), residuals, npar)
     order = np.argsort(x, kind="stable")
     x, y = x[order], y[order]
     err = None if err is None else err[order]
-    F = _Scaled(solver_tol)
+    F = ScaledCurve(solver_tol)
     prob = _Problem(x, y, err, residuals, partial, F)
     lo, hi = _bounds(x, a_max, xi_max, partial)
 
@@ -513,22 +385,55 @@ def fit_model(gammadot, sigma=None, sigma_err=None, *, partial=False, residuals=
         start, how = _p0(p0, partial, lo, hi), "given start"
     opt = _optimise(prob, start, lo, hi, max_nfev)
     p = opt.x
-    sc, s, a, xi = prob.unpack(p)
     r = prob.resid(p)
     N = x.size
     nfree = N - npar
-    chisqr = float(r @ r) * (prob.y_ref ** 2 if err is None and residuals == "absolute" else 1.0)
-    redchi = chisqr / nfree if nfree > 0 else math.nan
     if scale_covar is None:
         scale_covar = err is None
-    scale = (float(r @ r) / nfree if nfree > 0 else math.nan) if scale_covar else 1.0
-    J = prob.jac(p)
-    cov_p, cond = _cov(J, scale)
+    chisqr, redchi, scale = chi_square(r, nfree, scale_covar,
+                                       prob.y_ref ** 2 if err is None and residuals == "absolute" else 1.0)
+    cov_p, cond = covariance(prob.jac(p), scale)
+    d = _derived(prob, p, cov_p)
+    status, message = _status(opt, p, lo, hi, d["names"], d["correl"], nfree, a_max, xi_max)
 
-    # delta method: internal (ln sigma_c, ln s, a, xi) -> physical and derived quantities
+    boot = _bootstrap(prob, p, lo, hi, max_nfev, nboot, seed) if nboot else None
+    sc, s, a, xi = prob.unpack(p)
+    ratio, ratio_err = d["alpha_over_alpha_c"], d["alpha_over_alpha_c_err"]
+    out = ModelFit(
+        **{k: d[k] for k in ("sigma_c", "sigma_c_err", "alpha", "alpha_err", "G0tau", "G0tau_err",
+                             "x0", "x0_err", "a", "a_err", "xi", "xi_err", "alpha_c", "alpha_c_err",
+                             "alpha_over_alpha_c", "alpha_over_alpha_c_err")},
+        regime="below" if ratio < 1 else "above" if ratio > 1 else "critical",
+        regime_sigma=(1 - ratio) / ratio_err if ratio_err > 0 else math.copysign(math.inf, 1 - ratio),
+        sigma_Y=d["sigma_Y"], sigma_Y_err=d["sigma_Y_err"],
+        param_names=d["names"], covar=d["covar"], correl=d["correl"], cond=cond,
+        redchi=redchi, chisqr=chisqr, ndata=N, nfree=nfree, partial=bool(partial),
+        residuals=r * prob.y_ref if err is None and residuals == "absolute" else r,
+        residual_kind="errors" if err is not None else residuals,
+        window=(float(x[0]), float(x[-1])), Sigma_range=(float(s * x[0]), float(s * x[-1])),
+        gammadot=x, sigma_M=y, sigma_M_err=err,
+        success=status == 0, status=status, message=message,
+        method=f"{how} + scipy least_squares(trf), exact float64 solver",
+        nfev=int(opt.nfev), njev=int(opt.njev or 0), nsolve=F.nsolve,
+        error_estimate=ratio_err, bootstrap=boot, wall_s=time.perf_counter() - t0,
+    )
+    out._p_internal = np.array(p, dtype=float)
+    out._covar_internal = cov_p
+    out._provenance = make_provenance(
+        {"source": source, "residuals": out.residual_kind, "partial": bool(partial), "a_max": a_max,
+         "xi_max": xi_max, "scale_covar": bool(scale_covar), "start": how, "bootstrap": nboot,
+         "max_nfev": max_nfev},
+        "fit_model", tol=solver_tol, precision="float64", seed=seed_record(seed) if nboot else None)
+    return out
+
+
+def _derived(prob, p, cov_p):
+    """Physical and derived quantities at ``p`` with their delta-method errors."""
+    partial, npar, F = prob.partial, prob.npar, prob.F
+    sc, s, a, xi = prob.unpack(p)
     G0tau, alpha, x0 = s * sc, a * sc * sc, xi * sc
-    ac = _alpha_c(xi)
-    dac = (_alpha_c(xi + 1e-3) - _alpha_c(xi - 1e-3)) / 2e-3 if partial else 0.0
+    ac = alpha_c(xi)
+    dac = (alpha_c(xi + 1e-3) - alpha_c(xi - 1e-3)) / 2e-3 if partial else 0.0
     z = [0.0] * (npar - 3)
     grads = {
         "sigma_c": [sc, 0.0, 0.0] + z,
@@ -540,29 +445,35 @@ def fit_model(gammadot, sigma=None, sigma_err=None, *, partial=False, residuals=
         "alpha_c": [2 * ac * sc * sc, 0.0, 0.0] + ([sc * sc * dac] if partial else []),
         "alpha_over_alpha_c": [0.0, 0.0, 1.0 / ac] + ([-a * dac / ac ** 2] if partial else []),
     }
-    u_low = np.array([_U_RANGE[0]])
-    sY, dsY = F.gradient(a, xi, u_low, partial)
+    sY, dsY = F.gradient(a, xi, np.array([U_RANGE[0]]), partial)
     grads["sigma_Y"] = [sc * sY[0], 0.0] + list(sc * dsY[0, 1:])
 
     def err_of(g):
         if g is None:
             return 0.0
         g = np.asarray(g)
-        with np.errstate(invalid="ignore"):
-            v = float(g @ cov_p @ g)
+        v = float(g @ cov_p @ g) if finite else float(propagate(g, cov_p)[0, 0])
         return math.sqrt(v) if v >= 0 else math.nan
 
+    finite = bool(np.all(np.isfinite(cov_p)))
     names = list(_PHYSICAL[:npar])
-    T = np.array([grads[n] for n in names])
-    with np.errstate(invalid="ignore"):
-        covar = T @ cov_p @ T.T
-        d = np.sqrt(np.abs(np.diag(covar)))
-        correl = covar / np.outer(d, d)
-    ratio, ratio_err = a / ac, err_of(grads["alpha_over_alpha_c"])
-    regime = "below" if ratio < 1 else "above" if ratio > 1 else "critical"
-    sigma_Y, sigma_Y_err = (sc * float(sY[0]), err_of(grads["sigma_Y"])) if ratio < 1 else (0.0, 0.0)
+    covar = propagate(np.array([grads[n] for n in names]), cov_p)
+    ratio = a / ac
+    out = dict(sigma_c=sc, alpha=alpha, G0tau=G0tau, x0=x0, a=a, xi=xi, alpha_c=ac * sc * sc,
+               alpha_over_alpha_c=ratio, names=names, covar=covar, correl=correlation(covar))
+    for name, g in grads.items():
+        out[name + "_err"] = err_of(g)
+    if ratio < 1:
+        out["sigma_Y"] = sc * float(sY[0])
+    else:
+        out["sigma_Y"], out["sigma_Y_err"] = 0.0, 0.0
+    return out
 
+
+def _status(opt, p, lo, hi, names, correl, nfree, a_max, xi_max):
+    """``(status, message)`` of a fit, see :class:`ModelFit`."""
     status, message = 0, f"converged ({opt.message})"
+    npar = len(p)
     # trf approaches a bound only asymptotically: "at" means within 1e-6 of the box width
     width = hi - lo
     at_bound = [nm for nm, v, l, h, w in zip(("sigma_c", "G0tau/sigma_c", "a", "xi"), p, lo, hi, width)
@@ -573,45 +484,12 @@ def fit_model(gammadot, sigma=None, sigma_err=None, *, partial=False, residuals=
         message += (f"; {names[i]} and {names[j]} nearly degenerate (|corr| = {off[i, j]:.5f}): "
                     "the linear covariance errors can understate the uncertainty")
     if nfree <= 0:
-        status, message = 1, "no degrees of freedom: as many points as parameters, errors undefined"
-    elif at_bound:
-        status = 2
-        message = (f"{', '.join(at_bound)} at a bound of the search box "
+        return 1, "no degrees of freedom: as many points as parameters, errors undefined"
+    if at_bound:
+        return 2, (f"{', '.join(at_bound)} at a bound of the search box "
                    f"(a in [{_A_MIN:g}, {a_max:g}], |xi| <= {xi_max:g}, "
-                   f"u in [{_U_RANGE[0]:g}, {_U_RANGE[1]:g}])")
-
-    res_phys = r * prob.y_ref if err is None and residuals == "absolute" else r
-    out = ModelFit(
-        sigma_c=sc, sigma_c_err=err_of(grads["sigma_c"]),
-        alpha=alpha, alpha_err=err_of(grads["alpha"]),
-        G0tau=G0tau, G0tau_err=err_of(grads["G0tau"]),
-        x0=x0, x0_err=err_of(grads["x0"]),
-        a=a, a_err=err_of(grads["a"]), xi=xi, xi_err=err_of(grads["xi"]),
-        alpha_c=ac * sc * sc, alpha_c_err=err_of(grads["alpha_c"]),
-        alpha_over_alpha_c=ratio, alpha_over_alpha_c_err=ratio_err, regime=regime,
-        regime_sigma=(1 - ratio) / ratio_err if ratio_err > 0 else math.copysign(math.inf, 1 - ratio),
-        sigma_Y=sigma_Y, sigma_Y_err=sigma_Y_err,
-        param_names=names, covar=covar, correl=correl,
-        p_internal=p.tolist(), covar_internal=cov_p, cond=cond,
-        redchi=redchi, chisqr=chisqr, ndata=N, nfree=nfree, partial=bool(partial),
-        residuals=res_phys, residual_kind="errors" if err is not None else residuals,
-        window=(float(x[0]), float(x[-1])), Sigma_range=(float(s * x[0]), float(s * x[-1])),
-        gammadot=x, sigma=y, sigma_err=err,
-        success=status == 0, status=status, message=message,
-        method=f"{how} + scipy least_squares(trf), exact float64 solver",
-        nfev=int(opt.nfev), njev=int(opt.njev or 0), nsolve=F.nsolve,
-        error_estimate=ratio_err, wall_s=0.0, bootstrap=None,
-    )
-    out._provenance = make_provenance(
-        {"source": source, "residuals": "errors" if err is not None else residuals,
-         "partial": bool(partial), "a_max": a_max, "xi_max": xi_max, "scale_covar": bool(scale_covar),
-         "start": how, "bootstrap": int(bootstrap or 0)},
-        "fit_model", tol=solver_tol, precision="float64", seed=(seed.entropy if isinstance(seed, np.random.SeedSequence) else seed) if bootstrap else None)
-    if bootstrap:
-        out.bootstrap = _bootstrap(prob, p, lo, hi, max_nfev, int(bootstrap), seed)
-
-    out.wall_s = time.perf_counter() - t0
-    return out
+                   f"u in [{U_RANGE[0]:g}, {U_RANGE[1]:g}])")
+    return status, message
 
 
 def _optimise(prob, start, lo, hi, max_nfev):
@@ -638,40 +516,25 @@ _BOOT_NAMES = ("sigma_c", "alpha", "G0tau", "x0", "alpha_over_alpha_c")
 def _physical(prob, p):
     """``(sigma_c, alpha, G0tau, x0, alpha/alpha_c)`` of internal parameters ``p``."""
     sc, s, a, xi = prob.unpack(p)
-    return sc, a * sc * sc, s * sc, xi * sc, a / _alpha_c(xi)
+    return sc, a * sc * sc, s * sc, xi * sc, a / alpha_c(xi)
 
 
 def _bootstrap(prob, p, lo, hi, max_nfev, nboot, seed):
-    """Residual bootstrap: resample the weighted residuals, rebuild data, refit from ``p``.
+    """Residual bootstrap (:func:`numerics.stats.residual_bootstrap`), each refit from ``p``.
 
     The covariance is linear in the parameters; with partial relaxation ``(sigma_c, alpha,
     x0)`` lie along a curved, nearly degenerate valley where it can understate the spread.
     """
-    ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
-    rng = np.random.default_rng(ss)
     m = prob.model(p)
-    r = prob.c * (m - prob.y)
-    N = r.size
-    pool = (r - r.mean()) * math.sqrt(N / max(N - prob.npar, 1))   # dof-inflated, centred
-    relative = prob.err is None and prob.residuals == "relative"
-    out, nfail = [], 0
-    for _ in range(nboot):
-        rs = pool[rng.integers(0, N, N)]
-        # relative residuals: r = (m - y)/y  =>  y = m/(1 + r)
-        ystar = m / np.maximum(1.0 + rs, 1e-3) if relative else m - rs / prob.c
+
+    def refit(ystar):
         boot = _Problem(prob.x, ystar, prob.err, prob.residuals, prob.partial, prob.F)
-        try:
-            out.append(_physical(boot, _optimise(boot, p, lo, hi, max_nfev).x))
-        except SolverError:
-            nfail += 1
-    samples = np.array(out, dtype=float).reshape(-1, len(_BOOT_NAMES))
-    enough = len(samples) > 1
-    return Result(names=list(_BOOT_NAMES), samples=samples,
-                  std=samples.std(axis=0, ddof=1) if enough else np.full(len(_BOOT_NAMES), np.nan),
-                  ci95=(np.percentile(samples, [2.5, 97.5], axis=0) if enough
-                        else np.full((2, len(_BOOT_NAMES)), np.nan)),
-                  nboot=nboot, nfail=nfail,
-                  seed=ss.entropy if isinstance(seed, np.random.SeedSequence) else seed)
+        return _physical(boot, _optimise(boot, p, lo, hi, max_nfev).x)
+
+    samples, nfail, seed_used = residual_bootstrap(
+        m, prob.c * (m - prob.y), prob.c, prob.err is None and prob.residuals == "relative",
+        prob.npar, nboot, seed, refit, failures=(SolverError,))
+    return bootstrap_result(_BOOT_NAMES, samples, nboot, nfail, seed_used)
 
 
 def _p0(p0, partial, lo, hi):
@@ -679,15 +542,15 @@ def _p0(p0, partial, lo, hi):
     need = list(_PHYSICAL[:4 if partial else 3])
     missing = [k for k in need[:3] if k not in p0]
     if missing:
-        raise ValueError(f"p0 lacks {', '.join(missing)} (needs {', '.join(need)})")
+        raise InputError(f"p0 lacks {', '.join(missing)} (needs {', '.join(need)})")
     sc, alpha, G0tau = (float(p0[k]) for k in need[:3])
     if not all(np.isfinite(v) and v > 0 for v in (sc, alpha, G0tau)):
-        raise ValueError(f"p0 values must be finite and > 0, got {p0!r}")
+        raise InputError(f"p0 values must be finite and > 0, got {p0!r}")
     p = [math.log(sc), math.log(G0tau / sc), alpha / sc ** 2]
     if partial:
         p.append(float(p0.get("x0", 0.0)) / sc)
     p = np.array(p)
     if np.any(p < lo) or np.any(p > hi):
-        raise ValueError(f"p0 {p0!r} lies outside the search box (alpha/sigma_c^2 in "
-                         f"[{lo[2]:g}, {hi[2]:g}], G0tau*gammadot/sigma_c in {_U_RANGE})")
+        raise InputError(f"p0 {p0!r} lies outside the search box (alpha/sigma_c^2 in "
+                         f"[{lo[2]:g}, {hi[2]:g}], G0tau*gammadot/sigma_c in {U_RANGE})")
     return p

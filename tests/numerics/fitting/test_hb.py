@@ -1,12 +1,13 @@
-"""Tests of numerics.fit: exact recovery, error-bar coverage, properties, bad inputs."""
+"""Tests of numerics.fitting.hb and .window: exact recovery, error-bar coverage, properties, bad inputs."""
 import json
 import math
 
 import numpy as np
 import pytest
 
-from numerics.fitting.hb import (HBFit, fit_hb, hb, hb_normalised, local_slope, plot_fit,
-                          plot_windows, window_scan)
+from numerics.fitting.hb import HBFit, fit_hb, hb, hb_normalised
+from numerics.fitting.plots import plot_fit, plot_windows
+from numerics.fitting.window import local_slope, window_scan
 from alys.result import Result
 from alys.io import to_jsonable
 
@@ -308,7 +309,7 @@ def test_plots_return_axes():
     ax = plot_fit(f)
     assert ax.get_xscale() == "log" and len(ax.lines) >= 2
     fig, ax2 = plt.subplots()
-    assert plot_windows(window_scan(X[:12], f.sigma[:12]), ax=ax2) is ax2
+    assert plot_windows(window_scan(X[:12], f.sigma_M[:12]), ax=ax2) is ax2
     plt.close("all")
 
 
@@ -324,3 +325,183 @@ def test_accepts_a_flow_curve_object():
     assert window_scan(Curve(), min_points=20).nwindows == 66
     with pytest.raises(ValueError, match="sigma is required"):
         fit_hb(X)
+
+
+# --- fixed exponent ----------------------------------------------------------------------
+
+def test_fixed_exponent_fits_sigma_y_and_A_only():
+    rng = np.random.default_rng(np.random.SeedSequence(11))
+    err = 0.02 * hb(X, 10.0, 3.0, 0.5)
+    y = hb(X, 10.0, 3.0, 0.5) + err * rng.standard_normal(X.size)
+    f = fit_hb(X, y, err, n=0.5)
+    assert f.success, f.message
+    assert f.n == 0.5 and f.n_err == 0.0 and f.nfree == X.size - 2
+    assert np.all(f.covar_hb[2] == 0) and np.all(f.covar_hb[:, 2] == 0)
+    # the closed form is the weighted linear least-squares solution
+    B = np.column_stack([np.ones_like(X), X ** 0.5]) / err[:, None]
+    coef, *_ = np.linalg.lstsq(B, y / err, rcond=None)
+    assert [f.sigma_y, f.A] == pytest.approx(coef, rel=1e-10)
+    cov = np.linalg.inv(B.T @ B)                       # absolute errors: not rescaled
+    np.testing.assert_allclose(f.covar_hb[:2, :2], cov, rtol=1e-8)
+    # at the free fit's exponent, the fixed fit gives the same sigma_y and A
+    g = fit_hb(X, y, err)
+    h = fit_hb(X, y, err, n=g.n)
+    assert h.sigma_y == pytest.approx(g.sigma_y, rel=1e-8)
+    assert h.A == pytest.approx(g.A, rel=1e-8)
+    assert h.sigma_y_err < g.sigma_y_err            # n known: smaller errors
+
+
+def test_fixed_exponent_noise_free_and_bad_values():
+    f = fit_hb(X, hb(X, 2.0, 0.7, 0.3), n=0.3)
+    assert f.sigma_y == pytest.approx(2.0, rel=1e-12) and f.A == pytest.approx(0.7, rel=1e-12)
+    for bad in (0.0, -1.0, math.nan, math.inf, "x"):
+        with pytest.raises(ValueError, match="^n must"):
+            fit_hb(X, hb(X, 2.0, 0.7, 0.3), n=bad)
+
+
+# --- reliability -------------------------------------------------------------------------
+
+def test_undetermined_exponent_has_an_infinite_error_not_zero():
+    """Constant stress: A = 0, so n is not determined by the data at all."""
+    f = fit_hb(X, np.full(X.size, 5.0) * (1 + 0.01 * np.sin(np.arange(X.size))))
+    assert not f.success
+    assert f.n_err == math.inf
+    assert np.isfinite(f.sigma_y_err) and f.sigma_y_err > 0
+
+
+@pytest.mark.parametrize("scale", [1e300, 1e-300])
+def test_extreme_stresses_never_succeed_with_bad_errors(scale):
+    rng = np.random.default_rng(np.random.SeedSequence(6))
+    y = hb(X, 10, 3, 0.5) * (1 + 0.02 * rng.standard_normal(X.size))
+    ref = fit_hb(X, y)
+    f = fit_hb(X, scale * y)
+    assert f.n == pytest.approx(ref.n, abs=1e-6 * ref.n_err)
+    # the errors are right (scaled), even though the covariance leaves the float64 range
+    assert f.n_err == pytest.approx(ref.n_err, rel=1e-6)
+    assert f.sigma_y_err == pytest.approx(scale * ref.sigma_y_err, rel=1e-6)
+    assert not f.success and f.status == 3 and "rescale sigma" in f.message
+    assert all(np.isfinite([f.sigma_y_err, f.A_err, f.n_err]))
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(bootstrap=-1), "bootstrap must be >= 0"),
+    (dict(bootstrap=True), "bootstrap must be >= 0"),
+    (dict(bootstrap=2.5), "bootstrap must be >= 0"),
+    (dict(n_bounds=(0.0, 1.0)), "n_bounds"),
+    (dict(n_bounds=(0.5, np.inf)), "n_bounds"),
+    (dict(n_bounds="ab"), "n_bounds"),
+    (dict(residuals="log"), "residuals"),
+    (dict(form="power"), "form"),
+    (dict(grid=1), "grid"),
+])
+def test_bad_options_raise_input_error_naming_them(kwargs, match):
+    from alys.errors import InputError
+    with pytest.raises(InputError, match=match):
+        fit_hb(X, hb(X, 1, 1, 0.5), **kwargs)
+
+
+@pytest.mark.parametrize("x, y, match", [
+    ([1, 2, np.nan, 4, 5], [1, 2, 3, 4, 5], "gammadot contains NaN"),
+    ([1, -2, 3, 4, 5], [1, 2, 3, 4, 5], "shear rates must be > 0"),
+])
+def test_window_scan_bad_data_raise_input_error(x, y, match):
+    from alys.errors import InputError
+    with pytest.raises(InputError, match=match):
+        window_scan(x, y, min_points=4)
+    with pytest.raises(InputError, match="min_points"):
+        window_scan(X, hb(X, 1, 1, 0.5), min_points=4.5)
+    with pytest.raises(InputError, match="min_points"):
+        window_scan(X[:6], hb(X[:6], 1, 1, 0.5), min_points=7)
+    with pytest.raises(InputError, match="max_span"):
+        window_scan(X, hb(X, 1, 1, 0.5), max_span=-1.0)
+
+
+def test_provenance_of_fit_and_scan():
+    rng = np.random.default_rng(np.random.SeedSequence(12))
+    y = hb(X, 10, 3, 0.5) * (1 + 0.02 * rng.standard_normal(X.size))
+    f = fit_hb(X, y, bootstrap=5, seed=9, residuals="absolute")
+    p = f.provenance()
+    assert {"parameters", "method", "tol", "precision", "version", "seed"} <= set(p)
+    assert p["seed"] == 9 and p["parameters"]["bootstrap"] == 5
+    assert p["parameters"]["residuals"] == "absolute" and p["parameters"]["n"] is None
+    assert fit_hb(X, y).provenance()["seed"] is None
+    assert fit_hb(X, y, n=0.5).provenance()["parameters"]["n"] == 0.5
+    assert "sigma_M" in f and "sigma" not in f and "sigma_err" not in f
+    assert not any(k.startswith("_") for k in f)
+    s = window_scan(X, y, min_points=20)
+    assert s.provenance()["parameters"]["min_points"] == 20
+    assert json.dumps(to_jsonable(s.provenance()))
+
+
+def test_results_do_not_change_when_reused():
+    y = hb(X, 10, 3, 0.5) * (1 + 0.01 * np.sin(X))
+    f = fit_hb(X, y, bootstrap=3)
+    before = {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in f.items()}
+    f.eval(), f.eval_uncertainty(), f.fit_report(), f.summary(), local_slope(f)
+    for k, v in before.items():
+        if isinstance(v, np.ndarray):
+            np.testing.assert_array_equal(f[k], v)
+        elif k != "bootstrap":
+            assert f[k] == v or (v != v), k
+
+
+def test_small_curves_scan_every_window():
+    """Up to max_windows windows every one is fitted: alys verify's 11-20 point curves
+    (min_points 4 or 5) are scanned exactly as before."""
+    for N, k in ((11, 4), (20, 4), (20, 5), (48, 5)):
+        x = np.geomspace(1e-3, 1, N)
+        s = window_scan(x, hb(x, 1, 1, 0.5) * (1 + 0.01 * np.cos(7 * x)), min_points=k)
+        m = N - k + 1
+        assert s.all_windows and s.nwindows == m * (m + 1) // 2
+        assert np.all(s.windows["weight"] == 1.0)
+
+
+def test_bounded_scan_agrees_with_every_window():
+    """Above max_windows a weighted grid of windows stands for all of them: the same
+    reference exponent, and a drift estimate close to the every-window one."""
+    x = np.geomspace(1e-4, 1e2, 40)
+    rng = np.random.default_rng(np.random.SeedSequence(40))
+    y = (1 + x ** 0.5 + 0.05 * x) * (1 + 0.02 * rng.standard_normal(x.size))
+    full = window_scan(x, y, min_points=5)
+    part = window_scan(x, y, min_points=5, max_windows=150)
+    assert full.all_windows and not part.all_windows
+    assert part.nwindows <= 150 < full.nwindows
+    assert part.n_ref == full.n_ref and part.n_stat == full.n_stat
+    assert full.n_sys > 3 * full.n_stat                     # a real drift to estimate
+    assert part.n_sys == pytest.approx(full.n_sys, rel=0.3)
+    assert np.sum(part.windows["weight"]) == pytest.approx(full.nwindows, rel=0.1)
+    assert "log grid" in part.provenance()["method"]
+
+
+class _StubAxes:
+    """Records the calls a plot makes (matplotlib is optional)."""
+
+    def __init__(self):
+        self.calls = []
+        self.figure = self
+
+    def __getattr__(self, name):
+        return lambda *a, **k: self.calls.append((name, a, k))
+
+
+def test_plots_draw_on_a_given_axes_without_matplotlib():
+    from numerics.fitting.plots import plot_curve_fit
+    err = 0.01 * hb(X, 10, 3, 0.5)
+    f = fit_hb(X, hb(X, 10, 3, 0.5) * (1 + 0.01 * np.sin(X)), err)
+    ax = _StubAxes()
+    assert plot_fit(f, ax=ax) is ax
+    names = [c[0] for c in ax.calls]
+    assert "errorbar" in names and "fill_between" in names and "axhline" in names
+    eb = next(c for c in ax.calls if c[0] == "errorbar")
+    np.testing.assert_array_equal(eb[2]["yerr"], f.sigma_M_err)
+    ax2 = _StubAxes()
+    assert plot_windows(window_scan(X[:12], f.sigma_M[:12]), ax=ax2, colorbar=False) is ax2
+    assert plot_curve_fit(f, "x", band=0, ax=_StubAxes()) is not None
+
+
+def test_window_scan_with_a_progress_bar_gives_the_same_numbers(capsys):
+    y = hb(X, 10, 3, 0.5) * (1 + 0.01 * np.sin(5 * X))
+    a = window_scan(X, y, min_points=20, show_progress=True)
+    b = window_scan(X, y, min_points=20)
+    np.testing.assert_array_equal(a.windows["n"], b.windows["n"])
+    assert a.n_sys == b.n_sys

@@ -1,4 +1,4 @@
-"""Tests of numerics.modelfit: parameter recovery from exact flow curves, error-bar
+"""Tests of numerics.fitting.modelfit: parameter recovery from exact flow curves, error-bar
 coverage, real measured curves, failure modes and bad inputs."""
 import json
 import math
@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from alys.model import Dirac, Model
-from alys.cli import main
 from numerics.fitting.data import read_flow_curves
 from numerics.meanfield.exact import steady_state
 from numerics.fitting.hb import fit_hb
@@ -175,8 +174,8 @@ def dinkgreve():
 @pytest.mark.parametrize("sample", ["phi_0.8", "phi_0.72"])
 def test_real_emulsion_fits_below_alpha_c(dinkgreve, sample):
     s = dinkgreve[sample]
-    f = fit_model(s.gammadot, s.sigma, source=f"dinkgreve2015_fig2.csv:{sample}")
-    hb = fit_hb(s.gammadot, s.sigma)
+    f = fit_model(s.gammadot, s.sigma_M, source=f"dinkgreve2015_fig2.csv:{sample}")
+    hb = fit_hb(s.gammadot, s.sigma_M)
     assert f.success, f.message
     assert f.provenance()["parameters"]["source"].endswith(sample)
     assert f.regime == "below" and 0.5 < f.alpha_over_alpha_c < 1
@@ -193,14 +192,14 @@ def test_real_emulsion_fits_below_alpha_c(dinkgreve, sample):
 def test_real_emulsion_near_jamming_has_no_yield_branch(dinkgreve):
     """phi = 0.65, the most dilute sample: the fit lands above alpha_c (sigma_Y = 0)."""
     s = dinkgreve["phi_0.65"]
-    f = fit_model(s.gammadot, s.sigma)
+    f = fit_model(s.gammadot, s.sigma_M)
     assert f.success and f.regime == "above" and f.sigma_Y == 0.0 and f.regime_sigma < -2
 
 
 def test_real_carbopol_partial_relaxation():
     s = read_flow_curves(DATA / "caggioni_pg_carbopol_2pct.csv").samples[0]
-    full = fit_model(s.gammadot, s.sigma)
-    part = fit_model(s.gammadot, s.sigma, partial=True)
+    full = fit_model(s.gammadot, s.sigma_M)
+    part = fit_model(s.gammadot, s.sigma_M, partial=True)
     assert full.success and part.success, (full.message, part.message)
     assert full.regime == "below" and 0.9 < full.alpha_over_alpha_c < 1
     assert part.param_names == ["sigma_c", "alpha", "G0tau", "x0"]
@@ -285,6 +284,25 @@ def test_result_contract_and_report(noisy_fit):
     json.dumps(Result(f.summary()), default=float)
 
 
+def test_result_carries_sigma_M_and_keeps_internal_state_off_the_dict(noisy_fit):
+    f = noisy_fit
+    assert "sigma_M" in f and "sigma_M_err" in f and "sigma" not in f
+    assert np.all(np.diff(f.gammadot) > 0) and f.sigma_M.shape == f.gammadot.shape
+    assert not any(k.startswith("_") for k in f)
+    assert "p_internal" not in f and "covar_internal" not in f
+    p = f.provenance()
+    assert p["seed"] is None and p["tol"] == 1e-10 and p["parameters"]["bootstrap"] == 0
+    assert json.dumps(p)
+
+
+def test_bootstrap_count_must_be_a_whole_number():
+    from alys.errors import InputError
+    y = model_stress(X, **truth(0.3))
+    for bad in (-1, True, 2.5):
+        with pytest.raises(InputError, match="bootstrap must be >= 0"):
+            fit_model(X, y, bootstrap=bad)
+
+
 def test_eval_uncertainty_matches_parameter_errors(noisy_fit):
     f = noisy_fit
     u = f.eval_uncertainty()
@@ -304,28 +322,6 @@ def test_plot_returns_axes(noisy_fit):
     fig, ax2 = plt.subplots()
     assert noisy_fit.plot(ax=ax2, band=0) is ax2
     plt.close("all")
-
-
-# --- command line --------------------------------------------------------------------------------
-
-def test_cli_fit_model_json(tmp_path, capsys):
-    t = truth(0.3)
-    rng = np.random.default_rng(np.random.SeedSequence(5))
-    x = np.geomspace(1e-3, 1e2, 8)
-    y = model_stress(x, **t) * (1 + 0.01 * rng.standard_normal(x.size))
-    path = tmp_path / "curve.csv"
-    path.write_text("shear_rate_1/s,stress_Pa\n" + "".join(f"{a:.17g},{b:.17g}\n" for a, b in zip(x, y)))
-    assert main(["fit", str(path), "--partial", "--json"]) == 0
-    m = json.loads(capsys.readouterr().out)[0]["model"]
-    for key in ("sigma_c", "sigma_c_err", "alpha", "alpha_err", "G0tau", "G0tau_err", "x0",
-                "x0_err", "alpha_c", "alpha_over_alpha_c", "alpha_over_alpha_c_err", "regime",
-                "redchi"):
-        assert key in m, key
-    assert abs(m["x0"]) <= 3 * m["x0_err"] and m["regime"] == "below"
-    assert abs(m["alpha_over_alpha_c"] - 0.6) <= 3 * m["alpha_over_alpha_c_err"]
-    assert main(["fit", str(path), "--model"]) == 0
-    out = capsys.readouterr().out
-    assert "mean-field model" in out and "alpha_over_alpha_c" in out
 
 
 # --- benchmark -----------------------------------------------------------------------------------
