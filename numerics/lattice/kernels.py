@@ -1,6 +1,6 @@
 """Compiled per-step kernels of the lattice model (optional: ``pip install 'alys[fast]'``).
 
-The numpy engine spends a step in the FFT pair plus about ten element-wise
+The numpy backend spends a step in the FFT pair plus about ten element-wise
 passes and their call overhead. These numba kernels fuse the passes into
 one loop before the FFT (transitions, then the plastic source ``n sigma dt``),
 one on the spectrum (propagator and drive) and one after it (stress and

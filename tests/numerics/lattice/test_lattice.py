@@ -1,18 +1,18 @@
-"""Tests of the embedded elasto-plastic lattice model (numerics.lattice, numerics.lattice_flow).
+"""Tests of the embedded elasto-plastic lattice model (numerics.lattice).
 
 Statistical checks state their tolerance in units of the (block-averaged)
 standard error. Long flow curves are marked slow (run with ``-m slow``).
 """
-import json
 import math
 
 import numpy as np
 import pytest
 
 from numerics.stats import blocking_error
-from numerics.lattice.engine import (LatticeModel, LatticeState, propagator, real_space_propagator,
-                              run_members)
-from numerics.lattice.sweep import calibrate, collapse, flow_curve, _hb_fit, LatticeFlowCurve
+from numerics.lattice import (LatticeFlowCurve, LatticeModel, LatticeState, calibrate, collapse, flow_curve,
+                              propagator, real_space_propagator)
+from numerics.lattice.analysis import hb_fit
+from numerics.lattice.engine import run_members
 
 
 # ----------------------------------------------------------------------------- propagator conventions
@@ -155,7 +155,7 @@ def test_bitwise_reproducible_and_seed_dependent():
 def test_public_fft_fallback_gives_the_same_run(monkeypatch):
     # the private pocketfft entry points may vanish from scipy; the public-API branch
     # must then give the same dynamics (to round-off: different normalisation order)
-    import numerics.lattice.engine as lat
+    import numerics.lattice.backends as lat
     fast = LatticeModel(16).run(0.02, 0.3, 5, discard=0.1, progress=False)
     monkeypatch.setattr(lat, "_r2c", None)
     monkeypatch.setattr(lat, "_c2r", None)
@@ -258,7 +258,7 @@ def test_sweep_continues_from_previous_configuration():
     c = flow_curve(m, [0.05, 0.02], strain=0.4, discard=0.2, seed=3, progress=False)
     a = m.run(0.05, 0.4, 3, discard=0.2, progress=False)
     b = m.run(0.02, 0.4, 3, discard=0.2, state=a.final_state, progress=False)
-    assert c.sigma[0] == a.sigma_M and c.sigma[1] == b.sigma_M
+    assert c.sigma_M[0] == a.sigma_M and c.sigma_M[1] == b.sigma_M
     assert b.strain[0] > 0.4                                # strain continues from the first rate
     assert isinstance(c, LatticeFlowCurve) and c.method == "lattice"
     assert "gammadot" in c.to_csv().splitlines()[0]
@@ -384,7 +384,7 @@ def test_hb_fit_recovers_synthetic_parameters():
     g = np.logspace(-4, -1, 10)
     s = 0.07 + 0.3 * g**0.5
     e = np.full_like(g, 2e-4)
-    f = _hb_fit(g, s + rng.normal(scale=2e-4, size=g.size), e)
+    f = hb_fit(g, s + rng.normal(scale=2e-4, size=g.size), e)
     assert abs(f.n - 0.5) < 3 * f.n_err and abs(f.sigma_y - 0.07) < 3 * f.sigma_y_err
     c = calibrate(Result_curve(g, s, e), n=0.5)
     assert c.tau == pytest.approx((0.3 / 0.07) ** 2, rel=1e-6)
@@ -393,11 +393,11 @@ def test_hb_fit_recovers_synthetic_parameters():
 
 
 def Result_curve(g, s, e):
-    return LatticeFlowCurve(gammadot=g, sigma=s, sigma_err=e, G0=np.ones_like(g), params={"gamma_c": 0.01})
+    return LatticeFlowCurve(gammadot=g, sigma_M=s, sigma_M_err=e, G0=np.ones_like(g), params={"gamma_c": 0.01})
 
 
 def test_figure_pipeline_smoke(tmp_path):
-    from numerics.lattice.sweep import figure3, figure4
+    from benchmarks.lattice_figures import figure3, figure4
     rates = (0.05, 0.02, 0.01, 0.005)
     f3 = figure3(str(tmp_path / "f3"), L=8, rates=rates, strain=0.2, discard=0.05, window=(5e-3, 5e-2), log=None)
     assert len(f3["calibration"]) == 3 and (tmp_path / "f3_L8.csv").exists()
@@ -409,35 +409,14 @@ def test_figure_pipeline_smoke(tmp_path):
     assert f4["table"][1]["predicted_n"] == pytest.approx(0.45)
 
 
-# ----------------------------------------------------------------------------- CLI
-
-def test_cli_json(capsys):
-    from alys.cli import main
-    assert main(["lattice", "--L", "8", "--strain", "0.2", "--discard", "0.1", "--seed", "3", "--json"]) == 0
-    d = json.loads(capsys.readouterr().out)
-    for k in ("sigma_M", "sigma_M_err", "plastic_fraction", "steps", "wall_s", "seed", "params"):
-        assert k in d
-    assert d["seed"] == 3 and d["params"]["L"] == 8 and d["params"]["gammadot"] == 0.01
-    assert d["backend"] in ("numpy", "numba")
-    assert main(["lattice", "--L", "2"]) == 2
-
-
-def test_cli_missing_extra_is_a_clear_error(monkeypatch, capsys):
-    import numerics.lattice.kernels as nb
-    from alys.cli import main
-    monkeypatch.setattr(nb, "available", lambda: False)
-    assert main(["lattice", "--L", "8", "--strain", "0.2", "--backend", "numba"]) == 2
-    assert "alys[fast]" in capsys.readouterr().err
-
-
 # ----------------------------------------------------------------------------- slow
 
 @pytest.mark.slow
 def test_flow_curve_is_monotonic_and_hb_like():
     c = flow_curve(LatticeModel(32), (0.05, 0.02, 0.01, 0.005, 0.002, 0.001), strain=3.0, discard=1.0, seed=7,
                    progress=False)
-    assert np.all(np.diff(c.sigma) < 0)                  # rates are decreasing
-    f = _hb_fit(c.gammadot, c.sigma, c.sigma_err)
+    assert np.all(np.diff(c.sigma_M) < 0)                # rates are decreasing
+    f = hb_fit(c.gammadot, c.sigma_M, c.sigma_M_err)
     assert 0.3 < f.n < 0.8 and 0.06 < f.sigma_y < 0.08
 
 

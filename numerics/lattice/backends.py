@@ -1,0 +1,182 @@
+"""Per-step backends of the lattice engine: numpy ufuncs or fused numba kernels.
+
+A backend is a strategy object with two methods, called by the one stepping
+loop of :mod:`.engine`:
+
+``transitions(all_active)``
+    Yield and recovery decided from the state before the step (the paper's
+    eq. (10)), new thresholds drawn through ``engine.draw_thresholds``; leaves
+    the plastic source ``n sigma dt / tau_f`` in ``engine.tmp`` (the numpy
+    backend writes it at the start of :meth:`step`).
+``step(idx, all_step)``
+    One explicit-Euler step of eq. (9) for members ``idx`` (all of them when
+    ``all_step``): ``ds = irfft2(Ghat/N * rfft2(p) + drive on q = 0)``, then
+    ``sigma += ds`` and ``acc += |ds + p|``.
+
+Both backends perform the same floating-point operations in the same order, so
+runs are bitwise identical (tested). The FFTs are pocketfft's ``r2c``/``c2r``
+with ``out=`` buffers and one thread (two threads are slower at these sizes).
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.fft as sfft
+
+from . import kernels as _nb
+
+try:  # direct pocketfft entry points: same transforms as scipy.fft, but with out= buffers
+    from scipy.fft._pocketfft.pypocketfft import c2r as _c2r, r2c as _r2c
+except ImportError:  # fall back to the public API (tested by forcing this branch)
+    _r2c = _c2r = None
+
+__all__ = ["NumpyBackend", "NumbaBackend", "make_backend", "NAMES"]
+
+NAMES = ("numpy", "numba")
+
+
+class NumpyBackend:
+    """numpy ufuncs over the engine's ``(B, L, L)`` arrays.
+
+    Parameters
+    ----------
+    eng : engine.Engine
+        The state the backend advances (arrays ``sig, nmask, sc_eff, sc_next,
+        rec_thr, acc, tmp``, counters ``k, nplastic``, member constants).
+    """
+
+    name = "numpy"
+
+    def __init__(self, eng):
+        self.eng = eng
+        B, L, dtype = eng.B, eng.L, eng.dtype
+        cdt = np.complex64 if dtype == np.float32 else np.complex128
+        self.P = np.empty((B, L, L // 2 + 1), cdt)
+        self.ds = np.empty((B, L, L), dtype)
+        self.Pv = self.P.view(dtype)
+        self.K2 = np.repeat(eng.K, 2, axis=-1)
+        self.flat = {a: getattr(eng, a).reshape(-1) for a in ("nmask", "sc_eff", "sc_next", "rec_thr", "acc")}
+        self.yb = np.empty((B, L, L), bool)
+        self.rb = np.empty((B, L, L), bool)
+        self.f_yb, self.f_rb = self.yb.reshape(-1), self.rb.reshape(-1)
+
+    def transitions(self, all_active):
+        """Yield/recovery from the current state (before the step)."""
+        e, f = self.eng, self.flat
+        np.abs(e.sig, out=e.tmp)
+        np.greater_equal(e.tmp, e.sc_eff, out=self.yb)
+        np.greater_equal(e.acc, e.rec_thr, out=self.rb)
+        N = e.N
+        flat = self.f_rb.nonzero()[0]               # (no .any() pass first: the hits are sparse)
+        if flat.size:
+            if not all_active:
+                flat = flat[e.active[flat // N]]
+            f["nmask"][flat] = 0
+            f["rec_thr"][flat] = np.inf
+            f["sc_eff"][flat] = f["sc_next"][flat]
+            if e.B == 1:
+                e.nplastic[0] -= flat.size
+            else:
+                e.nplastic -= np.bincount(flat // N, minlength=e.B)
+        flat = self.f_yb.nonzero()[0]
+        if flat.size:
+            if not all_active:
+                flat = flat[e.active[flat // N]]
+            if not flat.size:
+                return
+            if e.B == 1:
+                draws = e.draw_thresholds((flat.size,))
+                f["rec_thr"][flat] = e.rec[0]
+                e.nplastic[0] += flat.size
+            else:
+                bs = flat // N
+                counts = np.bincount(bs, minlength=e.B)
+                draws = e.draw_thresholds(counts)
+                f["rec_thr"][flat] = e.rec[bs]
+                e.nplastic += counts
+            f["nmask"][flat] = e.scale
+            f["sc_eff"][flat] = np.inf
+            f["sc_next"][flat] = draws
+            f["acc"][flat] = 0
+
+    def _fft_pair(self):
+        """ds = irfft2(K * rfft2(p) + drive on q = 0), into self.ds (buffers reused)."""
+        e = self.eng
+        if _r2c is not None:
+            _r2c(e.tmp, (1, 2), True, 0, self.P, 1)
+            np.multiply(self.Pv, self.K2, out=self.Pv)          # real view: no complex*real casting
+            self.P[:, 0, 0] += e.load
+            _c2r(self.P, (1, 2), e.L, False, 0, self.ds, 1)
+        else:  # public scipy.fft API (allocates)
+            P = sfft.rfft2(e.tmp, axes=(-2, -1), workers=1)
+            P *= e.K
+            P[:, 0, 0] += e.load
+            self.ds[...] = sfft.irfft2(P, s=(e.L, e.L), axes=(-2, -1), norm="forward", workers=1,
+                                       overwrite_x=True)
+
+    def step(self, idx, all_step):
+        """One Euler step of the members ``idx``."""
+        e, ds = self.eng, self.ds
+        sig, tmp = e.sig, e.tmp
+        np.multiply(sig, e.nmask, out=tmp)                      # p = n sigma dt / tau_f
+        self._fft_pair()
+        if all_step:
+            sig += ds
+            ds += tmp
+            np.abs(ds, out=ds)
+            e.acc += ds                                           # |dsigma + dt n sigma / tau_f|
+            e.k += 1
+        else:
+            for b in idx:
+                sig[b] += ds[b]
+                d = ds[b]
+                d += tmp[b]
+                np.abs(d, out=d)
+                e.acc[b] += d
+            e.k[idx] += 1
+
+
+class NumbaBackend(NumpyBackend):
+    """The passes around the FFTs fused into three compiled loops (:mod:`.kernels`).
+
+    Shares the buffers of :class:`NumpyBackend`; needs the pocketfft entry points.
+    """
+
+    name = "numba"
+
+    def __init__(self, eng):
+        super().__init__(eng)
+        self.S2 = eng.S.reshape(_nb.ROWS, -1)
+        self.f_ds = self.ds.reshape(-1)
+        self.ybuf = np.empty(eng.B * eng.N, np.int64)
+        self.ycount = np.zeros(eng.B, np.int64)
+
+    def transitions(self, all_active):
+        """Yield/recovery and the source ``p``, fused; thresholds drawn from numpy's streams."""
+        e = self.eng
+        k = _nb.transitions(self.S2, e.active, e.rec, e.scale, e.N, self.ybuf, self.ycount, e.nplastic)
+        if k:
+            self.flat["sc_next"][self.ybuf[:k]] = e.draw_thresholds(self.ycount)
+
+    def step(self, idx, all_step):
+        """One Euler step of the members ``idx`` (the source ``p`` was written by the transitions)."""
+        e = self.eng
+        _r2c(e.tmp, (1, 2), True, 0, self.P, 1)
+        _nb.spectral(self.Pv, self.K2, e.load)
+        _c2r(self.P, (1, 2), e.L, False, 0, self.ds, 1)
+        N = e.N
+        for b in (range(e.B) if all_step else idx):
+            _nb.advance(self.S2, self.f_ds, b, N)
+        if all_step:
+            e.k += 1
+        else:
+            e.k[idx] += 1
+
+
+def make_backend(name, eng):
+    """The backend ``name`` ('numpy' or 'numba') for engine ``eng``.
+
+    'numba' falls back to numpy ufuncs when scipy lacks the pocketfft entry points.
+    """
+    if name == "numba" and _r2c is not None:
+        return NumbaBackend(eng)
+    return NumpyBackend(eng)
