@@ -1,13 +1,23 @@
-"""``alys verify``: every predicted exponent beside its measured value."""
+"""``alys verify``: every predicted exponent beside its measured value.
+
+Finished rows are kept in ``OUT/verify.partial.json`` while the run goes on; a rerun
+with the same ``--out`` reuses those of the same check definition and package version.
+SIGTERM and Ctrl-C stop the worker processes at once and exit 143 and 130.
+"""
 from __future__ import annotations
 
 import json
 import os
+import signal
 import sys
+import tempfile
+import threading
 
-from alys.io import atomic_write
+from .common import UsageError, integer
 
-from .common import UsageError
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread so that the pool is shut down on the way out."""
 
 
 def add(sub):
@@ -15,43 +25,70 @@ def add(sub):
     p.add_argument("--quick", action="store_true", help="reduced set, under ~30 s")
     p.add_argument("--no-lattice", action="store_true", help="mean-field rows only")
     p.add_argument("--strict", action="store_true", help="a failing lattice row also fails the exit status")
-    p.add_argument("--out", default="alys-verify", help="folder for verify.json, verify.csv and PNGs")
-    p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1),
+    p.add_argument("--out", default="alys-verify",
+                   help="folder for verify.json, verify.csv and PNGs; a rerun reuses its finished rows")
+    p.add_argument("--workers", type=integer("--workers", lo=1), default=min(2, os.cpu_count() or 1),
                    help="processes for independent checks (default: up to 2)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=run)
 
 
-def run(args):
-    from concurrent.futures import ProcessPoolExecutor
-    from numerics.verify.table import verify, write_outputs
-    if args.workers < 1:
-        raise UsageError(f"--workers must be >= 1, got {args.workers}")
+def output_folder(path):
+    """Create ``path`` if needed and make sure files can be written there; ``UsageError`` otherwise."""
+    if os.path.exists(path) and not os.path.isdir(path):
+        raise UsageError(f"--out must be a folder, but {path!r} is a file")
+    try:
+        os.makedirs(path, exist_ok=True)
+        fd, probe = tempfile.mkstemp(dir=path, prefix=".alys-probe-")
+        os.close(fd)
+        os.remove(probe)
+    except OSError as err:
+        raise UsageError(f"--out {path!r}: cannot write there ({err.strerror or err})") from None
+    return path
 
-    done = []
+
+def _on_sigterm(signum, frame):
+    raise _Terminated()
+
+
+def run(args):
+    # the library (SymPy, numerics) is loaded only when the command runs, not for `alys --help`
+    from numerics.verify import ResumeStore, verify, worker_pool, write_outputs
+    out = output_folder(args.out)
+    store = ResumeStore(out)
+    if len(store) and not args.json:
+        print(f"alys verify: {store.path} holds {len(store)} finished rows of an interrupted run",
+              file=sys.stderr, flush=True)
 
     def show(row):
-        # keep every finished row on disk, so an interrupted run loses nothing
-        done.append(row)
-        atomic_write(os.path.join(args.out, "verify.partial.json"), {"rows": done})
         if not args.json:
             print(f"  {'PASS' if row['pass'] else 'FAIL'}  {row['prediction']:16s} {row['case']} "
                   f"[{row['method']}, {row['wall_s']:.1f} s]", file=sys.stderr, flush=True)
 
-    if args.workers > 1:
-        with ProcessPoolExecutor(args.workers) as pool:
-            result = verify(quick=args.quick, lattice=not args.no_lattice, pool=pool, progress=show)
-    else:
-        result = verify(quick=args.quick, lattice=not args.no_lattice, progress=show)
-    written, note = write_outputs(result, args.out)
-    partial = os.path.join(args.out, "verify.partial.json")
-    if os.path.exists(partial):
-        os.remove(partial)
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _on_sigterm) if main_thread else None
+    try:
+        with worker_pool(args.workers) as pool:
+            result = verify(quick=args.quick, lattice=not args.no_lattice, pool=pool, progress=show, out=store)
+    except KeyboardInterrupt as err:
+        print(f"alys verify: interrupted; {len(store)} finished rows kept in {store.path} "
+              "(rerun with the same --out to reuse them)", file=sys.stderr, flush=True)
+        return 128 + (signal.SIGTERM if isinstance(err, _Terminated) else signal.SIGINT)
+    finally:
+        if main_thread:
+            signal.signal(signal.SIGTERM, previous)
+    written, note = write_outputs(result, out)
+    store.clear()
     if args.json:
         print(json.dumps(result.to_json(), indent=1))
-    else:
-        print(result.table())
-        print(f"\nwrote {', '.join(written)}" + (f"\n{note}" if note else ""))
-        print(f"{'all mean-field rows pass' if result.ok else 'MEAN-FIELD FAILURE'}; "
-              f"{sum(r['pass'] for r in result.rows)}/{len(result.rows)} rows pass; {result.wall_s:.0f} s")
+        return _status(result, args)
+    print(result.table())
+    print(f"\nwrote {', '.join(written)}" + (f"\n{note}" if note else ""))
+    reused = f"; {result.reused} reused from an interrupted run" if result.reused else ""
+    print(f"{'all mean-field rows pass' if result.ok else 'MEAN-FIELD FAILURE'}; "
+          f"{sum(r['pass'] for r in result.rows)}/{len(result.rows)} rows pass; {result.wall_s:.0f} s{reused}")
+    return _status(result, args)
+
+
+def _status(result, args):
     return 0 if (result.strict_ok if args.strict else result.ok) else 1

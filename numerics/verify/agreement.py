@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import mpmath
 
+from numerics.meanfield import steady_state
+
 __all__ = ["extrapolate", "measure", "agreement"]
 
 
@@ -56,14 +58,27 @@ def _default_t0(regime, closed):
 def measure(expansion, dps=40, t0=None, points=8, nodes=64):
     """Coefficients measured on the exact solver, given the closed forms of lower orders.
 
-    ``nodes`` is the Gauss-Legendre rule of the exact solver for continuous rho or Delta.
+    Parameters
+    ----------
+    expansion : asymptotics.Expansion
+        The closed forms (``expansion.evaluate``) and the model to solve.
+    dps : int
+        Working precision in decimal digits (the solver runs at ``dps + 10``).
+    t0 : mpf, optional
+        Largest grid point in ``t = Sigma^(1/s)``; default well inside the radius of
+        convergence (see :func:`_default_t0`).
+    points : int
+        Grid points ``t_i = t0 2^-i``, ``i < points``.
+    nodes : int
+        Gauss-Legendre rule of the exact solver for continuous rho or Delta.
 
     Returns
     -------
     dict
-        name -> ``(closed, measured, error_estimate)`` as mpf.
+        name -> ``(closed, measured, error_estimate)`` as mpf. Below alpha_c:
+        ``sigma_Y``, ``A``, ``B`` (with an O(Sigma) term), ``C1``, ``C2``; at alpha_c:
+        ``prefactor``, ``D_prefactor``; above: ``viscosity``, ``D0``.
     """
-    from numerics.meanfield.exact import steady_state
     regime = expansion.regime
     with mpmath.workdps(dps):
         closed = expansion.evaluate(dps=dps)
@@ -101,6 +116,18 @@ def measure(expansion, dps=40, t0=None, points=8, nodes=64):
 
 
 def agreement(expansion, **kw):
-    """``{name: relative error}`` of every closed form against :func:`measure`."""
+    """Relative error of every closed form against :func:`measure`.
+
+    Parameters
+    ----------
+    expansion : asymptotics.Expansion
+    **kw
+        Passed to :func:`measure` (``dps``, ``t0``, ``points``, ``nodes``).
+
+    Returns
+    -------
+    dict
+        name -> ``|closed - measured| / |measured|`` (float).
+    """
     with mpmath.workdps(kw.get("dps", 40)):
         return {k: float(abs(c - m) / abs(m)) for k, (c, m, _) in measure(expansion, **kw).items()}

@@ -1,138 +1,147 @@
-"""``alys verify``: every predicted exponent beside its measured value.
+"""Rows of ``alys verify``, the pass rule, and the table they make.
 
-Each check pairs a prediction of the asymptotic engine (``asymptotics.expand``) with a
-measurement: a flow curve from a numerical method (``exact``, ``bvp`` or ``lattice``),
-fitted with the Herschel-Bulkley law over a window of rates. The measured error bar is
-the fit covariance combined with the drift of the exponent over every sub-window
-(``numerics.fit.window_scan``): with precise mean-field numerics the covariance alone is
-tiny, and the next-order correction is not. A row passes when
-``|measured - predicted| <= 3 error``.
+A row pairs the exponent predicted by the asymptotic engine with the one measured on a
+flow curve. Its error bar is the fit covariance combined with the drift of the exponent
+over every sub-window (``numerics.fitting.window_scan``): with precise mean-field numerics
+the covariance alone is tiny, and the next-order correction is not. A row passes when
+``|measured - predicted| <= 3 error`` (:func:`passes`).
 
 Mean-field rows test the package itself: one that fails makes the command exit non-zero.
-Lattice rows test the spatial model against the mean-field prediction; a disagreement
-there is a finding, reported as FAIL, and changes the exit status only with ``strict``.
+Lattice rows test the spatial model, eqs. (9)-(10), against the mean-field prediction; a
+disagreement there is a finding, reported as FAIL, and changes the exit status only with
+``strict``.
+
+The row type says what a row is (and which figure draws it); nothing here guesses a
+row's kind from its keys. This module knows nothing of the checks that make the rows.
 """
 from __future__ import annotations
 
 import csv
 import io
+import json
 import math
-import os
-import time
-from dataclasses import dataclass, field
 
-import numpy as np
-
-from alys.result import Result, make_provenance
 from alys.io import atomic_write, to_jsonable
+from alys.result import Result
 
-__all__ = ["Check", "mean_field_checks", "run_check", "verify", "VerifyResult", "write_outputs"]
+__all__ = ["PASS_SIGMAS", "passes", "Row", "MeanFieldRow", "LatticeRow", "CollapseRow", "CalibratedRow",
+           "ROW_TYPES", "VerifyResult"]
 
 #: A row passes when the measured exponent is within this many error bars.
 PASS_SIGMAS = 3.0
 
+#: Columns of every row, in the order of ``verify.csv`` and of each JSON row.
+COLUMNS = ("prediction", "case", "predicted", "measured", "error", "error_fit", "error_window", "window",
+           "method", "kind", "wall_s", "pass")
+_CSV_COLUMNS = ("prediction", "case", "predicted", "measured", "error", "error_fit", "error_window",
+                "window_min", "window_max", "method", "kind", "wall_s", "pass")
+_NUMBERS = ("predicted", "measured", "error", "error_fit", "error_window", "wall_s")
 
-@dataclass(frozen=True)
-class Check:
-    """One prediction to measure.
 
-    ``prediction`` is the JSON label (``1/2``, ``1/5`` or ``(1+psi1-psi2)/2``),
-    ``case`` says which model, ``gammadot`` is the fitting grid.
+def passes(measured, predicted, error):
+    """The verdict: ``|measured - predicted| <= PASS_SIGMAS * error`` with a finite ``error``.
+
+    A NaN measurement or error fails.
+    """
+    return bool(math.isfinite(error) and abs(measured - predicted) <= PASS_SIGMAS * error)
+
+
+class Row(Result):
+    """One row of :func:`numerics.verify.verify`.
+
+    Keys: ``prediction`` (label such as ``1/2``), ``case``, ``predicted``, ``measured``,
+    ``error`` (``hypot(error_fit, error_window)``), ``error_fit``, ``error_window``,
+    ``window`` (``[gammadot_min, gammadot_max]``), ``method``, ``kind``
+    (``"mean-field"`` or ``"lattice"``), ``wall_s``, ``pass``, ``figure`` (the figure the
+    row is drawn in, or None), and the details of its type. ``provenance()`` gives the
+    check's parameters, method, tolerance (``PASS_SIGMAS``), version and seed.
     """
 
-    prediction: str
-    case: str
-    method: str
-    model: object = None
-    gammadot: tuple = ()
-    options: dict = field(default_factory=dict)
-    lattice: dict = field(default_factory=dict)
+    KIND = "mean-field"
 
-    @property
-    def kind(self):
-        return "lattice" if self.method == "lattice" else "mean-field"
+    @classmethod
+    def build(cls, check, *, predicted, measured, error, error_fit, error_window, window, wall_s, stream=None,
+              **details):
+        """The row of ``check``, with its verdict and provenance.
 
+        Parameters
+        ----------
+        check : Check
+            Gives ``prediction``, ``case``, ``method``, ``figure`` and ``provenance()``.
+        predicted, measured, error, error_fit, error_window, window, wall_s
+            The columns (see the class docstring).
+        stream : optional
+            Record of the random stream(s) of the measurement, the ``seed`` of the provenance.
+        **details
+            Further keys of the row.
+        """
+        row = cls(prediction=check.prediction, case=check.case, predicted=float(predicted),
+                  measured=float(measured), error=float(error), error_fit=float(error_fit),
+                  error_window=float(error_window), window=[float(window[0]), float(window[1])],
+                  method=check.method, kind=cls.KIND, wall_s=float(wall_s))
+        row["pass"] = passes(row.measured, row.predicted, row.error)
+        row.update(details, figure=check.figure)
+        row._provenance = check.provenance(seed=stream)
+        return row
 
-def _grid(lo, hi, n):
-    return tuple(np.logspace(math.log10(lo), math.log10(hi), n))
+    def details(self):
+        """The keys beyond :data:`COLUMNS`, JSON-ready."""
+        return {k: v for k, v in self.items() if k not in COLUMNS}
 
+    def record(self):
+        """JSON-ready record that :meth:`from_record` restores (type, keys, provenance)."""
+        return to_jsonable({"type": type(self).__name__, "row": dict(self), "provenance": self.provenance()})
 
-def mean_field_checks(quick=False):
-    """The mean-field rows: 1/2 below alpha_c, 1/5 at it, and the rate-law exponent."""
-    from alys.model import Dirac, Discrete, Laws, Model, Uniform
-    low = _grid(1e-10, 1e-6, 9 if quick else 13)
-    crit = _grid(1e-14, 1e-10, 9 if quick else 13)
-    checks = [
-        Check("1/2", "HL, full relaxation, alpha=0.3", "exact", Model(0.3), low),
-        Check("1/5", "HL at alpha_c = 1/2", "exact", Model(0.5), crit),
-        Check("(1+psi1-psi2)/2", "HL alpha=0.3, psi1=0.2, psi2=0", "exact",
-              Model(0.3, laws=Laws(psi1=0.2)), low),
-    ]
-    if quick:
-        return checks
-    checks[1:1] = [
-        Check("1/2", "partial relaxation Dirac(0.3), alpha=0.2", "exact", Model(0.2, residual=Dirac(0.3)), low),
-        Check("1/2", "partial relaxation Uniform(-0.2,0.4), alpha=0.2", "bvp",
-              Model(0.2, residual=Uniform(-0.2, 0.4)), _grid(1e-10, 1e-6, 9)),
-        Check("1/2", "disorder rho=0.3 d(1)+0.7 d(2), alpha=0.5", "exact",
-              Model(0.5, Discrete([1, 2], [0.3, 0.7])), low),
-        Check("1/2", "disorder rho=Uniform(0.5,1.5), alpha=0.3", "bvp",
-              Model(0.3, Uniform(0.5, 1.5)), _grid(1e-10, 1e-6, 9)),
-    ]
-    checks[6:6] = [
-        Check("1/5", "partial relaxation Dirac(0.3) at alpha_c = 0.455", "exact",
-              Model("0.455", residual=Dirac(0.3)), crit),
-    ]
-    checks += [
-        Check("(1+psi1-psi2)/2", "HL alpha=0.3, psi1=0, psi2=0.15", "exact",
-              Model(0.3, laws=Laws(psi2=0.15)), low),
-        Check("(1+psi1-psi2)/2", "HL alpha=0.3, psi1=0.1, psi2=0.1", "exact",
-              Model(0.3, laws=Laws(psi1=0.1, psi2=0.1)), low),
-        Check("(1+psi1-psi2)/2", "HL alpha=0.3, psi1=0.2, psi2=0.15", "exact",
-              Model(0.3, laws=Laws(psi1=0.2, psi2=0.15)), low),
-    ]
-    return checks
+    @staticmethod
+    def from_record(record):
+        """The row of a :meth:`record`; ``KeyError`` or ``TypeError`` if it is not one."""
+        cls = ROW_TYPES[record["type"]]
+        row = cls(record["row"])
+        for key in _NUMBERS:                # non-finite numbers are written as strings
+            row[key] = float(row[key])
+        row["pass"] = bool(row["pass"])
+        row._provenance = dict(record["provenance"])
+        return row
 
 
-def predicted_exponent(check):
-    """The exponent the asymptotic engine derives for ``check.model``, in ``gammadot``."""
-    from asymptotics import expand
-    ex = expand(check.model)
-    rates = ex.rates
-    if not rates.get("valid", False):
-        raise ValueError(f"{check.case}: no low-rate law ({rates.get('reason')})")
-    return float(rates["n"]), ex
+class MeanFieldRow(Row):
+    """A mean-field row; details ``regime``, ``alpha_c``, ``points``, ``solver_error``."""
 
 
-def run_check(check):
-    """Measure one mean-field check; returns a row dict (see :class:`VerifyResult`)."""
-    t0 = time.perf_counter()
-    return _finish(_measure_mean_field(check), check, time.perf_counter() - t0)
+class LatticeRow(Row):
+    """A free HB fit of one lattice curve; details include ``gammadot``, ``sigma_M``, ``sigma_M_err``."""
+
+    KIND = "lattice"
+
+    def details(self):
+        out = super().details()
+        if "sigma_M" in out:                # the JSON keys of earlier versions
+            out["sigma"], out["sigma_err"] = out["sigma_M"], out["sigma_M_err"]
+        return out
 
 
-def _finish(row, check, wall):
-    row.update(prediction=check.prediction, case=check.case, method=check.method, kind=check.kind,
-               wall_s=row.pop("lattice_wall_s", wall))
-    err = row["error"]
-    row["pass"] = bool(np.isfinite(err) and abs(row["measured"] - row["predicted"]) <= PASS_SIGMAS * err)
-    return row
+class CalibratedRow(LatticeRow):
+    """The calibrated rescaling of a rate-dependent lattice curve (Fig. 4)."""
 
 
-def _measure_mean_field(check):
-    from numerics.fitting.hb import window_scan
-    from numerics.meanfield.flow import flow_curve
-    predicted, ex = predicted_exponent(check)
-    curve = flow_curve(check.model, gammadot=np.array(check.gammadot), method=check.method, **check.options)
-    scan = window_scan(curve.gammadot, curve.sigma_M)
-    return {"predicted": predicted, "measured": float(scan.n_ref), "error": float(scan.n_total_err),
-            "error_fit": float(scan.n_stat), "error_window": float(scan.n_sys),
-            "window": [float(curve.gammadot.min()), float(curve.gammadot.max())],
-            "regime": ex.regime, "alpha_c": float(ex.alpha_c), "points": int(curve.gammadot.size),
-            "solver_error": float(np.max(curve.error_estimate))}
+class CollapseRow(Row):
+    """The collapse of constant-``gamma_c`` lattice curves (Fig. 3b); details ``collapse_x``, ``collapse_y``, ..."""
+
+    KIND = "lattice"
+
+
+#: Row types by name, for :meth:`Row.from_record`.
+ROW_TYPES = {cls.__name__: cls for cls in (MeanFieldRow, LatticeRow, CalibratedRow, CollapseRow)}
 
 
 class VerifyResult(Result):
-    """Rows of :func:`verify` with ``ok`` (every mean-field row passed) and ``table()``."""
+    """Rows of :func:`numerics.verify.verify`.
+
+    Keys: ``rows`` (list of :class:`Row`), ``ok`` (every mean-field row passed),
+    ``strict_ok`` (every row passed), ``wall_s``, ``reused`` (rows taken from an
+    interrupted run). ``provenance()`` gives the run's parameters, the pass rule as the
+    tolerance and the lattice seed.
+    """
 
     def table(self):
         """Plain-text table of the rows."""
@@ -157,10 +166,11 @@ class VerifyResult(Result):
         return "\n".join(lines)
 
     def to_csv(self, path=None):
+        """CSV of the rows after a ``# provenance {json}`` line; written atomically to ``path`` if given."""
         buf = io.StringIO()
+        buf.write(f"# provenance {json.dumps(to_jsonable(self.provenance()))}\n")
         writer = csv.writer(buf)
-        cols = ["prediction", "case", "predicted", "measured", "error", "error_fit", "error_window",
-                "window_min", "window_max", "method", "kind", "wall_s", "pass"]
+        cols = list(_CSV_COLUMNS)
         writer.writerow(cols)
         for r in self.rows:
             flat = dict(r, window_min=r["window"][0], window_max=r["window"][1])
@@ -171,67 +181,8 @@ class VerifyResult(Result):
         return text
 
     def to_json(self):
-        keys = ("prediction", "case", "predicted", "measured", "error", "error_fit", "error_window", "window",
-                "method", "kind", "wall_s", "pass")
-        return to_jsonable({"rows": [{k: r.get(k) for k in keys} | {"details": {k: v for k, v in r.items()
-                                                                              if k not in keys}}
-                                     for r in self.rows],
-                            "ok": self.ok, "strict_ok": self.strict_ok, "provenance": self.provenance()})
-
-
-def verify(quick=False, lattice=True, pool=None, progress=None):
-    """Run every check; returns a :class:`VerifyResult`.
-
-    Parameters
-    ----------
-    quick : bool
-        A reduced set that runs in well under 30 s.
-    lattice : bool
-        Include the lattice rows (a few minutes on 2 cores at the default sizes).
-    pool : Executor or map-like, optional
-        Runs the checks in parallel (for example ``ProcessPoolExecutor(2)``).
-    progress : callable, optional
-        Called with each finished row.
-    """
-    from alys.progress import get_map
-    t0 = time.perf_counter()
-    rows = []
-    for row in get_map(pool)(run_check, mean_field_checks(quick)):
-        rows.append(row)
-        if progress is not None:
-            progress(row)
-    if lattice:
-        from .lattice import lattice_checks, lattice_rows
-        checks = lattice_checks(quick)
-        t1 = time.perf_counter()
-        measured = lattice_rows(checks, pool=pool)
-        wall = (time.perf_counter() - t1) / max(len(checks), 1)
-        for check, row in zip(checks, measured):
-            rows.append(_finish(row, check, wall))
-            if progress is not None:
-                progress(rows[-1])
-    mean_ok = all(r["pass"] for r in rows if r["kind"] == "mean-field")
-    out = VerifyResult(rows=rows, ok=mean_ok, strict_ok=mean_ok and all(r["pass"] for r in rows),
-                       wall_s=time.perf_counter() - t0)
-    out._provenance = make_provenance(
-        {"quick": quick, "lattice": lattice}, "verify",
-        pass_rule=f"|measured - predicted| <= {PASS_SIGMAS:g} error",
-        error="hypot(fit covariance, drift over sub-windows of >= 5 points)")
-    return out
-
-
-def write_outputs(result, out):
-    """Write ``verify.json``, ``verify.csv`` and the figures (if matplotlib is present) to ``out``."""
-    os.makedirs(out, exist_ok=True)
-    atomic_write(os.path.join(out, "verify.json"), result.to_json())
-    result.to_csv(os.path.join(out, "verify.csv"))
-    atomic_write(os.path.join(out, "verify.md"), result.markdown() + "\n")
-    written = [os.path.join(out, name) for name in ("verify.json", "verify.csv", "verify.md")]
-    try:
-        import matplotlib
-    except ImportError:
-        return written, "matplotlib not installed: figures skipped (pip install 'alys[plot]')"
-    matplotlib.use("Agg")
-    from .lattice import figures
-    written += figures(result, out)
-    return written, None
+        """JSON-ready dict: ``rows`` (columns, ``details``, ``provenance``), ``ok``, ``strict_ok``, ``provenance``."""
+        rows = [{k: r.get(k) for k in COLUMNS} | {"details": r.details(), "provenance": r.provenance()}
+                for r in self.rows]
+        return to_jsonable({"rows": rows, "ok": self.ok, "strict_ok": self.strict_ok, "reused": self.reused,
+                            "provenance": self.provenance()})

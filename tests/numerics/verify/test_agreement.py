@@ -9,12 +9,13 @@ import mpmath
 import pytest
 import sympy as sp
 
-from alys.model import Dirac, Discrete, Model, Uniform
-from asymptotics import expand
-from numerics.verify.agreement import agreement, measure
-from asymptotics.coefficients import critical_alpha
-
 from hypothesis import given, settings, strategies as st
+
+from alys.model import Dirac, Discrete, Laws, Model, Uniform
+from asymptotics import expand
+from asymptotics.coefficients import critical_alpha
+from numerics.meanfield import steady_state
+from numerics.verify.agreement import agreement, measure
 
 RTOL = 1e-9
 
@@ -61,7 +62,6 @@ def test_every_coefficient_matches_the_exact_solver(name):
 @pytest.mark.parametrize("name", ["HL", "partial dirac"])
 def test_remainder_after_hb_term_is_order_sigma(name):
     """sigma_M - (sigma_Y + A Sigma^(1/2)) ~ B Sigma: slope 1 on a log-log plot."""
-    from numerics.meanfield.exact import steady_state
     ex = expand(BELOW[name], order=2)
     with mpmath.workdps(30):
         v = ex.evaluate(dps=30)
@@ -74,9 +74,7 @@ def test_remainder_after_hb_term_is_order_sigma(name):
 
 
 def test_rate_law_amplitude_against_the_exact_solver():
-    """sigma_M - sigma_Y ~ A (g0 tau0)^(1/2) gammadot^n, not A g0 tau0 gammadot^n (eq. 5)."""
-    from alys.model import Laws
-    from numerics.meanfield.exact import steady_state
+    """sigma_M - sigma_Y ~ A (g0 tau0)^(1/2) gammadot^n, not A g0 tau0 gammadot^n (eq. 4)."""
     laws = Laws(g0=4, psi1="0.1", tau0=9, psi2="0.3")
     ex = expand(Model("0.3", laws=laws), order=1)
     v = ex.evaluate()

@@ -1,20 +1,73 @@
-"""``alys verify``: rows, pass rule, outputs and exit status."""
+"""``numerics.verify``: the pass rule, the declared checks, rows, and resuming a run."""
 import json
+from dataclasses import dataclass, replace
 
+import numpy as np
 import pytest
 
-from alys import cli
-from numerics.verify import table as V
+from numerics import verify as V
+from numerics.verify import catalog, checks, lattice
+from numerics.verify.table import LatticeRow, MeanFieldRow, Row
+
+
+@dataclass(frozen=True)
+class Fixed(V.Check):
+    """A check that needs no solver: the row says ``measured`` with error 0.01."""
+
+    measured: float = 0.5
+    method = "exact"
+
+    @property
+    def window(self):
+        return (1e-3, 1e-2)
+
+    def predicted(self):
+        return 0.5
+
+    def parameters(self):
+        return {"measured": self.measured}
+
+    def measure(self, curves=None):
+        return MeanFieldRow.build(self, predicted=0.5, measured=self.measured, error=0.01, error_fit=0.01,
+                                  error_window=0.0, window=self.window, wall_s=0.0)
+
+
+@dataclass(frozen=True)
+class Disagreeing(V.LatticeCheck):
+    """A lattice check that disagrees with its prediction (no sweep)."""
+
+    def curves(self):
+        return ()
+
+    def measure(self, curves=None):
+        return LatticeRow.build(self, predicted=0.5, measured=0.9, error=0.01, error_fit=0.01, error_window=0.0,
+                                window=self.window, wall_s=0.0)
+
+
+QUICK_MEAN_FIELD = [c for c in V.CHECKS if c.quick and c.kind == "mean-field"]
+
+
+@pytest.fixture
+def count_measures(monkeypatch):
+    """Count the calls of MeanFieldCheck.measure (runs in this process: pool=None)."""
+    calls = []
+    real = V.MeanFieldCheck.measure
+
+    def counted(self, curves=None):
+        calls.append(self.case)
+        return real(self, curves)
+
+    monkeypatch.setattr(V.MeanFieldCheck, "measure", counted)
+    return calls
 
 
 def test_pass_rule_is_three_error_bars():
-    check = V.Check("1/2", "case", "exact")
-    row = V._finish({"predicted": 0.5, "measured": 0.529, "error": 0.01}, check, 1.0)
-    assert row["pass"]
-    row = V._finish({"predicted": 0.5, "measured": 0.5301, "error": 0.01}, check, 1.0)
-    assert not row["pass"]
-    row = V._finish({"predicted": 0.5, "measured": 0.5, "error": float("nan")}, check, 1.0)
-    assert not row["pass"]
+    assert V.passes(0.529, 0.5, 0.01)
+    assert not V.passes(0.5301, 0.5, 0.01)
+    assert not V.passes(0.5, 0.5, float("nan"))
+    assert not V.passes(float("nan"), 0.5, 0.01)
+    assert Fixed("1/2", "case", measured=0.529).measure()["pass"]
+    assert not Fixed("1/2", "case", measured=0.5301).measure()["pass"]
 
 
 def test_quick_mean_field_rows_pass_and_are_labelled():
@@ -23,51 +76,139 @@ def test_quick_mean_field_rows_pass_and_are_labelled():
     labels = {r["prediction"] for r in result.rows}
     assert labels == {"1/2", "1/5", "(1+psi1-psi2)/2"}
     for r in result.rows:
+        assert isinstance(r, MeanFieldRow) and r["kind"] == "mean-field"
         assert r["method"] in {"exact", "bvp", "lattice"}
         assert abs(r["measured"] - r["predicted"]) <= 3 * r["error"]
         # the window drift dominates the covariance for noise-free numerics
         assert r["error_window"] >= r["error_fit"]
+        prov = r.provenance()
+        assert prov["method"] == r["method"] and prov["tol"] == V.PASS_SIGMAS and prov["version"]
+        assert prov["parameters"]["gammadot"] == [r["window"][0], r["window"][1], 9]
     by = {r["case"]: r for r in result.rows}
     assert by["HL alpha=0.3, psi1=0.2, psi2=0"]["predicted"] == pytest.approx(0.6, abs=1e-15)
+    prov = result.provenance()
+    assert prov["parameters"]["quick"] and not prov["parameters"]["lattice"] and prov["tol"] == V.PASS_SIGMAS
 
 
-def test_a_wrong_prediction_fails_the_exit_status(tmp_path, monkeypatch, capsys):
-    real = V.predicted_exponent
-
-    def off_by_a_bit(check):
-        n, ex = real(check)
-        return n + 0.01, ex
-
-    monkeypatch.setattr(V, "predicted_exponent", off_by_a_bit)
-    status = cli.main(["verify", "--quick", "--no-lattice", "--workers", "1", "--out", str(tmp_path), "--json"])
-    assert status == 1
-    payload = json.loads(capsys.readouterr().out)
-    assert not payload["ok"] and not any(r["pass"] for r in payload["rows"])
-
-
-def test_cli_writes_json_and_csv(tmp_path, capsys):
-    status = cli.main(["verify", "--quick", "--no-lattice", "--workers", "1", "--out", str(tmp_path)])
-    assert status == 0
-    text = capsys.readouterr().out
-    assert "PASS" in text and "FAIL" not in text
-    payload = json.loads((tmp_path / "verify.json").read_text())
-    assert {"rows", "ok", "provenance"} <= set(payload)
-    row = payload["rows"][0]
-    for key in ("prediction", "predicted", "measured", "error", "method", "pass", "window"):
-        assert key in row
-    csv = (tmp_path / "verify.csv").read_text().splitlines()
-    assert csv[0].startswith("prediction,case,predicted,measured,error")
-    assert len(csv) == 1 + len(payload["rows"])
-
-
-def test_lattice_rows_do_not_change_the_exit_status_unless_strict(monkeypatch):
-    from numerics.verify import lattice as lattice_checks
-
-    def disagreeing(checks, pool=None):
-        return [{"predicted": 0.5, "measured": 0.9, "error": 0.01, "window": [1e-3, 5e-2]} for _ in checks]
-
-    monkeypatch.setattr(lattice_checks, "lattice_rows", disagreeing)
-    result = V.verify(quick=True, lattice=True)
-    lattice = [r for r in result.rows if r["kind"] == "lattice"]
-    assert lattice and not any(r["pass"] for r in lattice)
+def test_lattice_rows_do_not_change_the_exit_status_unless_strict():
+    result = V.verify(quick=True, lattice=True, checks=QUICK_MEAN_FIELD + [Disagreeing("1/2", "fake", 0.01,
+                                                                                       quick=True)])
+    rows = [r for r in result.rows if r["kind"] == "lattice"]
+    assert rows and not any(r["pass"] for r in rows)
     assert result.ok and not result.strict_ok
+
+
+def test_the_table_is_one_declared_list(monkeypatch):
+    assert V.select() == V.CHECKS
+    assert [c.case for c in V.select(lattice=False)] == [c.case for c in V.CHECKS if c.kind == "mean-field"]
+    quick = V.select(quick=True)
+    assert [c.prediction for c in quick] == [c.prediction for c in V.CHECKS if c.quick]
+    assert all(c.grid.points == 9 for c in quick if c.kind == "mean-field")
+    assert all(c.settings == checks.LATTICE_QUICK for c in quick if c.kind == "lattice")
+    # adding a check is adding one entry
+    extra = Fixed("1/2", "one more entry", quick=True)
+    monkeypatch.setattr(catalog, "CHECKS", [Fixed("1/5", "first", quick=True), extra])
+    result = V.verify(quick=True)
+    assert [r["case"] for r in result.rows] == ["first", "one more entry"]
+
+
+def test_lattice_curves_are_swept_once_on_fixed_streams():
+    keys = [k for c in V.CHECKS for k in c.curves()]
+    distinct = list(dict.fromkeys(keys))
+    assert len(distinct) == 7                  # the calibrated row reuses the psi2 = 0.15 curve
+    seeds = lattice.curve_seeds(keys)
+    assert [seeds[k].spawn_key for k in distinct] == [(i,) for i in range(7)]
+    assert all(seeds[k].entropy == 2024 for k in distinct)
+    single = V.select(quick=True, lattice=True)[-1].curves()
+    assert lattice.curve_seeds(single)[single[0]].spawn_key == ()   # one curve: the root stream
+
+
+def test_rows_survive_a_record_round_trip():
+    row = LatticeRow.build(Disagreeing("1/2", "fake", 0.01), predicted=0.5, measured=float("nan"), error=0.1,
+                           error_fit=0.1, error_window=0.0, window=(1e-3, 5e-2), wall_s=1.0,
+                           sigma_M=np.array([1.0, 2.0]), sigma_M_err=np.array([0.1, 0.2]))
+    back = Row.from_record(json.loads(json.dumps(row.record())))
+    assert type(back) is LatticeRow and np.isnan(back["measured"]) and not back["pass"]
+    assert back.provenance() == json.loads(json.dumps(row.provenance()))
+    assert back.details()["sigma_err"] == [0.1, 0.2]       # JSON keeps the earlier key
+
+
+def test_resume_reuses_every_finished_row(tmp_path, count_measures):
+    first = V.verify(quick=True, lattice=False, out=str(tmp_path))
+    assert len(count_measures) == 3 and first.reused == 0
+    count_measures.clear()
+    again = V.verify(quick=True, lattice=False, out=str(tmp_path))
+    assert count_measures == [] and again.reused == 3
+    assert [dict(r) for r in again.rows] == [dict(r) for r in first.rows]
+    assert [r.provenance() for r in again.rows] == [r.provenance() for r in first.rows]
+
+
+def test_an_interrupted_run_resumes_with_its_finished_rows(tmp_path, count_measures):
+    def interrupt_after_two(row):
+        if len(count_measures) == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        V.verify(quick=True, lattice=False, out=str(tmp_path), progress=interrupt_after_two)
+    count_measures.clear()
+    result = V.verify(quick=True, lattice=False, out=str(tmp_path))
+    assert result.reused == 2 and len(count_measures) == 1 and result.ok
+
+
+def test_another_version_or_other_parameters_are_not_reused(tmp_path, count_measures):
+    V.verify(quick=True, lattice=False, out=V.ResumeStore(tmp_path, version="1.0"))
+    count_measures.clear()
+    other = V.verify(quick=True, lattice=False, out=V.ResumeStore(tmp_path, version="1.1"))
+    assert other.reused == 0 and len(count_measures) == 3
+    count_measures.clear()
+    quick = [c.reduced() for c in QUICK_MEAN_FIELD]
+    changed = [replace(quick[0], grid=V.Grid(1e-10, 1e-6, 8))] + quick[1:]
+    result = V.verify(lattice=False, checks=changed, out=V.ResumeStore(tmp_path, version="1.1"))
+    assert result.reused == 2 and count_measures == [changed[0].case]
+    assert result.rows[0]["window"] == [1e-10, 1e-6]
+
+
+def test_a_file_that_is_not_a_store_is_ignored(tmp_path):
+    (tmp_path / "verify.partial.json").write_text('{"rows": [1, 2]}')
+    store = V.ResumeStore(tmp_path)
+    assert len(store) == 0 and store.get("anything") is None
+    (tmp_path / "verify.partial.json").write_text("not json")
+    assert len(V.ResumeStore(tmp_path)) == 0
+
+
+@pytest.mark.parametrize("kind", ["map-like", "executor"])
+def test_pool_is_a_map_like_callable_or_an_executor(kind, monkeypatch):
+    from concurrent.futures import ThreadPoolExecutor
+    entries = [Fixed("1/2", f"entry {i}", measured=m) for i, m in enumerate([0.5, 0.51, 0.52, 0.6])]
+    monkeypatch.setattr(catalog, "CHECKS", entries)
+    calls = []
+
+    def mapper(fn, items):
+        calls.append(kind)
+        return map(fn, items)
+
+    with ThreadPoolExecutor(2) as executor:
+        result = V.verify(pool=mapper if kind == "map-like" else executor)
+    assert [r["case"] for r in result.rows] == [c.case for c in entries]     # table order, however they finish
+    assert [r["pass"] for r in result.rows] == [True, True, True, False]
+    assert calls == ([kind] if kind == "map-like" else [])
+
+
+def test_figures_are_chosen_by_row_type():
+    pytest.importorskip("matplotlib")
+    from numerics.verify.figures import figures
+    from numerics.verify.table import CollapseRow, VerifyResult
+    gd = np.array([0.05, 0.01, 0.002])
+    common = dict(predicted=0.5, measured=0.5, error=0.01, error_fit=0.01, error_window=0.0, window=(2e-3, 5e-2),
+                  wall_s=0.0)
+    curve = dict(gammadot=gd, sigma_M=0.1 + 0.1 * gd ** 0.5, sigma_M_err=1e-3 + 0 * gd, sigma_y=0.1)
+    constant = V.LatticeCheck("1/2", "c", 0.01)
+    rate = V.LatticeCheck("x", "r", 0.01, psi1=0.2, g0_in="loading")
+    rows = [Fixed("1/2", "mf").measure(),
+            LatticeRow.build(constant, **common, **curve, gamma_c=0.01, psi1=0.0, psi2=0.0, g0_in="full"),
+            CollapseRow.build(V.CollapseCheck("1/2", "col", (0.01,)), **common, collapse_x=gd, collapse_y=gd ** 0.5,
+                              collapse_y_err=0.01 * gd),
+            LatticeRow.build(rate, **common, **curve, gamma_c=0.01, psi1=0.2, psi2=0.0, g0_in="loading")]
+    drawn = dict(figures(VerifyResult(rows=rows, ok=True, strict_ok=True, wall_s=0.0, reused=0)))
+    assert list(drawn) == ["verify_exponents.png", "verify_fig3.png", "verify_fig4.png"]
+    assert len(drawn["verify_fig4.png"].axes[0].lines) == 1

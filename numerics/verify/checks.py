@@ -1,0 +1,324 @@
+"""The kinds of check of ``alys verify``, as typed, frozen objects.
+
+A check is a prediction of the asymptotic engine (``asymptotics.expand``) and how to
+measure it. Every kind shares :class:`Check`: ``prediction`` (the label: ``1/2``, ``1/5``
+or ``(1+psi1-psi2)/2``), ``case``, ``method``, ``window`` (rates), ``quick`` (part of
+the ``--quick`` set), :meth:`~Check.predicted`, :meth:`~Check.measure` (returns a typed
+:class:`~numerics.verify.table.Row`) and ``figure`` (the figure its row is drawn in).
+
+* :class:`MeanFieldCheck`: a mean-field flow curve (``exact`` or ``bvp`` solver of
+  eq. (5)), free HB exponent over a window of rates;
+* :class:`LatticeCheck`: a lattice flow curve, eqs. (9)-(10), free HB exponent;
+* :class:`CollapseCheck`: the collapse of constant-``gamma_c`` lattice curves (Fig. 3b);
+* :class:`CalibratedCheck`: a rate-dependent lattice curve rescaled with ``sigma_y`` and
+  ``tau`` calibrated on constant-``gamma_c`` curves (Fig. 4).
+
+Lattice checks name the curves they need (:meth:`Check.curves`); the driver sweeps each
+distinct curve once and hands them to :meth:`Check.measure`. The list of checks of a
+run is declared in :mod:`numerics.verify.catalog`.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+from typing import ClassVar
+
+import numpy as np
+
+from alys.errors import InputError
+from alys.model import Laws, Model
+from alys.result import make_provenance
+from asymptotics import expand
+from numerics.fitting import window_scan
+from numerics.meanfield import flow_curve
+
+from .lattice import CurveKey, LatticeSettings, calibrated_fit, collapse_fit, curve_info, free_fit
+from .table import PASS_SIGMAS, CalibratedRow, CollapseRow, LatticeRow, MeanFieldRow
+
+__all__ = ["Check", "Grid", "MeanFieldCheck", "LatticeCheck", "CollapseCheck", "CalibratedCheck",
+           "LATTICE", "LATTICE_QUICK", "predicted_exponent", "rate_exponent"]
+
+#: Lattice sizes of the default and quick runs: ~2 min and ~10 s on 2 cores.
+LATTICE = LatticeSettings(L=32)
+LATTICE_QUICK = LatticeSettings(L=16)
+
+
+def predicted_exponent(model):
+    """The exponent of ``sigma_M - sigma_Y`` in ``gammadot`` derived for ``model``, and the expansion.
+
+    Returns
+    -------
+    n : float
+        ``1/2`` below alpha_c, ``(1 + psi1 - psi2)/2`` with the rate laws of eq. (3) (eq. (4)),
+        ``1/5`` at alpha_c.
+    expansion : asymptotics.Expansion
+    """
+    ex = expand(model)
+    rates = ex.rates
+    if not rates.get("valid", False):
+        raise InputError(f"model {model.key()}: no low-rate law ({rates.get('reason')})")
+    return float(rates["n"]), ex
+
+
+def rate_exponent(psi1, psi2):
+    """``n = (1 + psi1 - psi2)/2`` of eq. (4), as the engine derives it (HL model below alpha_c)."""
+    return predicted_exponent(Model(0.3, laws=Laws(psi1=psi1, psi2=psi2)))[0]
+
+
+@dataclass(frozen=True)
+class Check:
+    """Base of every check; subclasses say how to measure.
+
+    Parameters
+    ----------
+    prediction : str
+        Label of the predicted law: ``"1/2"``, ``"1/5"`` or ``"(1+psi1-psi2)/2"``.
+    label : str
+        The case, as printed (lattice checks may use ``{L}`` for the lattice size).
+    quick : bool
+        Part of the ``--quick`` set (run with :meth:`reduced` sizes).
+    """
+
+    prediction: str
+    label: str
+    quick: bool = field(default=False, kw_only=True)
+
+    #: ``"mean-field"`` or ``"lattice"``; every check also has a ``method`` (solver name).
+    kind: ClassVar[str] = "mean-field"
+
+    @property
+    def case(self):
+        """The case as printed in the table."""
+        return self.label
+
+    @property
+    def figure(self):
+        """Name of the figure the row is drawn in besides the exponents figure (None: only there)."""
+        return None
+
+    @property
+    def window(self):
+        """``(gammadot_min, gammadot_max)`` of the measurement."""
+        raise NotImplementedError
+
+    def predicted(self):
+        """The predicted exponent (float)."""
+        raise NotImplementedError
+
+    def curves(self):
+        """The lattice curves the measurement needs (a tuple of :class:`CurveKey`; empty for mean-field)."""
+        return ()
+
+    def measure(self, curves=None):
+        """Measure the check; returns a :class:`~numerics.verify.table.Row`.
+
+        ``curves`` maps every key of :meth:`curves` to its swept ``LatticeFlowCurve``.
+        """
+        raise NotImplementedError
+
+    def reduced(self):
+        """The check at the sizes of the ``--quick`` run."""
+        return self
+
+    def parameters(self):
+        """JSON-ready parameters of the measurement."""
+        raise NotImplementedError
+
+    def definition(self):
+        """Everything that fixes the row: type, labels, method, parameters, pass rule (JSON-ready)."""
+        return {"type": type(self).__name__, "prediction": self.prediction, "case": self.case,
+                "method": self.method, "parameters": self.parameters(), "pass_sigmas": PASS_SIGMAS}
+
+    def provenance(self, seed=None):
+        """Provenance record of the row (see ``alys.result.make_provenance``)."""
+        return make_provenance(self.parameters(), self.method, tol=PASS_SIGMAS, seed=seed,
+                               tol_meaning="pass when |measured - predicted| <= tol * error")
+
+
+@dataclass(frozen=True)
+class Grid:
+    """``points`` log-spaced rates in ``[lo, hi]``; ``quick_points`` in the quick run."""
+
+    lo: float
+    hi: float
+    points: int
+    quick_points: int | None = None
+
+    def rates(self):
+        """The rates, as a tuple of floats."""
+        return tuple(np.logspace(math.log10(self.lo), math.log10(self.hi), self.points))
+
+    def reduced(self):
+        """The grid of the quick run."""
+        return replace(self, points=self.quick_points or self.points)
+
+
+@dataclass(frozen=True)
+class MeanFieldCheck(Check):
+    """Free HB exponent of a mean-field flow curve.
+
+    Parameters
+    ----------
+    prediction, label, quick
+        As in :class:`Check`.
+    model : alys.model.Model
+    grid : Grid
+        Shear rates of the flow curve.
+    method : {"exact", "bvp"}
+        Solver of ``numerics.meanfield.flow_curve``.
+    """
+
+    model: Model
+    grid: Grid
+    method: str = "exact"
+
+    @property
+    def window(self):
+        return (self.grid.lo, self.grid.hi)
+
+    def predicted(self):
+        return predicted_exponent(self.model)[0]
+
+    def reduced(self):
+        return replace(self, grid=self.grid.reduced())
+
+    def parameters(self):
+        return {"model": self.model.to_dict(), "gammadot": [self.grid.lo, self.grid.hi, self.grid.points]}
+
+    def measure(self, curves=None):
+        t0 = time.perf_counter()
+        predicted, ex = predicted_exponent(self.model)
+        curve = flow_curve(self.model, gammadot=np.array(self.grid.rates()), method=self.method)
+        scan = window_scan(curve.gammadot, curve.sigma_M)
+        gd = np.asarray(curve.gammadot, float)
+        return MeanFieldRow.build(
+            self, predicted=predicted, measured=scan.n_ref, error=scan.n_total_err, error_fit=scan.n_stat,
+            error_window=scan.n_sys, window=[gd.min(), gd.max()], wall_s=time.perf_counter() - t0,
+            regime=ex.regime, alpha_c=float(ex.alpha_c), points=int(gd.size),
+            solver_error=float(np.max(curve.error_estimate)))
+
+
+@dataclass(frozen=True)
+class _LatticeBase(Check):
+    """Shared by the lattice checks: the settings of the default and the quick run."""
+
+    settings: LatticeSettings = field(default=LATTICE, kw_only=True)
+    quick_settings: LatticeSettings = field(default=LATTICE_QUICK, kw_only=True)
+
+    kind: ClassVar[str] = "lattice"
+    method: ClassVar[str] = "lattice"
+
+    @property
+    def case(self):
+        return self.label.format(L=self.settings.L)
+
+    @property
+    def window(self):
+        return (min(self.settings.rates), max(self.settings.rates))
+
+    def reduced(self):
+        return replace(self, settings=self.quick_settings)
+
+
+@dataclass(frozen=True)
+class LatticeCheck(_LatticeBase):
+    """Free HB exponent of one lattice flow curve, ``G0 = gammadot**psi1``, ``gamma_c(gammadot) = gamma_c gammadot**-psi2``.
+
+    ``g0_in`` is where ``G0(gammadot)`` enters: ``"full"`` (drive, recovery criterion and
+    threshold draw: the paper read literally) or ``"loading"`` (the drive only).
+    """
+
+    gamma_c: float
+    psi1: float = 0.0
+    psi2: float = 0.0
+    g0_in: str = "full"
+
+    @property
+    def figure(self):
+        return "fig3" if self.psi1 == 0 and self.psi2 == 0 else "fig4"
+
+    @property
+    def curve(self):
+        """The key of the curve measured."""
+        return CurveKey(self.settings, self.gamma_c, self.psi1, self.psi2, self.g0_in)
+
+    def curves(self):
+        return (self.curve,)
+
+    def predicted(self):
+        return rate_exponent(self.psi1, self.psi2)
+
+    def parameters(self):
+        return self.settings.parameters() | {"gamma_c": self.gamma_c, "psi1": self.psi1, "psi2": self.psi2,
+                                             "g0_in": self.g0_in}
+
+    def measure(self, curves=None):
+        curve = curves[self.curve]
+        info = curve_info(self.curve, curve)
+        wall = info.pop("wall_s")
+        return LatticeRow.build(self, predicted=self.predicted(), wall_s=wall, stream=curve.get("seed"),
+                                **free_fit(curve), **info)
+
+
+@dataclass(frozen=True)
+class CalibratedCheck(LatticeCheck):
+    """Slope against ``gammadot`` of ``(sigma_M - sigma_y)/sigma_y`` for a rate-dependent curve.
+
+    ``sigma_y`` and ``tau`` come from the constant-``gamma_c`` curves ``calibrated_on``,
+    interpolated at ``gamma_c(gammadot)`` (the paper's rescaling of Fig. 4).
+    """
+
+    calibrated_on: tuple = ()
+
+    @property
+    def figure(self):
+        return None
+
+    def _calibration(self):
+        return tuple(CurveKey(self.settings, gc) for gc in self.calibrated_on)
+
+    def curves(self):
+        return self._calibration() + (self.curve,)
+
+    def parameters(self):
+        return super().parameters() | {"calibrated_on": list(self.calibrated_on)}
+
+    def measure(self, curves=None):
+        curve = curves[self.curve]
+        info = curve_info(self.curve, curve)
+        wall = info.pop("wall_s")
+        fit = calibrated_fit(curve, [curves[k] for k in self._calibration()])
+        return CalibratedRow.build(self, predicted=self.predicted(), wall_s=wall, stream=curve.get("seed"),
+                                   **info, **fit)
+
+
+@dataclass(frozen=True)
+class CollapseCheck(_LatticeBase):
+    """Slope 1/2 of the collapse of the constant-``gamma_c`` curves ``gamma_cs`` (Fig. 3b).
+
+    Its wall time is the calibration and collapse only: the curves are those of the
+    constant-``gamma_c`` rows.
+    """
+
+    gamma_cs: tuple
+
+    @property
+    def figure(self):
+        return "fig3"
+
+    def curves(self):
+        return tuple(CurveKey(self.settings, gc) for gc in self.gamma_cs)
+
+    def predicted(self):
+        return rate_exponent(0.0, 0.0)
+
+    def parameters(self):
+        return self.settings.parameters() | {"gamma_cs": list(self.gamma_cs)}
+
+    def measure(self, curves=None):
+        group = [curves[k] for k in self.curves()]
+        fit = collapse_fit(group)
+        wall = fit.pop("wall_s")
+        return CollapseRow.build(self, predicted=self.predicted(), wall_s=wall, gamma_c=list(self.gamma_cs),
+                                 stream=[c.get("seed") for c in group], **fit)

@@ -1,0 +1,188 @@
+"""``alys verify`` on the command line: exit status, output files, bad --out, resuming, signals."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import pytest
+
+from alys import cli
+from numerics import verify as V
+from numerics.verify import checks
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def test_a_wrong_prediction_fails_the_exit_status(tmp_path, monkeypatch, capsys):
+    real = checks.predicted_exponent
+
+    def off_by_a_bit(model):
+        n, ex = real(model)
+        return n + 0.01, ex
+
+    monkeypatch.setattr(checks, "predicted_exponent", off_by_a_bit)
+    status = cli.main(["verify", "--quick", "--no-lattice", "--workers", "1", "--out", str(tmp_path), "--json"])
+    assert status == 1
+    payload = json.loads(capsys.readouterr().out)
+    assert not payload["ok"] and not any(r["pass"] for r in payload["rows"])
+
+
+def test_cli_writes_json_and_csv(tmp_path, capsys):
+    status = cli.main(["verify", "--quick", "--no-lattice", "--workers", "1", "--out", str(tmp_path)])
+    assert status == 0
+    text = capsys.readouterr().out
+    assert "PASS" in text and "FAIL" not in text
+    payload = json.loads((tmp_path / "verify.json").read_text())
+    assert {"rows", "ok", "provenance"} <= set(payload)
+    row = payload["rows"][0]
+    for key in ("prediction", "predicted", "measured", "error", "method", "pass", "window"):
+        assert key in row
+    assert row["provenance"]["parameters"]["model"]["alpha"] == "3/10"
+    lines = (tmp_path / "verify.csv").read_text().splitlines()
+    header = [line for line in lines if line.startswith("#")]
+    assert len(header) == 1 and header[0].startswith("# provenance {")
+    prov = json.loads(header[0][len("# provenance "):])
+    assert {"version", "parameters", "method", "tol", "seed"} <= set(prov)
+    csv = [line for line in lines if not line.startswith("#")]
+    assert csv[0].startswith("prediction,case,predicted,measured,error")
+    assert len(csv) == 1 + len(payload["rows"])
+    assert not (tmp_path / "verify.partial.json").exists()
+
+
+@pytest.fixture
+def no_work(monkeypatch):
+    def fail(*args, **kwargs):
+        raise AssertionError("verify started")
+    monkeypatch.setattr(V, "verify", fail)
+
+
+@pytest.mark.parametrize("where", ["file", "under a file"])
+def test_out_that_is_not_a_writable_folder_exits_2_before_any_work(tmp_path, capsys, no_work, where):
+    target = tmp_path / "taken"
+    target.write_text("not a folder")
+    out = target if where == "file" else target / "sub"
+    assert cli.main(["verify", "--quick", "--no-lattice", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--out" in err[0]
+    assert target.read_text() == "not a folder"
+
+
+@pytest.mark.parametrize("value", ["0", "-1", "1.5", "two"])
+def test_workers_must_be_a_whole_number_at_least_1(value, capsys, no_work):
+    try:
+        status = cli.main(["verify", "--workers", value])
+    except SystemExit as exit_:             # argparse's own exit
+        status = exit_.code
+    assert status == 2 and "--workers" in capsys.readouterr().err
+
+
+def test_a_rerun_says_how_many_rows_it_reused(tmp_path, capsys):
+    def stop_after_two(row, done=[]):
+        done.append(row)
+        if len(done) == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        V.verify(quick=True, lattice=False, out=str(tmp_path), progress=stop_after_two)
+    assert cli.main(["verify", "--quick", "--no-lattice", "--workers", "1", "--out", str(tmp_path)]) == 0
+    captured = capsys.readouterr()
+    assert "2 finished rows" in captured.err and "2 reused" in captured.out
+
+
+# ----------------------------------------------------------------------------- worker processes
+
+SLOW_CHECK = '''
+import os, time
+from dataclasses import dataclass
+from numerics.verify import Check
+
+@dataclass(frozen=True)
+class SlowCheck(Check):
+    """Writes worker-PID into ``marker`` and sleeps: a task that is still running."""
+    marker: str = ""
+    method = "exact"
+
+    @property
+    def window(self):
+        return (1e-3, 1e-2)
+
+    def predicted(self):
+        return 0.5
+
+    def parameters(self):
+        return {"marker": self.marker}
+
+    def measure(self, curves=None):
+        open(os.path.join(self.marker, "worker-%d" % os.getpid()), "w").close()
+        time.sleep(120)
+'''
+
+RUNNER = '''
+import sys
+from numerics.verify import catalog
+from slowcheck import SlowCheck
+catalog.CHECKS[:] = [SlowCheck("1/2", "slow %d" % i, marker=sys.argv[1], quick=True) for i in range(2)]
+from alys.cli import main
+sys.exit(main(["verify", "--quick", "--no-lattice", "--workers", "2", "--out", sys.argv[2]]))
+'''
+
+
+def _alive(pid):
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"     # a zombie has ended
+    except FileNotFoundError:
+        return False
+
+
+def _wait_for(predicate, seconds):
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(0.1)
+    return predicate()
+
+
+@pytest.fixture
+def running_verify(tmp_path):
+    """An ``alys verify`` subprocess whose two workers are busy; yields (process, worker pids)."""
+    (tmp_path / "slowcheck.py").write_text(textwrap.dedent(SLOW_CHECK))
+    (tmp_path / "runner.py").write_text(textwrap.dedent(RUNNER))
+    marker = tmp_path / "markers"
+    marker.mkdir()
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(tmp_path), ROOT]))
+    proc = subprocess.Popen([sys.executable, str(tmp_path / "runner.py"), str(marker), str(tmp_path / "out")],
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    try:
+        assert _wait_for(lambda: len(os.listdir(marker)) == 2, 120), "workers did not start"
+        pids = [int(name.split("-")[1]) for name in os.listdir(marker)]
+        yield proc, pids
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        proc.communicate()
+        for pid in pids if "pids" in locals() else []:
+            if _alive(pid):
+                os.kill(pid, signal.SIGKILL)
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_sigterm_ends_the_workers_at_once(running_verify):
+    proc, pids = running_verify
+    assert all(_alive(pid) for pid in pids)
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(60) == 128 + signal.SIGTERM
+    assert "interrupted" in proc.stderr.read().decode()
+    assert not any(_alive(pid) for pid in pids)
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_workers_end_after_their_parent_is_killed(running_verify):
+    proc, pids = running_verify
+    proc.kill()
+    proc.wait(60)
+    assert _wait_for(lambda: not any(_alive(pid) for pid in pids), 30)
