@@ -1,15 +1,43 @@
 """alys: athermal local-yield-stress (ALYS) models of yield-stress fluids.
 
-The public face over both sides of the package, loaded lazily so that
-``import alys`` stays cheap: a name is imported from its home module the first
-time it is used.
+The public face over both sides of the package. It is lazy: ``import alys`` loads
+no solver and no symbolic engine; each name below is imported from its home module
+the first time it is used, so ``alys.Model`` costs the model description only and
+``alys.expand`` alone loads SymPy's series machinery.
 
 Layers (each imports only the ones above it in this list)::
 
-    alys.model, alys.result, alys.io, alys.progress   model description and shared infrastructure
+    alys.model, alys.result, alys.errors, alys.io,    model description and shared infrastructure
+    alys.progress, alys._version
     asymptotics                                       matched asymptotic expansion (SymPy)
     numerics                                          solvers, lattice, fitting, verification
     alys (this face), alys.cli                        the public API and the command line
+
+Public names
+------------
+Model, Laws, Distribution, Dirac, Discrete, Uniform, Gaussian, Density, parse_spec
+    The model description (:mod:`alys.model`): the closure coefficient alpha, the
+    threshold and residual-stress distributions, the laws G0(gammadot), tau(gammadot)
+    of eq. (3).
+expand, Expansion
+    Matched asymptotics of the steady state, eq. (5): regime, alpha_c, exponents and
+    closed-form coefficients (:mod:`asymptotics.expansion`).
+steady_state, SteadyState, flow_curve, FlowCurve
+    Numerical steady states and flow curves (:mod:`numerics.meanfield`).
+fit_hb, HBFit, window_scan, WindowScan, fit_model, ModelFit, read_flow_curves
+    Herschel-Bulkley fits with window error bars, the model fit, data import
+    (:mod:`numerics.fitting`).
+LatticeModel
+    The 2-D elasto-plastic lattice model, eqs. (9)-(10) (:mod:`numerics.lattice`).
+verify
+    Every predicted exponent beside its measured value (:mod:`numerics.verify`).
+Result, InputError, MissingExtra, SolverError
+    The result contract and the errors every function raises (:mod:`alys.result`,
+    :mod:`alys.errors`): ``InputError`` for invalid input, ``MissingExtra`` for an
+    optional dependency that is not installed, ``SolverError`` when a solver cannot
+    meet its promise on valid input.
+__version__
+    The installed version.
 
 Examples
 --------
@@ -20,14 +48,13 @@ Examples
 """
 from importlib import import_module
 
-from ._version import __version__
-
 #: Public name -> home module.
 _HOME = {
     "Model": "alys.model", "Laws": "alys.model", "Distribution": "alys.model",
     "Dirac": "alys.model", "Discrete": "alys.model", "Uniform": "alys.model",
     "Gaussian": "alys.model", "Density": "alys.model", "parse_spec": "alys.model",
-    "Result": "alys.result", "SolverError": "alys.result",
+    "Result": "alys.result",
+    "InputError": "alys.errors", "MissingExtra": "alys.errors", "SolverError": "alys.errors",
     "expand": "asymptotics.expansion", "Expansion": "asymptotics.expansion",
     "steady_state": "numerics.meanfield", "SteadyState": "numerics.meanfield",
     "flow_curve": "numerics.meanfield", "FlowCurve": "numerics.meanfield",
@@ -36,9 +63,10 @@ _HOME = {
     "read_flow_curves": "numerics.fitting",
     "LatticeModel": "numerics.lattice",
     "verify": "numerics.verify",
+    "__version__": "alys._version",
 }
 
-__all__ = sorted(_HOME) + ["__version__"]
+__all__ = sorted(_HOME)
 
 
 def __getattr__(name):
@@ -52,4 +80,4 @@ def __getattr__(name):
 
 
 def __dir__():
-    return __all__
+    return sorted(set(globals()) | set(__all__))

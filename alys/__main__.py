@@ -1,3 +1,5 @@
+"""``python -m alys``: the command line of :mod:`alys.cli`."""
 from .cli import main
 
-raise SystemExit(main())
+if __name__ == "__main__":
+    raise SystemExit(main())

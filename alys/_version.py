@@ -1,7 +1,20 @@
-"""The installed package version (the source tree's when not installed)."""
-from importlib.metadata import PackageNotFoundError, version as _version
+"""The installed package version (the source tree's when not installed).
 
-try:
-    __version__ = _version("alys")
-except PackageNotFoundError:  # running from a source tree
-    __version__ = "0.1.0+src"
+Looked up on first use: ``importlib.metadata`` costs tens of milliseconds at
+start-up, which ``alys --help`` should not pay.
+"""
+
+
+def _lookup():
+    from importlib.metadata import PackageNotFoundError, version
+    try:
+        return version("alys")
+    except PackageNotFoundError:  # running from a source tree
+        return "0.1.0+src"
+
+
+def __getattr__(name):
+    if name == "__version__":
+        value = globals()["__version__"] = _lookup()
+        return value
+    raise AttributeError(f"module 'alys._version' has no attribute {name!r}")

@@ -1,38 +1,89 @@
-"""Writing results: JSON-ready conversion and atomic files."""
+"""Writing results: JSON-ready conversion and atomic files.
+
+Imports no numpy: ``alys --help`` and the CLI's error paths should not pay for it.
+numpy objects are recognised when numpy is already loaded (they cannot exist otherwise).
+"""
 from __future__ import annotations
 
 import json
+import math
 import os
+import sys
 import tempfile
-
-import numpy as np
 
 __all__ = ["atomic_write", "to_jsonable"]
 
 
+def _is_numpy(value):
+    np = sys.modules.get("numpy")
+    return np is not None and isinstance(value, (np.ndarray, np.generic))
+
+
 def to_jsonable(value):
-    """Convert numpy/mpmath/SymPy scalars and arrays into JSON-ready Python objects."""
+    """Convert numpy/mpmath/SymPy scalars and arrays into JSON-ready Python objects.
+
+    Parameters
+    ----------
+    value : object
+        A dict (callables are dropped, keys become strings), list, tuple, numpy array
+        or scalar, mpmath or SymPy number, or plain Python value.
+
+    Returns
+    -------
+    object
+        Nested dicts, lists, ``bool``, ``int``, ``float``, ``str`` and ``None``.
+        Non-finite numbers become the strings ``'nan'``, ``'inf'``, ``'-inf'``;
+        anything that is not a number becomes its ``str``.
+
+    Examples
+    --------
+    >>> to_jsonable({"x": (1, 2.5, float("nan")), "f": len})
+    {'x': [1, 2.5, 'nan']}
+    """
     if isinstance(value, dict):
         return {str(k): to_jsonable(v) for k, v in value.items() if not callable(v)}
     if isinstance(value, (list, tuple)):
         return [to_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
+    if _is_numpy(value):  # arrays to lists, numpy scalars to Python scalars
         return to_jsonable(value.tolist())
-    if isinstance(value, (np.bool_, bool)):
-        return bool(value)
-    if isinstance(value, (np.integer,)):
-        return int(value)
-    if isinstance(value, (int, str)) or value is None:
+    if isinstance(value, (bool, int, str)) or value is None:
         return value
     try:
         out = float(value)
     except (TypeError, ValueError):
         return str(value)
-    return out if np.isfinite(out) else str(out)
+    return out if math.isfinite(out) else str(out)
+
+
+def _file_mode(path):
+    """The mode a plain ``open(path, "w")`` would give: the old file's, else 0o666 less the umask."""
+    try:
+        return os.stat(path).st_mode & 0o7777
+    except OSError:
+        umask = os.umask(0)
+        os.umask(umask)
+        return 0o666 & ~umask
 
 
 def atomic_write(path, data, mode="w"):
-    """Write ``data`` to ``path`` atomically (temporary file in the same folder, then rename)."""
+    """Write ``data`` to ``path`` atomically (temporary file in the same folder, then rename).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Destination; its folder is created when missing.
+    data : str, bytes, dict or list
+        Text (or bytes with ``mode="wb"``); a dict or list is written as JSON
+        through :func:`to_jsonable`.
+    mode : {"w", "wb"}
+        Text or binary.
+
+    Returns
+    -------
+    str
+        ``path``. A reader never sees a half-written file: on any failure the
+        temporary file is removed and ``path`` is left as it was.
+    """
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
     os.makedirs(folder, exist_ok=True)
@@ -45,6 +96,7 @@ def atomic_write(path, data, mode="w"):
                 fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
+        os.chmod(tmp, _file_mode(path))
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

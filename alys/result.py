@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._version import __version__
+from . import _version
 from .errors import SolverError
 
 __all__ = ["Result", "SolverError", "make_provenance", "PROVENANCE_KEYS"]
@@ -31,7 +31,7 @@ PROVENANCE_KEYS = ("parameters", "method", "tol", "precision", "version", "seed"
 def make_provenance(parameters, method, *, tol=None, precision=None, seed=None, **extra):
     """The provenance record of the result contract, with this package's version."""
     out = {"parameters": parameters, "method": method, "tol": tol, "precision": precision,
-           "version": __version__, "seed": seed}
+           "version": _version.__version__, "seed": seed}
     out.update(extra)
     return out
 

@@ -1,4 +1,11 @@
-"""What every command shares: model options, number lists, tables and output."""
+"""What every command shares: model options, strict numbers, tables and output.
+
+Numbers typed by a user are parsed strictly (:func:`parse_real`, :func:`parse_integer`):
+ASCII decimal notation only, finite, inside the stated range. ``float()`` alone would
+accept ``1_0``, full-width digits, ``nan`` and ``1e999`` (= inf), none of which a user
+means as a rate or a tolerance. A bad value raises :class:`UsageError` (an
+``InputError``), which ``alys.cli.main`` prints as one line with exit status 2.
+"""
 from __future__ import annotations
 
 import argparse
@@ -9,7 +16,8 @@ import re
 from alys.errors import InputError
 from alys.io import to_jsonable
 
-__all__ = ["UsageError", "model_args", "build_model", "real", "integer", "floats", "format_table", "emit"]
+__all__ = ["UsageError", "model_args", "build_model", "parse_real", "parse_integer", "real", "integer",
+           "floats", "format_table", "emit"]
 
 #: A number in the usual sense: ASCII digits, optional sign, point and exponent. No
 #: underscores, no full-width digits, no nan or inf.
@@ -22,11 +30,14 @@ class UsageError(InputError):
 
 
 def model_args(p, alpha_required=True):
+    """Add the options that describe a mean-field model (``--alpha``, the distributions, the laws)."""
     p.add_argument("--alpha", required=alpha_required, help="closure coefficient in D = alpha*Gamma (> 0)")
     p.add_argument("--residual", default="dirac:0",
-                   help="residual stress Delta+: dirac:X, uniform:A,B, gaussian:MU,SD,A,B (default dirac:0, full relaxation)")
+                   help="residual stress Delta+: dirac:X, uniform:A,B, gaussian:MU,SD,A,B, density:EXPR@A,B (EXPR in x) "
+                        "(default dirac:0, full relaxation)")
     p.add_argument("--thresholds", default="dirac:1",
-                   help="yield thresholds rho: dirac:X, discrete:V1@W1,V2@W2,..., uniform:A,B, gaussian:MU,SD,A,B (default dirac:1)")
+                   help="yield thresholds rho: dirac:X, discrete:V1@W1,V2@W2,..., uniform:A,B, gaussian:MU,SD,A,B, "
+                        "density:EXPR@A,B (default dirac:1)")
     p.add_argument("--g0", default="1", help="G0 = g0 * gammadot**psi1 (default 1)")
     p.add_argument("--psi1", default="0", help="exponent of G0(gammadot) (default 0)")
     p.add_argument("--tau0", default="1", help="tau = tau0 * gammadot**(-psi2) (default 1)")
@@ -34,6 +45,7 @@ def model_args(p, alpha_required=True):
 
 
 def build_model(args):
+    """The :class:`alys.model.Model` described by the options of :func:`model_args`."""
     from alys.model import Laws, Model, parse_spec
     laws = Laws(g0=args.g0, psi1=args.psi1, tau0=args.tau0, psi2=args.psi2)
     return Model(args.alpha, thresholds=parse_spec(args.thresholds, "--thresholds"),
@@ -42,7 +54,7 @@ def build_model(args):
 
 def _range(lo, hi, lo_open, hi_open):
     left = "(" if lo_open else "["
-    right = ")" if hi_open else "]"
+    right = ")" if hi_open or hi is None else "]"
     return f"{left}{'-inf' if lo is None else f'{lo:g}'}, {'inf' if hi is None else f'{hi:g}'}{right}"
 
 
@@ -98,18 +110,50 @@ def floats(values, name, lo=None, hi=None, lo_open=False, hi_open=False):
 
 
 def format_table(rows, columns):
-    """Plain aligned table of dict rows."""
+    """Plain right-aligned table of dict rows; floats with 12 significant digits.
+
+    Parameters
+    ----------
+    rows : list of dict
+        One dict per row; a missing key prints as an empty cell.
+    columns : list of str
+        The keys to show, in order; also the header.
+
+    Returns
+    -------
+    str
+        Header line and one line per row, columns separated by two spaces.
+
+    Examples
+    --------
+    >>> print(format_table([{"x": 0.5, "n": 3}], ["x", "n"]))
+      x  n
+    0.5  3
+    """
     def fmt(v):
         return f"{v:.12g}" if isinstance(v, float) else str(v)
     cells = [[fmt(r.get(c, "")) for c in columns] for r in rows]
-    widths = [max(len(c), *(len(row[i]) for row in cells)) for i, c in enumerate(columns)]
+    widths = [max([len(c)] + [len(row[i]) for row in cells]) for i, c in enumerate(columns)]
     lines = ["  ".join(c.rjust(w) for c, w in zip(columns, widths))]
     lines += ["  ".join(v.rjust(w) for v, w in zip(row, widths)) for row in cells]
     return "\n".join(lines)
 
 
 def emit(args, payload, text, provenance=None):
-    """Print ``text``, or with ``--json`` the dict ``payload`` (plus ``provenance`` when given)."""
+    """Print the result of a command: ``text``, or with ``--json`` the ``payload``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options; ``args.json`` selects JSON.
+    payload : dict or list
+        The JSON form, converted by :func:`alys.io.to_jsonable` (non-finite numbers
+        become strings, so the output is strict JSON).
+    text : str
+        The human-readable form.
+    provenance : dict, optional
+        Added to a dict payload under ``"provenance"`` (see the result contract).
+    """
     if args.json:
         if provenance is not None:
             payload = {**payload, "provenance": provenance}
