@@ -63,6 +63,8 @@ _HOME = {
     "read_flow_curves": "numerics.fitting",
     "LatticeModel": "numerics.lattice",
     "verify": "numerics.verify",
+    "run_scene": "numerics.scenes", "SceneResult": "numerics.scenes",
+    "auto_flow_curve": "numerics.meanfield.auto",
     "__version__": "alys._version",
 }
 

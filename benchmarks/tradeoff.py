@@ -14,8 +14,14 @@ mpmath at 50 digits. Methods:
 The lattice model is a different (spatial) model, so it has no error against this
 reference; its cost is in benchmarks/results/lattice.md.
 
+``method="auto"`` (:mod:`numerics.meanfield.auto`) at rtol 1e-2, 1e-6, 1e-11, for sigma_M alone
+(the series allowed) and with D, below, near (alpha_c (1 - 1e-2)) and very near
+(alpha_c (1 - 1e-6)) alpha_c, goes to benchmarks/results/tradeoff_auto.md (median and min of
+5 repeats, the series memoized after the first call; the derivation cost is quoted apart).
+
     python -m benchmarks.tradeoff [--readme]    # --readme rewrites the table in README.md
     python -m benchmarks.tradeoff --quick       # 5 points, HL only, bvp at 1e-4; prints only
+    python -m benchmarks.tradeoff --auto        # only the auto table (written)
 """
 from __future__ import annotations
 
@@ -71,6 +77,50 @@ def rows_for(name, model, S, bvp_tols=(1e-4, 1e-6, 1e-8, 1e-10)):
     return rows
 
 
+def auto_rows(name, model, S, repeat=5):
+    """Cost and true error of ``method="auto"`` at three tolerances (reference: exact at 50 digits)."""
+    from numerics.meanfield.auto import auto_flow_curve
+    ref = steady_state(model, S, dps=50).sigma_M
+    rows = []
+    for observables in (("sigma_M",), ("sigma_M", "D")):
+        t0 = time.perf_counter()
+        auto_flow_curve(model, Sigma=S, rtol=1e-2, observables=observables)     # memoizes the series
+        first = time.perf_counter() - t0
+        for rtol in (1e-2, 1e-6, 1e-11):
+            walls = []
+            for _ in range(repeat):
+                t0 = time.perf_counter()
+                curve = auto_flow_curve(model, Sigma=S, rtol=rtol, observables=observables)
+                walls.append(time.perf_counter() - t0)
+            err = rel_errors(curve.sigma_M, ref)
+            counts = {m: curve.methods.count(m) for m in sorted(set(curve.methods))}
+            rows.append((name, "+".join(observables), rtol, err.max(), float(np.max(curve.error_estimate)),
+                         1e6 * np.median(walls) / S.size, 1e6 * min(walls) / S.size,
+                         ", ".join(f"{k} {v}" for k, v in counts.items()), first))
+    return rows
+
+
+def _auto_table(rows):
+    lines = ["| model | observables | rtol | max true rel. error | max estimate | µs/point median | µs/point min "
+             "| methods (points) | first call s |", "|---|---|---:|---:|---:|---:|---:|---|---:|"]
+    lines += [f"| {r[0]} | {r[1]} | {r[2]:g} | {r[3]:.1e} | {r[4]:.1e} | {r[5]:,.1f} | {r[6]:,.1f} | {r[7]} "
+              f"| {r[8]:.2f} |" for r in rows]
+    return "\n".join(lines)
+
+
+def auto_main():
+    S = np.logspace(-12, 0, 25)
+    rows = []
+    for name, model in (("HL α=0.3", Model(0.3)), ("partial x0=0.3, α=0.2", Model(0.2, residual=Dirac(0.3))),
+                        ("HL α=α_c(1−1e−2)", Model("0.495")), ("HL α=α_c(1−1e−6)", Model("0.4999995"))):
+        rows += auto_rows(name, model, S)
+    note = ("\nσ_M over Σ = logspace(−12, 0, 25) against the exact solver at 50 digits (for the float64 and "
+            "series points an independent reference). Produced by `python -m benchmarks.tradeoff --auto`.")
+    table = _auto_table(rows)
+    print(table + "\n" + note)
+    atomic_write(ROOT / "benchmarks" / "results" / "tradeoff_auto.md", table + "\n" + note + "\n")
+
+
 def _table(rows):
     lines = ["| model | method | max rel. error, Σ ≤ 1e-6 | max rel. error, Σ ≤ 1 | µs / point | note |",
              "|---|---|---:|---:|---:|---|"]
@@ -82,7 +132,11 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--readme", action="store_true", help="rewrite the table in README.md")
     ap.add_argument("--quick", action="store_true", help="5 points, HL only, bvp at 1e-4; print, write nothing")
+    ap.add_argument("--auto", action="store_true", help="only the method='auto' table")
     args = ap.parse_args(argv)
+    if args.auto:
+        auto_main()
+        return
     if args.quick:
         rows = rows_for("HL α=0.3", Model(0.3), np.logspace(-10, 0, 5), bvp_tols=(1e-4,))
         print(_table(rows))

@@ -4,13 +4,14 @@
 the keys of :meth:`numerics.meanfield.FlowCurve.records` (``gammadot``, ``Sigma``,
 ``sigma_M``, ``sigma_M_err``, ``sigma_err``, ``D``, ``Gamma``, ``Gamma_plus``,
 ``Gamma_minus``, ``error_estimate``, ``method``, and ``nodes`` for bvp), and the
-provenance record of the curve.
+provenance record of the curve. ``--method auto --rtol R`` picks per point the cheapest
+method whose error estimate meets ``R`` and adds ``reason`` to each point.
 """
 from __future__ import annotations
 
 import math
 
-from .common import build_model, emit, floats, format_table, integer, model_args, real
+from .common import UsageError, build_model, emit, floats, format_table, integer, model_args, real
 
 #: Digits of --precision: those of numerics.meanfield.base.MIN_DPS and MAX_DPS (1000 digits
 #: take 3 s on five points of the HL model; 10000 took 37 s).
@@ -18,6 +19,10 @@ PRECISION_RANGE = (15, 1000)
 
 
 _positive = real("--tol", 0, None, lo_open=True)
+#: --rtol range: numerics.meanfield.auto.RTOL_RANGE (kept here: --help must not load the solvers).
+_rtol = real("--rtol", 1e-300, 0.1)
+#: --rtol of --method auto when none is given.
+DEFAULT_RTOL = 1e-8
 
 
 def _tol(text):
@@ -31,7 +36,11 @@ def add(sub):
     grid = p.add_mutually_exclusive_group()
     grid.add_argument("--Sigma", nargs="+", help="effective rates Sigma = G0*gammadot*tau (> 0)")
     grid.add_argument("--gammadot", nargs="+", help="shear rates (> 0), mapped through the G0 and tau laws")
-    p.add_argument("--method", default="exact", help="solver: exact (default) or bvp")
+    p.add_argument("--method", default="exact",
+                   help="solver: exact (default), bvp, or auto (per point the cheapest meeting --rtol)")
+    p.add_argument("--rtol", type=_rtol, default=None,
+                   help=f"relative error of sigma_M asked of --method auto, [1e-300, 0.1] "
+                        f"(default {DEFAULT_RTOL:g})")
     p.add_argument("--precision", type=integer("--precision", *PRECISION_RANGE), default=None,
                    help=f"decimal digits for an mpmath solve, {PRECISION_RANGE[0]} to "
                         f"{PRECISION_RANGE[1]} (exact only; default: float64)")
@@ -51,6 +60,10 @@ def run(args):
         kw = {"Sigma": floats(args.Sigma, "--Sigma", lo=0, lo_open=True)}
     else:
         kw = {"gammadot": floats(args.gammadot, "--gammadot", lo=0, lo_open=True)}
+    if args.method == "auto":
+        return _run_auto(args, model, kw)
+    if args.rtol is not None:
+        raise UsageError("--rtol is for --method auto (use --tol with exact or bvp)")
     options = {}
     if args.precision is not None:
         options["dps"] = args.precision
@@ -60,4 +73,17 @@ def run(args):
     rows = curve.records()
     cols = ["gammadot", "Sigma", "sigma_M", "D", "Gamma", "Gamma_plus", "Gamma_minus", "error_estimate"]
     emit(args, {"points": rows}, f"# {model.key()}  method={curve.method}\n" + format_table(rows, cols),
+         provenance=curve.provenance())
+
+
+def _run_auto(args, model, kw):
+    from numerics.meanfield.auto import auto_flow_curve
+    if args.precision is not None or args.tol is not None:
+        raise UsageError("--method auto chooses precision and tolerance itself: give --rtol, "
+                         "not --precision or --tol")
+    rtol = DEFAULT_RTOL if args.rtol is None else args.rtol
+    curve = auto_flow_curve(model, rtol=rtol, observables=("sigma_M", "D"), **kw)
+    rows = curve.records()
+    cols = ["gammadot", "Sigma", "sigma_M", "D", "Gamma", "error_estimate", "method"]
+    emit(args, {"points": rows}, f"# {model.key()}  method=auto rtol={rtol:g}\n" + format_table(rows, cols),
          provenance=curve.provenance())

@@ -1,0 +1,88 @@
+"""``alys run SCENE.toml`` (JSON equals the library's scene result, bad scenes exit 2 in one line)
+and ``alys flowcurve --method auto --rtol R``."""
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from alys.cli import main
+from alys.io import to_jsonable
+from alys.model import Model
+from numerics.meanfield.auto import auto_flow_curve
+from numerics.scenes import run_scene
+
+SCENE = """\
+[model]
+alpha = 0.3
+residual = "dirac:0.3"
+[protocol]
+kind = "flow_curve"
+Sigma = [1e-10, 1e-6, 1e-3]
+observables = ["sigma_M", "D"]
+rtol = 1e-8
+"""
+
+
+@pytest.fixture(autouse=True)
+def registered(monkeypatch):
+    """``run`` in the CLI's COMMANDS (a no-op once alys/cli/__init__.py registers it)."""
+    import alys.cli
+    import alys.cli.run
+    if alys.cli.run not in alys.cli.COMMANDS:
+        monkeypatch.setattr(alys.cli, "COMMANDS", [*alys.cli.COMMANDS, alys.cli.run])
+
+
+@pytest.fixture
+def scene(tmp_path):
+    path = tmp_path / "scene.toml"
+    path.write_text(SCENE)
+    return path
+
+
+def test_run_json_equals_the_library(capsys, scene, tmp_path):
+    status = main(["run", str(scene), "--json", "--out", str(tmp_path / "out")])
+    out, err = capsys.readouterr()
+    assert status == 0 and err == ""
+    doc = json.loads(out)
+    lib = run_scene(scene).to_json()
+    assert doc["points"] == lib["points"]
+    assert {"points", "provenance"} <= set(doc)
+    for p in doc["points"]:
+        assert {"sigma_M", "D", "method", "error_estimate", "reason"} <= set(p)
+    assert json.loads((tmp_path / "out" / "scene.json").read_text())["points"] == doc["points"]
+
+
+def test_run_text(capsys, scene):
+    assert main(["run", str(scene)]) == 0
+    out = capsys.readouterr().out
+    assert "reason" in out and "rtol=1e-08" in out
+
+
+def test_run_bad_scene_exits_2_one_line(capsys, tmp_path):
+    path = tmp_path / "bad.toml"
+    path.write_text(SCENE.replace("rtol = 1e-8", "rtol = 7"))
+    assert main(["run", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "bad.toml:8: protocol.rtol" in err
+
+
+def test_flowcurve_auto_json_equals_the_library(capsys):
+    status = main(["flowcurve", "--alpha", "0.3", "--Sigma", "1e-6", "1e-2", "--method", "auto",
+                   "--rtol", "1e-20", "--json"])
+    out, err = capsys.readouterr()
+    assert status == 0 and err == ""
+    doc = json.loads(out)
+    curve = auto_flow_curve(Model("0.3"), Sigma=[1e-6, 1e-2], rtol=1e-20)
+    assert doc["points"] == to_jsonable(curve.records())
+    assert all(p["error_estimate"] <= 1e-20 and p["reason"] for p in doc["points"])
+
+
+@pytest.mark.parametrize("argv, match", [
+    (["--rtol", "1e-3"], "--rtol is for --method auto"),
+    (["--method", "auto", "--tol", "1e-3"], "not --precision or --tol"),
+    (["--method", "auto", "--rtol", "0.5"], "--rtol must be in"),
+])
+def test_flowcurve_auto_usage_errors(capsys, argv, match):
+    assert main(["flowcurve", "--alpha", "0.3", *argv]) == 2
+    assert match in capsys.readouterr().err
