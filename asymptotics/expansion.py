@@ -24,7 +24,7 @@ from alys.errors import InputError
 from alys.model import Laws
 from alys.result import Result, make_provenance
 
-from . import cache
+from . import cache, latex as _latex
 from .balance import balance_exponents
 from .coefficients import alpha_, critical_alpha, derive_above, derive_below, derive_critical
 from .evaluation import FLOAT64_RTOL, float64_range, mpf as _mpf, precise
@@ -276,10 +276,19 @@ class Expansion(Result):
                 out[name] = self[name]
         return out
 
-    def latex(self):
-        """LaTeX of the closed forms derived so far (one ``align*`` line each)."""
-        lines = [f"{_TEX.get(k, k)} &= {sp.latex(v)}" for k, v in self.closed_forms().items()]
-        return "\\begin{align*}\n" + " \\\\\n".join(lines) + "\n\\end{align*}"
+    def latex(self, document=True, title=None):
+        """LaTeX of the derivation: a standalone article, or with ``document=False`` one ``align*``.
+
+        The article (see :func:`asymptotics.latex.document`) walks through the engine's
+        record step by step, in the paper's notation; the block lists the closed forms.
+        There is no LaTeX -> SymPy round trip: ``sympy.srepr`` of :meth:`closed_forms` is
+        the exact form (:func:`asymptotics.latex.quantities`).
+        """
+        return _latex.document(self, title=title) if document else _latex.block(self)
+
+    def _repr_latex_(self):
+        """Jupyter: the closed forms as one ``align*`` block."""
+        return _latex.block(self)
 
     def summary(self):
         """Plain-text summary: regime, exponents and closed forms."""
@@ -288,11 +297,6 @@ class Expansion(Result):
         if self.regime == "below":
             head.append(f"parameter u = lim Sigma/(D tau): {sp.sstr(self.parameter_relation)}")
         return "\n".join(head + [f"{k} = {sp.sstr(v)}" for k, v in self.closed_forms().items()])
-
-
-_TEX = {"alpha_c": r"\alpha_c", "alpha": r"\alpha", "sigma_Y": r"\sigma_Y", "A": "A",
-        "C1": "C_1", "C2": "C_2", "prefactor": r"\sigma_M/\Sigma^{1/s}",
-        "D_prefactor": r"D\tau/\Sigma^{2\ell/s}", "viscosity": r"\eta", "D0": r"D\tau|_{\Sigma=0}"}
 
 
 def _derive(model, order):

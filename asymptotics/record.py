@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-__all__ = ["Step", "Record", "Eq"]
+__all__ = ["Step", "Record", "Eq", "model_statement"]
 
 
 def Eq(lhs, rhs):
@@ -90,3 +90,38 @@ class Record:
 
     def __iter__(self):
         return iter(self.steps)
+
+
+def model_statement(model):
+    """The model the derivation starts from, as a :class:`Step`: eq. (1), the closure and the laws.
+
+    Built from the model description itself (its distributions and laws as SymPy objects),
+    so that a renderer states exactly the model the engine expanded.
+    """
+    sig, sc, t, gd = sp.symbols("sigma sigma_c t gammadot", real=True)
+    P = sp.Function("P")(sig, sc, t)
+    D, G0, Gp, Gm, Gam, nu = (sp.Symbol(n) for n in ("D", "G0", "Gamma_+", "Gamma_-", "Gamma", "nu"))
+    Dp, Dm, rho = sp.Function("Delta_+"), sp.Function("Delta_-"), sp.Function("rho")
+    evolution = Eq(P.diff(t), -G0 * sp.Symbol("gammadot") * P.diff(sig) + D * P.diff(sig, 2) - nu * P
+                   + Gp * Dp(sig, sc) * rho(sc) + Gm * Dm(sig, sc) * rho(sc))
+    laws = model.laws
+    return Step(
+        "model",
+        equations=(evolution, Eq(D, sp.Symbol("alpha") * Gam), Eq(Gam, Gp + Gm),
+                   Eq(rho(sc), _density(model.thresholds, sc)),
+                   Eq(Dp(sig, sc), _density(model.residual, sig)),
+                   Eq(Dm(sig, sc), Dp(-sig, sc)),
+                   Eq(sp.Symbol("alpha"), model.alpha),
+                   Eq(G0, laws.g0 * gd ** laws.psi1), Eq(sp.Symbol("tau"), laws.tau0 * gd ** -laws.psi2)),
+        action="eq. (1) with the closure D = alpha Gamma and the laws of eq. (3)")
+
+
+def _density(dist, x):
+    """A distribution of :mod:`alys.model` as a SymPy density in ``x`` (DiracDelta for atoms)."""
+    if getattr(dist, "atomic", True) and hasattr(dist, "atoms"):
+        values, weights = dist.atoms()
+        return sp.Add(*(w * sp.DiracDelta(x - v) for v, w in zip(values, weights)), evaluate=False)
+    a, b = dist.support
+    if type(dist).__name__ == "Uniform":
+        return sp.Piecewise((1 / (b - a), (x >= a) & (x <= b)), (0, True))
+    return sp.Function(r"rho_" + type(dist).__name__)(x)

@@ -54,5 +54,5 @@ def run(args):
     else:
         lines.append(f"rate law    sigma_M - sigma_M(0) ~ {law['amplitude']:.12g} gammadot^{float(law['n']):g}")
     if args.symbolic:
-        lines += ["", ex.summary(), "", ex.latex()]
+        lines += ["", ex.summary(), "", ex.latex(document=False)]
     emit(args, payload, "\n".join(lines), provenance=ex.provenance())
