@@ -7,9 +7,14 @@ ci
     ``derandomize=True`` so a CI run is reproducible.
 dev
     More examples, random, for local exploration.
+thorough
+    Many examples (2000; tests that set their own smaller ``max_examples`` get 20 times
+    theirs), random, no deadline: for release checks, e.g.
+    ``python -m pytest tests/properties --hypothesis-profile=thorough``.
 
-Select one with ``HYPOTHESIS_PROFILE=ci|dev``; without it the profile is ``ci`` when the
-environment variable ``CI`` is set and ``dev`` otherwise.
+Select one with ``--hypothesis-profile=NAME`` (hypothesis' pytest plugin) or
+``HYPOTHESIS_PROFILE=NAME``; without either the profile is ``ci`` when the environment
+variable ``CI`` is set and ``dev`` otherwise.
 """
 import os
 
@@ -19,6 +24,8 @@ from hypothesis import HealthCheck, settings
 settings.register_profile("ci", max_examples=25, deadline=None, derandomize=True,
                           suppress_health_check=[HealthCheck.too_slow])
 settings.register_profile("dev", max_examples=200, deadline=None)
+settings.register_profile("thorough", max_examples=2000, deadline=None,
+                          suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci" if os.environ.get("CI") else "dev"))
 
 

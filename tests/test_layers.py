@@ -5,7 +5,7 @@ Layers (a module imports only modules of its own layer or below)::
     L0  alys.model*, alys.result, alys.errors, alys.io, alys.progress, alys._version
     L1  asymptotics.*                 (the symbolic engine; asymptotics.model re-exports alys.model)
     L2  numerics.*
-    L3  alys (the lazy face), alys.cli*, alys.__main__
+    L3  alys (the lazy face), alys.testing, alys.cli*, alys.__main__
 
 The import graph is read from the source (AST), imports inside functions included,
 and must be acyclic. An import inside a function is allowed only to defer an optional
@@ -36,7 +36,7 @@ OPTIONAL = {"matplotlib", "numba", "tqdm", "dask"}
 
 def layer(name):
     """Layer number of one of our modules."""
-    if name in ("alys", "alys.__main__") or name == "alys.cli" or name.startswith("alys.cli."):
+    if name in ("alys", "alys.__main__", "alys.testing") or name == "alys.cli" or name.startswith("alys.cli."):
         return 3
     if name.split(".")[0] == "numerics":
         return 2

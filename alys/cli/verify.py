@@ -62,7 +62,7 @@ def run(args):
 
     def show(row):
         if not args.json:
-            print(f"  {'PASS' if row['pass'] else 'FAIL'}  {row['prediction']:16s} {row['case']} "
+            print(f"  {row['verdict']:12s} {row['prediction']:16s} {row['case']} "
                   f"[{row['method']}, {row['wall_s']:.1f} s]", file=sys.stderr, flush=True)
 
     main_thread = threading.current_thread() is threading.main_thread()
@@ -85,8 +85,10 @@ def run(args):
     print(result.table())
     print(f"\nwrote {', '.join(written)}" + (f"\n{note}" if note else ""))
     reused = f"; {result.reused} reused from an interrupted run" if result.reused else ""
+    counts = result.counts()
     print(f"{'all mean-field rows pass' if result.ok else 'MEAN-FIELD FAILURE'}; "
-          f"{sum(r['pass'] for r in result.rows)}/{len(result.rows)} rows pass; {result.wall_s:.0f} s{reused}")
+          f"{counts['PASS']} pass, {counts['FAIL']} fail, {counts['INCONCLUSIVE']} inconclusive of "
+          f"{len(result.rows)} rows; {result.wall_s:.0f} s{reused}")
     return _status(result, args)
 
 

@@ -395,7 +395,7 @@ class ExactSolver(SteadySolver):
         continuous = not (model.thresholds.atomic and model.residual.atomic)
         out = _solve(model, Sigma, S64, dps, nodes, tol)
         if continuous:
-            coarse = _solve(model, Sigma, S64, dps, max(nodes // 2, 2), tol)
+            coarse = _solve(model, Sigma, S64, dps, max(nodes // 2, 1), tol)   # never the rule itself
             quad = np.abs(_f(out["sigma_M"]) - _f(coarse["sigma_M"])) / np.abs(_f(out["sigma_M"]))
             out["error_estimate"] = np.maximum(out["error_estimate"], quad)
             out["method"] = f"exact+gl{nodes}"

@@ -3,7 +3,8 @@
 A check is a prediction of the asymptotic engine (``asymptotics.expand``) and how to
 measure it. Every kind shares :class:`Check`: ``prediction`` (the label: ``1/2``, ``1/5``
 or ``(1+psi1-psi2)/2``), ``case``, ``method``, ``window`` (rates), ``quick`` (part of
-the ``--quick`` set), :meth:`~Check.predicted`, :meth:`~Check.measure` (returns a typed
+the ``--quick`` set), :meth:`~Check.predicted`, :meth:`~Check.alternatives` (the laws the
+row must reject), :meth:`~Check.measure` (returns a typed
 :class:`~numerics.verify.table.Row`) and ``figure`` (the figure its row is drawn in).
 
 * :class:`MeanFieldCheck`: a mean-field flow curve (``exact`` or ``bvp`` solver of
@@ -37,7 +38,7 @@ from .lattice import CurveKey, LatticeSettings, calibrated_fit, collapse_fit, cu
 from .table import PASS_SIGMAS, CalibratedRow, CollapseRow, LatticeRow, MeanFieldRow
 
 __all__ = ["Check", "Grid", "MeanFieldCheck", "LatticeCheck", "CollapseCheck", "CalibratedCheck",
-           "LATTICE", "LATTICE_QUICK", "predicted_exponent", "rate_exponent"]
+           "LATTICE", "LATTICE_QUICK", "predicted_exponent", "rate_exponent", "alternatives"]
 
 #: Lattice sizes of the default and quick runs: ~2 min and ~10 s on 2 cores.
 LATTICE = LatticeSettings(L=32)
@@ -64,6 +65,27 @@ def predicted_exponent(model):
 def rate_exponent(psi1, psi2):
     """``n = (1 + psi1 - psi2)/2`` of eq. (4), as the engine derives it (HL model below alpha_c)."""
     return predicted_exponent(Model(0.3, laws=Laws(psi1=psi1, psi2=psi2)))[0]
+
+
+def alternatives(prediction, psi1=0.0, psi2=0.0):
+    """The exponents a row of ``prediction`` must reject (the one nearest the measurement counts).
+
+    * ``1/2``: the Newtonian 1 and the critical 1/5;
+    * ``1/5``: the 1/2 law;
+    * ``(1+psi1-psi2)/2``: the unmodified 1/2; where the prediction is itself 1/2
+      (``psi1 = psi2``), the two readings that keep only one rate law, ``(1+psi1)/2``
+      (``G0`` alone) and ``(1-psi2)/2`` (``tau`` alone): the row then shows that both
+      laws enter, and cancel.
+    """
+    if prediction == "1/2":
+        return (1.0, 0.2)
+    if prediction == "1/5":
+        return (0.5,)
+    if prediction == "(1+psi1-psi2)/2":
+        if psi1 == psi2:
+            return ((1 + psi1) / 2, (1 - psi2) / 2)
+        return (0.5,)
+    raise InputError(f"prediction must be '1/2', '1/5' or '(1+psi1-psi2)/2', got {prediction!r}")
 
 
 @dataclass(frozen=True)
@@ -106,6 +128,14 @@ class Check:
         """The predicted exponent (float)."""
         raise NotImplementedError
 
+    def rate_laws(self):
+        """``(psi1, psi2)`` of the check, floats (``(0, 0)`` when the rates do not enter)."""
+        return (0.0, 0.0)
+
+    def alternatives(self):
+        """The exponents the row must reject (see :func:`alternatives`)."""
+        return alternatives(self.prediction, *self.rate_laws())
+
     def curves(self):
         """The lattice curves the measurement needs (a tuple of :class:`CurveKey`; empty for mean-field)."""
         return ()
@@ -128,12 +158,15 @@ class Check:
     def definition(self):
         """Everything that fixes the row: type, labels, method, parameters, pass rule (JSON-ready)."""
         return {"type": type(self).__name__, "prediction": self.prediction, "case": self.case,
-                "method": self.method, "parameters": self.parameters(), "pass_sigmas": PASS_SIGMAS}
+                "method": self.method, "parameters": self.parameters(), "pass_sigmas": PASS_SIGMAS,
+                "alternatives": list(self.alternatives())}
 
     def provenance(self, seed=None):
         """Provenance record of the row (see ``alys.result.make_provenance``)."""
         return make_provenance(self.parameters(), self.method, tol=PASS_SIGMAS, seed=seed,
-                               tol_meaning="pass when |measured - predicted| <= tol * error")
+                               alternatives=list(self.alternatives()),
+                               tol_meaning="PASS when |measured - predicted| <= tol * error and "
+                                           "|measured - alternative| > tol * error")
 
 
 @dataclass(frozen=True)
@@ -179,6 +212,9 @@ class MeanFieldCheck(Check):
 
     def predicted(self):
         return predicted_exponent(self.model)[0]
+
+    def rate_laws(self):
+        return (float(self.model.laws.psi1), float(self.model.laws.psi2))
 
     def reduced(self):
         return replace(self, grid=self.grid.reduced())
@@ -248,6 +284,9 @@ class LatticeCheck(_LatticeBase):
 
     def predicted(self):
         return rate_exponent(self.psi1, self.psi2)
+
+    def rate_laws(self):
+        return (float(self.psi1), float(self.psi2))
 
     def parameters(self):
         return self.settings.parameters() | {"gamma_c": self.gamma_c, "psi1": self.psi1, "psi2": self.psi2,

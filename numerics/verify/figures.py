@@ -37,13 +37,16 @@ def figures(result):
     return out
 
 
+_COLOURS = {"PASS": "tab:green", "INCONCLUSIVE": "tab:orange", "FAIL": "tab:red"}
+
+
 def exponents_figure(rows):
     """Every row: measured minus predicted exponent, with its error bar."""
     fig = _figure(figsize=(11, 0.35 * len(rows) + 1.5))
     ax = fig.subplots()
     for i, r in enumerate(rows):
         ax.errorbar(r["measured"] - r["predicted"], i, xerr=r["error"], fmt="o",
-                    color="tab:green" if r["pass"] else "tab:red")
+                    color=_COLOURS.get(r.get("verdict"), "tab:red"))
     ax.axvline(0, color="k", lw=0.8)
     ax.set_yticks(range(len(rows)))
     ax.set_yticklabels([f"{r['prediction']}  {r['case']} [{r['method']}]" for r in rows], fontsize=7)

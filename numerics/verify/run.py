@@ -90,7 +90,8 @@ def verify(quick=False, lattice=True, pool=None, progress=None, out=None, checks
     result._provenance = make_provenance(
         {"quick": quick, "lattice": lattice, "checks": [c.case for c in todo]}, "verify", tol=PASS_SIGMAS,
         seed=lattice_seeds[0] if len(lattice_seeds) == 1 else (lattice_seeds or None),
-        pass_rule=f"|measured - predicted| <= {PASS_SIGMAS:g} error",
+        pass_rule=f"PASS: |measured - predicted| <= {PASS_SIGMAS:g} error and |measured - alternative| > "
+                  f"{PASS_SIGMAS:g} error; INCONCLUSIVE: within {PASS_SIGMAS:g} error of both; FAIL otherwise",
         error="hypot(fit covariance, drift over sub-windows of >= 5 points)")
     return result
 

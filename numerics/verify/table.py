@@ -3,10 +3,15 @@
 A row pairs the exponent predicted by the asymptotic engine with the one measured on a
 flow curve. Its error bar is the fit covariance combined with the drift of the exponent
 over every sub-window (``numerics.fitting.window_scan``): with precise mean-field numerics
-the covariance alone is tiny, and the next-order correction is not. A row passes when
-``|measured - predicted| <= 3 error`` (:func:`passes`).
+the covariance alone is tiny, and the next-order correction is not.
 
-Mean-field rows test the package itself: one that fails makes the command exit non-zero.
+Every row also names the law it must tell apart from the prediction, its ``alternative``
+(the check's nearest to the measurement, see ``Check.alternatives``). The verdict
+(:func:`verdict`): PASS when ``|measured - predicted| <= 3 error`` and
+``|measured - alternative| > 3 error``; INCONCLUSIVE when the measurement agrees with
+both; FAIL otherwise. ``pass`` is true only for PASS.
+
+Mean-field rows test the package itself: one that fails (or is inconclusive) makes the command exit non-zero.
 Lattice rows test the spatial model, eqs. (9)-(10), against the mean-field prediction; a
 disagreement there is a finding, reported as FAIL, and changes the exit status only with
 ``strict``.
@@ -24,26 +29,49 @@ import math
 from alys.io import atomic_write, to_jsonable
 from alys.result import Result
 
-__all__ = ["PASS_SIGMAS", "passes", "Row", "MeanFieldRow", "LatticeRow", "CollapseRow", "CalibratedRow",
-           "ROW_TYPES", "VerifyResult"]
+__all__ = ["PASS_SIGMAS", "VERDICTS", "passes", "verdict", "nearest", "Row", "MeanFieldRow", "LatticeRow",
+           "CollapseRow", "CalibratedRow", "ROW_TYPES", "VerifyResult"]
 
 #: A row passes when the measured exponent is within this many error bars.
 PASS_SIGMAS = 3.0
 
+#: The verdicts of a row.
+VERDICTS = ("PASS", "FAIL", "INCONCLUSIVE")
+
 #: Columns of every row, in the order of ``verify.csv`` and of each JSON row.
 COLUMNS = ("prediction", "case", "predicted", "measured", "error", "error_fit", "error_window", "window",
-           "method", "kind", "wall_s", "pass")
+           "method", "kind", "wall_s", "pass", "alternative", "verdict")
 _CSV_COLUMNS = ("prediction", "case", "predicted", "measured", "error", "error_fit", "error_window",
-                "window_min", "window_max", "method", "kind", "wall_s", "pass")
-_NUMBERS = ("predicted", "measured", "error", "error_fit", "error_window", "wall_s")
+                "window_min", "window_max", "method", "kind", "wall_s", "pass", "alternative", "verdict")
+_NUMBERS = ("predicted", "measured", "error", "error_fit", "error_window", "wall_s", "alternative")
 
 
 def passes(measured, predicted, error):
-    """The verdict: ``|measured - predicted| <= PASS_SIGMAS * error`` with a finite ``error``.
+    """Agreement: ``|measured - predicted| <= PASS_SIGMAS * error`` with a finite ``error``.
 
     A NaN measurement or error fails.
     """
     return bool(math.isfinite(error) and abs(measured - predicted) <= PASS_SIGMAS * error)
+
+
+def verdict(measured, predicted, error, alternative):
+    """``"PASS"``, ``"FAIL"`` or ``"INCONCLUSIVE"``.
+
+    PASS when the measurement agrees with ``predicted`` (:func:`passes`) and is more than
+    ``PASS_SIGMAS`` error bars from ``alternative``; INCONCLUSIVE when it agrees with
+    both (the row cannot tell them apart); FAIL otherwise (NaN included).
+    """
+    if not passes(measured, predicted, error):
+        return "FAIL"
+    return "INCONCLUSIVE" if passes(measured, alternative, error) else "PASS"
+
+
+def nearest(measured, alternatives):
+    """The alternative nearest to ``measured`` (the first one for a NaN measurement)."""
+    alternatives = [float(a) for a in alternatives]
+    if not math.isfinite(measured):
+        return alternatives[0]
+    return min(alternatives, key=lambda a: abs(measured - a))
 
 
 class Row(Result):
@@ -52,7 +80,9 @@ class Row(Result):
     Keys: ``prediction`` (label such as ``1/2``), ``case``, ``predicted``, ``measured``,
     ``error`` (``hypot(error_fit, error_window)``), ``error_fit``, ``error_window``,
     ``window`` (``[gammadot_min, gammadot_max]``), ``method``, ``kind``
-    (``"mean-field"`` or ``"lattice"``), ``wall_s``, ``pass``, ``figure`` (the figure the
+    (``"mean-field"`` or ``"lattice"``), ``wall_s``, ``alternative`` (the exponent the
+    row must reject, :func:`nearest` of ``check.alternatives()``), ``verdict``
+    (:func:`verdict`), ``pass`` (``verdict == "PASS"``), ``figure`` (the figure the
     row is drawn in, or None), and the details of its type. ``provenance()`` gives the
     check's parameters, method, tolerance (``PASS_SIGMAS``), version and seed.
     """
@@ -67,7 +97,8 @@ class Row(Result):
         Parameters
         ----------
         check : Check
-            Gives ``prediction``, ``case``, ``method``, ``figure`` and ``provenance()``.
+            Gives ``prediction``, ``case``, ``method``, ``figure``, ``alternatives()`` and
+            ``provenance()``.
         predicted, measured, error, error_fit, error_window, window, wall_s
             The columns (see the class docstring).
         stream : optional
@@ -79,7 +110,9 @@ class Row(Result):
                   measured=float(measured), error=float(error), error_fit=float(error_fit),
                   error_window=float(error_window), window=[float(window[0]), float(window[1])],
                   method=check.method, kind=cls.KIND, wall_s=float(wall_s))
-        row["pass"] = passes(row.measured, row.predicted, row.error)
+        row["alternative"] = nearest(row.measured, check.alternatives())
+        row["verdict"] = verdict(row.measured, row.predicted, row.error, row.alternative)
+        row["pass"] = row.verdict == "PASS"
         row.update(details, figure=check.figure)
         row._provenance = check.provenance(seed=stream)
         return row
@@ -100,6 +133,8 @@ class Row(Result):
         for key in _NUMBERS:                # non-finite numbers are written as strings
             row[key] = float(row[key])
         row["pass"] = bool(row["pass"])
+        if row["verdict"] not in VERDICTS:
+            raise TypeError(f"unknown verdict {row['verdict']!r}")
         row._provenance = dict(record["provenance"])
         return row
 
@@ -137,8 +172,8 @@ ROW_TYPES = {cls.__name__: cls for cls in (MeanFieldRow, LatticeRow, CalibratedR
 class VerifyResult(Result):
     """Rows of :func:`numerics.verify.verify`.
 
-    Keys: ``rows`` (list of :class:`Row`), ``ok`` (every mean-field row passed),
-    ``strict_ok`` (every row passed), ``wall_s``, ``reused`` (rows taken from an
+    Keys: ``rows`` (list of :class:`Row`), ``ok`` (every mean-field row PASSes: a FAIL or
+    INCONCLUSIVE one does not), ``strict_ok`` (every row PASSes), ``wall_s``, ``reused`` (rows taken from an
     interrupted run). ``provenance()`` gives the run's parameters, the pass rule as the
     tolerance and the lattice seed.
     """
@@ -146,24 +181,29 @@ class VerifyResult(Result):
     def table(self):
         """Plain-text table of the rows."""
         lines = [f"{'prediction':16s} {'predicted':>9s} {'measured ± error':>22s} {'window (gammadot)':>21s} "
-                 f"{'method':>7s} {'wall s':>7s}  result  case"]
+                 f"{'method':>7s} {'wall s':>7s}  {'verdict':12s}  alternative  case"]
         for r in self.rows:
             w = r["window"]
             lines.append(f"{r['prediction']:16s} {r['predicted']:9.5f} {r['measured']:12.5f} ± {r['error']:<7.1e} "
                          f"{w[0]:9.1e}-{w[1]:<9.1e}  {r['method']:>7s} {r['wall_s']:7.1f}  "
-                         f"{'PASS' if r['pass'] else 'FAIL':6s}  {r['case']}")
+                         f"{r['verdict']:12s}  {r['alternative']:11.5g}  {r['case']}")
         return "\n".join(lines)
 
     def markdown(self):
         """The rows as a markdown table."""
-        lines = ["| prediction | case | predicted | measured ± error | window (γ̇) | method | wall s | result |",
-                 "|---|---|---:|---:|---|---|---:|---|"]
+        lines = ["| prediction | case | predicted | measured ± error | window (γ̇) | method | wall s | alternative "
+                 "| verdict |",
+                 "|---|---|---:|---:|---|---|---:|---:|---|"]
         for r in self.rows:
             w = r["window"]
             lines.append(f"| {r['prediction']} | {r['case']} | {r['predicted']:.5f} | {r['measured']:.5f} ± "
                          f"{r['error']:.1e} | {w[0]:.0e} – {w[1]:.0e} | {r['method']} | {r['wall_s']:.1f} | "
-                         f"{'PASS' if r['pass'] else 'FAIL'} |")
+                         f"{r['alternative']:.5g} | {r['verdict']} |")
         return "\n".join(lines)
+
+    def counts(self):
+        """``{"PASS": k, "FAIL": m, "INCONCLUSIVE": j}`` over the rows."""
+        return {v: sum(r["verdict"] == v for r in self.rows) for v in VERDICTS}
 
     def to_csv(self, path=None):
         """CSV of the rows after a ``# provenance {json}`` line; written atomically to ``path`` if given."""

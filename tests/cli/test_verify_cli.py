@@ -34,12 +34,15 @@ def test_cli_writes_json_and_csv(tmp_path, capsys):
     status = cli.main(["verify", "--quick", "--no-lattice", "--workers", "1", "--out", str(tmp_path)])
     assert status == 0
     text = capsys.readouterr().out
-    assert "PASS" in text and "FAIL" not in text
+    assert "PASS" in text and "FAIL" not in text and "INCONCLUSIVE" not in text
     payload = json.loads((tmp_path / "verify.json").read_text())
     assert {"rows", "ok", "provenance"} <= set(payload)
     row = payload["rows"][0]
-    for key in ("prediction", "predicted", "measured", "error", "method", "pass", "window"):
+    for key in ("prediction", "predicted", "measured", "error", "method", "pass", "window", "alternative",
+                "verdict"):
         assert key in row
+    assert all(r["verdict"] == "PASS" and r["pass"] for r in payload["rows"])
+    assert "| verdict |" in (tmp_path / "verify.md").read_text().splitlines()[0]
     assert row["provenance"]["parameters"]["model"]["alpha"] == "3/10"
     lines = (tmp_path / "verify.csv").read_text().splitlines()
     header = [line for line in lines if line.startswith("#")]

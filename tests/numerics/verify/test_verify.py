@@ -212,3 +212,62 @@ def test_figures_are_chosen_by_row_type():
     drawn = dict(figures(VerifyResult(rows=rows, ok=True, strict_ok=True, wall_s=0.0, reused=0)))
     assert list(drawn) == ["verify_exponents.png", "verify_fig3.png", "verify_fig4.png"]
     assert len(drawn["verify_fig4.png"].axes[0].lines) == 1
+
+
+# ----------------------------------------------------------------------------- verdicts (issue 13)
+
+def test_verdict_needs_the_alternative_rejected():
+    assert V.verdict(0.50, 0.5, 0.01, 0.6) == "PASS"
+    assert V.verdict(0.55, 0.5, 0.02, 0.6) == "INCONCLUSIVE"       # within 3 error bars of both
+    assert V.verdict(0.60, 0.5, 0.01, 0.6) == "FAIL"
+    assert V.verdict(float("nan"), 0.5, 0.01, 0.6) == "FAIL"
+    assert V.verdict(0.5, 0.5, float("inf"), 0.6) == "FAIL"
+
+
+@pytest.mark.parametrize("prediction, psi, expected", [
+    ("1/2", (0, 0), (1.0, 0.2)),
+    ("1/5", (0, 0), (0.5,)),
+    ("(1+psi1-psi2)/2", (0.2, 0.0), (0.5,)),
+    ("(1+psi1-psi2)/2", (0.1, 0.1), (0.55, 0.45)),
+])
+def test_every_check_states_its_alternatives(prediction, psi, expected):
+    assert checks.alternatives(prediction, *psi) == pytest.approx(expected)
+    for c in V.CHECKS:
+        alts = c.alternatives()
+        assert alts and all(abs(a - c.predicted()) >= 0.025 - 1e-12 for a in alts), c.case
+        assert c.definition()["alternatives"] == list(alts)
+
+
+def test_the_nearest_alternative_counts():
+    row = Fixed("1/2", "near one fifth", measured=0.3).measure()        # 0.2 is nearer than 1
+    assert row["alternative"] == 0.2 and row["verdict"] == "FAIL" and not row["pass"]
+    wide = MeanFieldRow.build(Fixed("1/2", "wide"), predicted=0.5, measured=0.35, error=0.06, error_fit=0.06,
+                              error_window=0.0, window=(1e-3, 1e-2), wall_s=0.0)
+    assert wide["alternative"] == 0.2 and wide["verdict"] == "INCONCLUSIVE" and not wide["pass"]
+
+
+def test_the_lattice_row_that_matched_both_laws_is_inconclusive():
+    """0.606 +- 0.15 against 0.6 (psi1 = 0.2, G0 in loading): 1/2 is within one error bar."""
+    check = next(c for c in V.CHECKS if "psi1=0.2, psi2=0, G0 in loading" in c.case)
+    row = LatticeRow.build(check, predicted=check.predicted(), measured=0.60559, error=0.15, error_fit=0.1,
+                           error_window=0.1, window=check.window, wall_s=0.0)
+    assert row["alternative"] == 0.5 and row["verdict"] == "INCONCLUSIVE" and not row["pass"]
+
+
+def test_an_inconclusive_mean_field_row_fails_the_run(monkeypatch):
+    wide = dataclass(frozen=True)(type("Wide", (Fixed,), {
+        "measure": lambda self, curves=None: MeanFieldRow.build(
+            self, predicted=0.5, measured=0.35, error=0.06, error_fit=0.06, error_window=0.0,
+            window=self.window, wall_s=0.0)}))
+    monkeypatch.setattr(catalog, "CHECKS", [Fixed("1/2", "clear", quick=True), wide("1/2", "wide", quick=True)])
+    result = V.verify(quick=True)
+    assert [r["verdict"] for r in result.rows] == ["PASS", "INCONCLUSIVE"]
+    assert not result.ok and not result.strict_ok
+    assert result.counts() == {"PASS": 1, "FAIL": 0, "INCONCLUSIVE": 1}
+    assert "INCONCLUSIVE" in result.markdown() and "| verdict |" in result.markdown().splitlines()[0]
+    assert "INCONCLUSIVE" in result.table()
+    doc = result.to_json()
+    assert [r["verdict"] for r in doc["rows"]] == ["PASS", "INCONCLUSIVE"]
+    assert [r["alternative"] for r in doc["rows"]] == [0.2, 0.2] and [r["pass"] for r in doc["rows"]] == [True, False]
+    back = Row.from_record(json.loads(json.dumps(result.rows[1].record())))
+    assert back["verdict"] == "INCONCLUSIVE" and back["alternative"] == 0.2
