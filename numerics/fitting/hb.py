@@ -315,9 +315,10 @@ def _normalised(sigma_y, A, n, cov_hb):
     if abs(ltau) >= 700:
         return math.nan, math.nan, np.full((3, 3), np.nan)
     tau = math.exp(ltau)
-    Tn = np.array([[1.0, 0.0, 0.0],
-                   [-tau / (n * sigma_y), tau / (n * A), -tau * ltau / n],
-                   [0.0, 0.0, 1.0]])
+    with np.errstate(over="ignore", divide="ignore"):   # a vanishing sigma_y: infinite sensitivity
+        Tn = np.array([[1.0, 0.0, 0.0],
+                       [-tau / (n * sigma_y), tau / (n * A), -tau * ltau / n],
+                       [0.0, 0.0, 1.0]])
     cov_norm = propagate(Tn, cov_hb)
     return tau, math.sqrt(max(cov_norm[1, 1], 0.0)), cov_norm
 
