@@ -125,6 +125,9 @@ class Engine:
         self.every = np.asarray([max(1, int(round(protocol.sample / u))) for u in units], np.int64)
         self.kdisc = [int(round(protocol.discard / u)) for u in units]
         self.scale = dt / model.tau_f
+        # the transitions of the coming step are already applied (a lock-step stretch ended on
+        # them): once per step, never twice, or a just-recovered site could re-yield with no step
+        self._transitioned = False
         self._init_arrays(members)
         self.backend = make_backend(self.backend_name, self)
 
@@ -221,8 +224,10 @@ class Engine:
             self.backend.transitions(True)
             if self.B == 1:
                 if self.nplastic[0] == 0:
+                    self._transitioned = True
                     break
             elif (self.nplastic == 0).any():
+                self._transitioned = True
                 break
             self._advance(all_idx, True)
             free -= 1
@@ -231,7 +236,9 @@ class Engine:
 
     def _iteration(self, all_active, all_idx, next_rec):
         """One general iteration: transitions, jumps of all-elastic members, step, records."""
-        self.backend.transitions(all_active)
+        if not self._transitioned:
+            self.backend.transitions(all_active)
+        self._transitioned = False
         elastic = self.nplastic == 0
         if all_active and not elastic.any():
             idx, all_step = all_idx, True

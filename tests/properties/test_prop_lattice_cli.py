@@ -33,18 +33,16 @@ def test_propagator_sums(L, form):
     assert real_space_propagator(L, form, "stress").sum() == pytest.approx(0.0, abs=1e-12)
 
 
-FAST_RATES = st.sampled_from([0.05, 0.02, 0.01])
-
-
 @budget(5)
-@given(SEEDS, FAST_RATES, FAST_RATES)
+@given(SEEDS, RATES, RATES)
 def test_batch_member_equals_solo(seed, gd1, gd2):
     _batch_equals_solo(seed, gd1, gd2)
 
 
-@pytest.mark.xfail(strict=True, reason="found by the property suite: at L=8 a batch member at gammadot=0.005 "
-                                        "takes one elastic jump more or less than the same run alone")
 def test_batch_member_equals_solo_with_elastic_jumps():
+    # found by the property suite: when a lock-step stretch ended on an all-elastic member, the
+    # transitions of that step ran twice, so a batch member whose partner had finished (no lock
+    # step any more) took one elastic jump more than the same run alone
     _batch_equals_solo(0, 0.05, 0.005)
 
 
