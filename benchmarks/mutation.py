@@ -3,9 +3,12 @@
 Each mutant replaces one exact snippet of one file in a temporary copy of the tree and
 runs the tests relevant to that module there (``PYTHONPATH`` puts the copy first; the
 ``ci`` hypothesis profile; a fresh derivation cache). A mutant is *killed* when those
-tests fail. Prints the kill rate per module and writes nothing into the tree.
+tests fail. Prints the table and the kill rate per module; writes into the tree only
+with ``--markdown PATH``. ``--before-after`` first runs without the test files written to
+kill earlier survivors (:data:`NEW_FILES`), then reruns the survivors with them.
 
-Usage: ``python benchmarks/mutation.py [--only NAME ...] [--timeout S]``
+Usage: ``python -m benchmarks.mutation [--only NAME ...] [--baseline] [--before-after]
+[--markdown benchmarks/results/mutation.md] [--timeout S]``
 """
 from __future__ import annotations
 
@@ -19,6 +22,12 @@ import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PROPS = "tests/properties"
+
+BVP_T = "tests/numerics/meanfield/test_bvp.py"
+EXP_T = "tests/asymptotics/test_expansion.py"
+FIT_T = "tests/numerics/fitting"
+NEW_FILES = ("tests/numerics/meanfield/test_bvp_mutants.py", "tests/asymptotics/test_expansion_mutants.py",
+             "tests/numerics/lattice/test_lattice_mutants.py", "tests/numerics/fitting/test_fit_mutants.py")
 
 #: (name, module, file, original snippet, mutated snippet, tests to run)
 MUTANTS = [
@@ -48,22 +57,77 @@ MUTANTS = [
     ("propagator-zero-mode", "lattice", "numerics/lattice/propagator.py",
      'G[0, 0] = -1.0 if control == "strain" else 0.0', "G[0, 0] = 0.0",
      ["tests/numerics/lattice", f"{PROPS}/test_prop_lattice_cli.py"]),
+    # --- BVP solver (numerics/meanfield/bvp*.py)
+    # flips the sign of the odd-even tail coupling in the s = c Robin condition: wrong tails
+    ("bvp-robin-sign", "bvp", "numerics/meanfield/bvp_problem.py",
+     'Cb[r + rows, self.iB[last]] = -q["ukap"] * scale', 'Cb[r + rows, self.iB[last]] = q["ukap"] * scale',
+     [BVP_T, "tests/numerics/meanfield/test_bvp_mutants.py"]),
+    # counts the tail mass twice in the normalisation: P no longer integrates to 1
+    ("bvp-tail-mass-doubled", "bvp", "numerics/meanfield/bvp_problem.py",
+     'Cb[r, self.iA[last]] = q["R"] / (2 * self.Z)', 'Cb[r, self.iA[last]] = q["R"] / self.Z',
+     [BVP_T, "tests/numerics/meanfield/test_bvp_mutants.py"]),
+    # the error estimate ignores the half-node solve (continuous rho): estimate too small
+    ("bvp-estimate-ignores-half-nodes", "bvp", "numerics/meanfield/bvp.py",
+     'err = max(err, abs(coarse.observables()["sigma_M"] - sigma_M) / abs(sigma_M))', "err = err",
+     [BVP_T, "tests/numerics/meanfield/test_bvp_mutants.py"]),
+    # the loose first solve uses tol itself: its change from the final solve is ~0, no estimate
+    ("bvp-loose-solve-not-loose", "bvp", "numerics/meanfield/bvp.py",
+     "first_tol = 10 * tol if estimate else tol", "first_tol = tol",
+     [BVP_T, "tests/numerics/meanfield/test_bvp_mutants.py"]),
+    # --- asymptotic expansion (asymptotics/*)
+    # off-by-one in the D tau exponent 2 l / s of the balance
+    ("balance-D-exponent-off-by-one", "expansion", "asymptotics/balance.py",
+     "D_exp = sp.Rational(2 * ell, ss)", "D_exp = sp.Rational(2 * ell + 1, ss)",
+     [EXP_T, "tests/asymptotics/test_expansion_mutants.py"]),
+    # the critical balance uses (m + 1) u-orders: wrong l/s at alpha_c (1/5 -> other)
+    ("balance-critical-m-off-by-one", "expansion", "asymptotics/balance.py",
+     "conditions.append(_Eq(m * u_order, l / s))", "conditions.append(_Eq((m + 1) * u_order, l / s))",
+     [EXP_T, "tests/asymptotics/test_expansion_mutants.py"]),
+    # sign flip of the O(Sigma) coefficient C2 = -u_1/u_0 of D tau
+    ("expansion-C2-sign", "expansion", "asymptotics/coefficients.py",
+     "C2 = -u_terms[0] / u if order >= 1 else None", "C2 = u_terms[0] / u if order >= 1 else None",
+     [EXP_T, "tests/asymptotics/test_expansion_mutants.py"]),
+    # drops the 1/mm! of the Taylor terms: second-order terms (O(Sigma) and beyond) wrong by 2
+    ("expansion-taylor-no-factorial", "expansion", "asymptotics/coefficients.py",
+     "taylor = taylor + dm * (_placeholder(name, k, mm) / sp.factorial(mm))",
+     "taylor = taylor + dm * _placeholder(name, k, mm)",
+     [EXP_T, "tests/asymptotics/test_expansion_mutants.py"]),
+    # --- lattice (numerics/lattice/*)
+    # accumulated strain ignores the plastic (TMP) part: sites recover at the wrong time
+    ("lattice-acc-drops-plastic", "lattice", "numerics/lattice/kernels.py",
+     "acc[j] += abs(d[j] + tmp[j])", "acc[j] += abs(d[j])",
+     ["tests/numerics/lattice", "tests/numerics/lattice/test_lattice_mutants.py"]),
+    # recovery needs acc > threshold: a zero recovery strain no longer recovers at once
+    ("lattice-recovery-strict", "lattice", "numerics/lattice/kernels.py",
+     "if acc[j] >= rec_thr[j]:", "if acc[j] > rec_thr[j]:",
+     ["tests/numerics/lattice", "tests/numerics/lattice/test_lattice_mutants.py"]),
+    # --- fits (numerics/fitting/hb.py, window.py)
+    # d sigma / d n = A x^n log x loses its A: eval_uncertainty wrong unless A == 1
+    ("hb-uncertainty-drops-A", "fits", "numerics/fitting/hb.py",
+     "G = np.column_stack([np.ones_like(P), P, self.A * P * np.log(x)])",
+     "G = np.column_stack([np.ones_like(P), P, P * np.log(x)])",
+     [FIT_T, "tests/numerics/fitting/test_fit_mutants.py"]),
+    # statistical and drift errors added linearly instead of in quadrature
+    ("window-total-linear", "fits", "numerics/fitting/window.py",
+     "total = math.hypot(ref.n_err, n_sys)", "total = ref.n_err + n_sys",
+     [FIT_T, "tests/numerics/fitting/test_fit_mutants.py"]),
 ]
 
 
 def _copy_tree(dest):
-    for name in ("alys", "asymptotics", "numerics", "tests", "pyproject.toml"):
+    for name in ("alys", "asymptotics", "numerics", "benchmarks", "derivations", "tests", "pyproject.toml"):
         src = os.path.join(ROOT, name)
         if os.path.isdir(src):
             shutil.copytree(src, os.path.join(dest, name),
-                            ignore=shutil.ignore_patterns("__pycache__", ".hypothesis"))
+                            ignore=shutil.ignore_patterns("__pycache__", ".hypothesis", "results"))
         else:
             shutil.copy2(src, dest)
 
 
-def run_mutant(mutant, timeout):
+def run_mutant(mutant, timeout, without_new=False):
     """``(status, seconds, killer)``: status ``"killed"``, ``"survived"``, ``"timeout"`` or ``"stale"``
-    (snippet not found); ``killer`` is the first failing test (or the last output line)."""
+    (snippet not found); ``killer`` is the first failing test (or the last output line).
+    ``without_new`` leaves out the mutant-killing test files (:data:`NEW_FILES`)."""
     name, _, path, old, new, tests = mutant
     with tempfile.TemporaryDirectory(prefix=f"alys-mutant-{name}-") as tmp:
         _copy_tree(tmp)
@@ -76,9 +140,13 @@ def run_mutant(mutant, timeout):
             f.write(text.replace(old, new) if old else text)
         env = dict(os.environ, PYTHONPATH=tmp, CI="true", HYPOTHESIS_PROFILE="ci",
                    ALYS_CACHE_DIR=os.path.join(tmp, ".cache"))
+        skip = set(NEW_FILES) if without_new else set()
+        tests = [t for t in tests if t not in skip and os.path.exists(os.path.join(tmp, t))]
+        ignores = [f"--ignore={f}" for f in sorted(skip)]
         t0 = time.perf_counter()
         try:
-            proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", *tests],
+            proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider",
+                                   *ignores, *tests],
                                   cwd=tmp, env=env, capture_output=True, text=True, timeout=timeout)
         except subprocess.TimeoutExpired:
             return "timeout", time.perf_counter() - t0, ""
@@ -87,11 +155,45 @@ def run_mutant(mutant, timeout):
         return ("killed" if proc.returncode != 0 else "survived"), time.perf_counter() - t0, killer
 
 
+def _markdown(rows, before_after):
+    """The results table (one row per mutant) and the kill rate per module."""
+    head = ["module", "mutant", "before the new tests", "after"] if before_after else ["module", "mutant", "result"]
+    out = ["# Mutation study (issue 13)", "",
+           "Hand-written mutants of the core modules (`python -m benchmarks.mutation"
+           + (" --before-after" if before_after else "") + "`); each cell is the first failing test"
+           " (killed) or SURVIVED. \"before\" leaves out the mutant-killing test files " +
+           ", ".join(f"`{f}`" for f in NEW_FILES) + ".", "",
+           "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        cells = [r["module"], f"`{r['name']}`"] + [_cell(c) for c in r["results"]]
+        out.append("| " + " | ".join(cells) + " |")
+    out += ["", "| module | " + (" killed before | killed after |" if before_after else " killed |"),
+            "|---|" + ("---|---|" if before_after else "---|")]
+    for module in dict.fromkeys(r["module"] for r in rows):
+        mine = [r for r in rows if r["module"] == module]
+        cols = []
+        for i in range(len(mine[0]["results"])):
+            st = [r["results"][i][0] for r in mine]
+            cols.append(f"{st.count('killed')}/{sum(x in ('killed', 'survived') for x in st)}")
+        out.append(f"| {module} | " + " | ".join(cols) + " |")
+    return "\n".join(out) + "\n"
+
+
+def _cell(result):
+    status, _, killer = result
+    if status == "killed":
+        return "killed: `" + killer.removeprefix("FAILED ").removeprefix("ERROR ").split(" - ")[0] + "`"
+    return status.upper()
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--only", nargs="*", help="names of the mutants to run (default: all)")
     p.add_argument("--baseline", action="store_true",
                    help="first run every mutant's tests on the unmutated copy (they must pass)")
+    p.add_argument("--before-after", action="store_true",
+                   help="run without the mutant-killing test files, then rerun the survivors with them")
+    p.add_argument("--markdown", metavar="PATH", help="also write the table to PATH (markdown)")
     p.add_argument("--timeout", type=float, default=600.0, help="seconds per mutant")
     args = p.parse_args(argv)
     chosen = [m for m in MUTANTS if not args.only or m[0] in args.only]
@@ -101,15 +203,20 @@ def main(argv=None):
             verdict = "ok" if status == "survived" else status.upper()
             print(f"baseline {verdict:8s} {wall:6.1f} s  {' '.join(tests)}  {'' if verdict == 'ok' else killer[:80]}",
                   flush=True)
-    per_module = {}
+    rows = []
     for m in chosen:
-        status, wall, killer = run_mutant(m, args.timeout)
-        per_module.setdefault(m[1], []).append(status)
-        print(f"{status:9s} {wall:6.1f} s  {m[1]:13s} {m[0]:30s} {killer[:100]}", flush=True)
+        results = [run_mutant(m, args.timeout, without_new=args.before_after)]
+        if args.before_after:        # new tests cannot revive a killed mutant: rerun survivors only
+            results.append(results[0] if results[0][0] == "killed" else run_mutant(m, args.timeout))
+        rows.append({"name": m[0], "module": m[1], "results": results})
+        for status, wall, killer in dict.fromkeys(results):   # a kept "killed" is printed once
+            print(f"{status:9s} {wall:6.1f} s  {m[1]:13s} {m[0]:30s} {killer[:100]}", flush=True)
     print()
-    for module, statuses in per_module.items():
-        counted = [s for s in statuses if s in ("killed", "survived")]
-        print(f"{module:13s} {statuses.count('killed')}/{len(counted)} killed")
+    text = _markdown(rows, args.before_after)
+    print(text)
+    if args.markdown:
+        with open(args.markdown, "w", encoding="utf-8") as f:
+            f.write(text)
     return 0
 
 
