@@ -157,6 +157,7 @@ def api_cases():
 
 
 def run_api(fn, must_succeed):
+    import numpy as np
     from alys.errors import InputError, SolverError
     t0 = time.perf_counter()
     try:
@@ -221,5 +222,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    import numpy as np  # noqa: F401  (run_api uses it for the finiteness check)
     sys.exit(main())

@@ -47,6 +47,7 @@ def test_a_pickle_in_the_cache_is_never_loaded(entry, tmp_path):
     marker = tmp_path / "pwned"
     evil = _Payload()
     evil.marker = marker
+    # pickle is used here only to *write* the attack; the test asserts the loader never runs it
     entry.write_bytes(pickle.dumps(evil))
     _rebuilt_with_warning("not a JSON cache entry")
     assert not marker.exists()

@@ -3,6 +3,7 @@ and ``alys flowcurve --method auto --rtol R``."""
 from __future__ import annotations
 
 import json
+import pathlib
 
 import pytest
 
@@ -12,16 +13,8 @@ from alys.model import Model
 from numerics.meanfield.auto import auto_flow_curve
 from numerics.scenes import run_scene
 
-SCENE = """\
-[model]
-alpha = 0.3
-residual = "dirac:0.3"
-[protocol]
-kind = "flow_curve"
-Sigma = [1e-10, 1e-6, 1e-3]
-observables = ["sigma_M", "D"]
-rtol = 1e-8
-"""
+#: The issue's scene, as shipped in examples/ (rtol on its line 11).
+SCENE = (pathlib.Path(__file__).parents[2] / "examples" / "flow_curve_auto.toml").read_text()
 
 
 @pytest.fixture(autouse=True)
@@ -64,7 +57,7 @@ def test_run_bad_scene_exits_2_one_line(capsys, tmp_path):
     path.write_text(SCENE.replace("rtol = 1e-8", "rtol = 7"))
     assert main(["run", str(path)]) == 2
     err = capsys.readouterr().err.strip()
-    assert "\n" not in err and "bad.toml:8: protocol.rtol" in err
+    assert "\n" not in err and "bad.toml:11: protocol.rtol" in err
 
 
 def test_flowcurve_auto_json_equals_the_library(capsys):
