@@ -5,10 +5,14 @@ options, ``[protocol]`` with ``kind``, the grid, ``observables``, ``rtol``, opti
 ``method``; a ``[lattice]`` table for the lattice, :mod:`.lattice`) and runs it (:mod:`.run`);
 without ``method`` each point comes from the cheapest method whose error estimate meets
 ``rtol`` (:mod:`numerics.meanfield.auto`), or from the lattice when an observable needs
-space or fluctuations. List-valued keys make a grid of tasks (:meth:`Scene.expand`),
-which :func:`numerics.sweeps.sweep` runs on workers through a results store.
+space or fluctuations. The transient kinds (``startup``, ``creep``, ``relaxation``,
+``saos``, ``laos``) run one protocol of eq. (1) with :mod:`numerics.transient`, its
+arguments as protocol keys, keeping the arrays asked for in ``observables``
+(:func:`.run.transient_record`). List-valued keys make a grid of tasks
+(:meth:`Scene.expand`), which :func:`numerics.sweeps.sweep` runs on workers through a
+results store.
 """
-from .run import SceneResult, run_scene, run_task
+from .run import SceneResult, TransientRun, run_scene, run_task, transient_record
 from .spec import Scene, load_scene
 
-__all__ = ["run_scene", "run_task", "SceneResult", "load_scene", "Scene"]
+__all__ = ["run_scene", "run_task", "SceneResult", "TransientRun", "transient_record", "load_scene", "Scene"]

@@ -1,5 +1,9 @@
 """Running a scene: the protocol's points, each from the method its ``rtol`` allows.
 
+A transient kind (startup, creep, relaxation, saos, laos) is one call of its
+:mod:`numerics.transient` function with the scene's arguments; its output keeps the
+keys of ``alys transient --json`` but the arrays not asked for in ``observables``.
+
 A scene with swept (list-valued) keys runs its tasks one after the other here; to run
 them on workers with a results store, see :func:`numerics.sweeps.sweep`.
 """
@@ -7,6 +11,7 @@ from __future__ import annotations
 
 import json
 import pathlib
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -18,9 +23,9 @@ from numerics.meanfield import flow_curve, steady_state
 from numerics.meanfield.auto import auto_flow_curve
 
 from .lattice import NEEDS_LATTICE, run_lattice, task_seed
-from .spec import Scene, load_scene
+from .spec import TRANSIENT_KINDS, TRANSIENT_OBSERVABLES, Scene, load_scene
 
-__all__ = ["run_scene", "run_task", "SceneResult"]
+__all__ = ["run_scene", "run_task", "SceneResult", "TransientRun", "transient_record"]
 
 #: Points of P(sigma) when the scene gives no ``sigma``.
 P_POINTS = 101
@@ -46,15 +51,26 @@ class SceneResult(Result):
         The flow-curve exponent ``sigma_M - sigma_M(0) ~ Sigma^exponent`` (asymptotic expansion).
     tasks : list of dict, optional
         With swept keys: per task, its ``values`` and what is not per point (``P``, ``exponent``, ``seed``).
-    curve : FlowCurve or LatticeFlowCurve
-        The flow curve behind ``points`` (of the first task).
+    curve : FlowCurve, LatticeFlowCurve or TransientRun
+        The flow curve behind ``points`` (of the first task), or its transient run.
     curves : list
         One curve per task.
+
+    A transient kind holds, for one task, the keys of :func:`transient_record` (``t`` or
+    ``omega``, the arrays asked for, ``final``, ``overshoot``, ``arrested``,
+    ``fluidisation_time``, ``error_estimate``, ...) beside ``kind``, ``observables`` and
+    ``rtol`` (nan for saos: no time steps); with swept keys, ``tasks`` holds one such
+    record per task with its ``values``. Its ``points`` are the same arrays as rows (one per
+    time or frequency) and stay out of the JSON.
     """
 
     def to_json(self):
-        """The JSON object of ``alys run --json``: every key but ``curve(s)``, plus ``provenance``."""
-        payload = {k: v for k, v in self.items() if k not in ("curve", "curves")}
+        """The JSON object of ``alys run --json``: every key but ``curve(s)``, plus ``provenance``.
+
+        A transient kind also leaves out ``points`` (its arrays are there already).
+        """
+        skip = ("curve", "curves") + (("points",) if self.get("kind") in TRANSIENT_KINDS else ())
+        payload = {k: v for k, v in self.items() if k not in skip}
         return to_jsonable({**payload, "provenance": self.provenance()})
 
     def save(self, folder):
@@ -126,6 +142,55 @@ def _exponent(model):
         raise InputError(f"observables: 'exponent' is not available for this model: {err}") from None
 
 
+@dataclass(frozen=True)
+class TransientRun:
+    """The run behind a transient task: its ``model`` and the library's ``result``.
+
+    Attributes
+    ----------
+    model : alys.model.Model
+    result : numerics.transient.TimeSeries or numerics.transient.Spectrum
+        Everything the protocol computed, whatever the scene's ``observables``.
+    """
+
+    model: object
+    result: object
+
+
+def transient_record(result, scene):
+    """The keys of ``alys transient --json`` that a scene keeps: all but the arrays not asked for.
+
+    Parameters
+    ----------
+    result : numerics.transient.TimeSeries or numerics.transient.Spectrum
+    scene : Scene
+        A transient kind.
+
+    Returns
+    -------
+    dict
+        ``t`` (``omega`` for saos), the ``observables`` and every summary key of the
+        protocol (``final``, ``overshoot``, ``arrested``, ``fluidisation_time``,
+        ``error_estimate``, ``health``, ``initial``, ...).
+    """
+    drop = set(TRANSIENT_OBSERVABLES[scene.kind]) - set(scene.observables)
+    return {k: v for k, v in result.items() if k not in drop}
+
+
+def _transient_task(scene):
+    """``(points, extras, TransientRun)`` of a transient task (rows of its arrays, its summary)."""
+    import numerics.transient as transient
+    result = getattr(transient, scene.kind)(scene.model, **scene.transient)
+    record = transient_record(result, scene)
+    axis = "omega" if scene.kind == "saos" else "t"
+    columns = [axis] + [o for o in scene.observables if o != "harmonics"]
+    data = [np.asarray(record[c], float) for c in columns]
+    points = [{**{c: float(v[i]) for c, v in zip(columns, data)}, "method": "transient"}
+              for i in range(len(data[0]))]
+    extras = {k: v for k, v in record.items() if k not in columns}
+    return points, extras, TransientRun(scene.model, result)
+
+
 def run_task(scene, seed=None):
     """One task of a scene (a scene without swept keys).
 
@@ -139,13 +204,18 @@ def run_task(scene, seed=None):
     Returns
     -------
     points : list of dict
+        A transient kind: one per time (``t`` and the array observables) or, for saos,
+        per frequency, each with ``method = "transient"``.
     extras : dict
         What is not per point: ``P``, ``exponent`` (mean field), ``seed`` (the lattice's
-        SeedSequence record).
-    curve : FlowCurve or LatticeFlowCurve
+        SeedSequence record); a transient kind's summary keys (:func:`transient_record`
+        but the arrays).
+    curve : FlowCurve, LatticeFlowCurve or TransientRun
     """
     if scene.axes:
         raise InputError("run_task() runs one task: expand() the scene first")
+    if scene.transient is not None:
+        return _transient_task(scene)
     extras = {}
     if scene.uses_lattice:
         ss = task_seed(scene.lattice, lattice_protocol(scene)) if seed is None else seed
@@ -193,6 +263,8 @@ def run_scene(path_or_dict):
     """
     scene = path_or_dict if isinstance(path_or_dict, Scene) else load_scene(path_or_dict)
     tasks = scene.expand()
+    if scene.transient is not None:
+        return _run_transient(scene, tasks)
     points, curves, records = [], [], []
     for values, sub in tasks:
         rows, extras, curve = run_task(sub)
@@ -213,4 +285,25 @@ def run_scene(path_or_dict):
     out._provenance = make_provenance(params, scene.runs, tol=scene.rtol,
                                       precision="per point" if scene.runs == "auto" else None, seed=seed,
                                       scene=scene.source, kind=scene.kind, methods=methods, **extra)
+    return out
+
+
+def _run_transient(scene, tasks):
+    """The SceneResult of a transient kind: its record (one task) or one record per task."""
+    points, curves, records = [], [], []
+    for values, sub in tasks:
+        rows, _, run = run_task(sub)
+        points += [{**values, **r} for r in rows]
+        curves.append(run)
+        records.append({"values": values, **transient_record(run.result, sub)})
+    out = SceneResult(kind=scene.kind, observables=list(scene.observables), rtol=scene.rtol, points=points,
+                      curve=curves[0], curves=curves)
+    if len(tasks) == 1:
+        out.update({k: v for k, v in records[0].items() if k != "values"})
+    else:
+        out["tasks"] = records
+    provenance = curves[0].result.provenance()
+    if scene.axes:
+        provenance["axes"] = {n: list(v) for n, (_, _, v) in zip(scene.axis_names(), scene.axes)}
+    out._provenance = {**provenance, "scene": scene.source, "kind": scene.kind}
     return out

@@ -22,6 +22,22 @@ fluctuations that mean field cannot give (``spatial_correlations``, ``fluctuatio
 (:meth:`Scene.expand`), one task each, and each task computes the protocol's whole grid
 (``Sigma``/``gammadot`` are the points of one curve, not a swept key).
 
+**Transients.** ``kind`` = ``startup``, ``creep``, ``relaxation``, ``saos`` or ``laos`` runs
+that protocol of eq. (1) with the transient solver (:mod:`numerics.transient`), the keys
+being the library's arguments::
+
+    [protocol]
+    kind = "startup"             # startup: gammadot or Sigma, t_end, initial, space_error
+    gammadot = 0.1               # creep: sigma, t_end, initial; relaxation: t_end, initial, strain
+    t_end = 30                   # saos: omega (list or range), around_Sigma, around
+    initial = "rest:0.01"        # laos: gamma0, omega, Sigma0, initial, tol, periods_max, samples
+    observables = ["sigma_M", "strain"]   # arrays kept in the output (TRANSIENT_OBSERVABLES)
+    rtol = 1e-6                  # time-step tolerance in [1e-13, 1e-2] (none for saos)
+
+with ``nodes`` and ``degree`` (the grid's polynomial degree) for every kind. ``method`` is
+``"transient"`` or absent. A scalar protocol key given as a list (``sigma = [0.15, 0.3]``,
+``initial = ["quench", "rest:0.01"]``) is swept like a ``[model]`` key: one run per value.
+
 ``observables``, ``rtol`` and ``method`` may also stand at the top, before any table.
 Every error is an :class:`~alys.errors.InputError` naming the key and, for a file, its
 line (``scene.toml:7: protocol.rtol must be ...``). Nothing in the file is executed:
@@ -50,12 +66,18 @@ except ModuleNotFoundError:            # Python 3.10: the tomli backport, if ins
     except ModuleNotFoundError:
         tomllib = None
 
-__all__ = ["Scene", "load_scene", "KINDS", "OBSERVABLES", "METHODS", "DEFAULT_RTOL"]
+__all__ = ["Scene", "load_scene", "KINDS", "TRANSIENT_KINDS", "OBSERVABLES", "TRANSIENT_OBSERVABLES", "METHODS",
+           "DEFAULT_RTOL"]
 
-#: Protocols a scene runs today.
-KINDS = ("flow_curve", "steady_state")
-#: Protocols reserved for later issues (a clear "not yet supported").
-LATER = ("transient", "startup", "creep", "step_stress", "step_strain", "oscillatory")
+#: Steady protocols (mean field or lattice).
+STEADY_KINDS = ("flow_curve", "steady_state")
+#: Transient protocols of eq. (1) (:mod:`numerics.transient`).
+TRANSIENT_KINDS = ("startup", "creep", "relaxation", "saos", "laos")
+#: Protocols a scene runs.
+KINDS = STEADY_KINDS + TRANSIENT_KINDS
+#: Names of protocols a scene spells otherwise.
+SPELLED = {"transient": "one of startup, creep, relaxation, saos, laos", "step_stress": "creep",
+           "step_strain": "relaxation with a strain", "oscillatory": "saos or laos"}
 #: Observables of a mean-field steady state.
 OBSERVABLES = ("sigma_M", "D", "Gamma", "Gamma_plus", "Gamma_minus", "P", "exponent")
 #: Observables not computed yet.
@@ -100,6 +122,10 @@ class Scene:
         The checked ``[lattice]`` table (first value of each list), see :mod:`.lattice`.
     axes : tuple of (str, str, tuple)
         ``(table, key, values)`` of each swept (list-valued) key; ``seeds`` is ``("lattice", "seed", ...)``.
+    transient : dict or None
+        A transient kind: the keyword arguments of its :mod:`numerics.transient` function
+        (JSON-ready; ``rtol`` included but for saos, whose ``rtol`` is nan: no time steps).
+        ``grid_name`` and ``grid`` are then ``"omega"`` and the frequencies for saos, else None.
     """
 
     model: Model
@@ -114,6 +140,7 @@ class Scene:
     raw: dict = field(default_factory=dict)
     lattice: dict = None
     axes: tuple = ()
+    transient: dict = None
 
     @property
     def uses_lattice(self):
@@ -123,7 +150,7 @@ class Scene:
 
     @property
     def runs(self):
-        """The method that runs: ``"lattice"``, or the mean-field ``method`` (``auto`` per point)."""
+        """The method that runs: ``"lattice"``, ``"transient"``, or the mean-field ``method`` (``auto`` per point)."""
         return "lattice" if self.uses_lattice else self.method
 
     def axis_names(self):
@@ -159,6 +186,9 @@ class Scene:
         """Everything that fixes a task's numbers, JSON-ready (a scene without axes)."""
         if self.axes:
             raise InputError("task_parameters() is for one task: expand() the scene first")
+        if self.transient is not None:
+            return {"kind": self.kind, "protocol": dict(self.transient), "observables": list(self.observables),
+                    "method": self.method, "runs": self.runs, "model": self.model.to_dict()}
         params = {"kind": self.kind, "grid_name": self.grid_name, "grid": [float(x) for x in self.grid],
                   "observables": list(self.observables), "rtol": self.rtol, "method": self.method,
                   "runs": self.runs}
@@ -366,8 +396,8 @@ def _kind(data, where, lattice):
     kind = data.get("kind", "flow_curve" if lattice else None)
     if kind is None:
         raise InputError(f"{where.source}: [protocol] needs kind (one of {', '.join(KINDS)})")
-    if kind in LATER:
-        raise where.error("protocol", "kind", f"{kind!r} is not yet supported (scenes run {', '.join(KINDS)})")
+    if kind in SPELLED:
+        raise where.error("protocol", "kind", f"{kind!r} is not a scene kind: it is spelled {SPELLED[kind]}")
     if kind not in KINDS:
         hint = (" (a lattice flow curve is kind = 'flow_curve' with method = 'lattice' and a [lattice] table)"
                 if "lattice" in str(kind) else "")
@@ -380,8 +410,8 @@ def _kind(data, where, lattice):
 def _protocol(data, where, lattice):
     if not isinstance(data, dict):
         raise where.error("", "protocol", "must be a table [protocol]")
-    _unknown("protocol", data, _PROTOCOL_KEYS, where)
     kind = _kind(data, where, lattice)
+    _unknown("protocol", data, _PROTOCOL_KEYS, where)
     given = [k for k in ("Sigma", "gammadot") if k in data]
     if len(given) == 2:
         raise where.error("protocol", "gammadot", "and protocol.Sigma are both given: give exactly one")
@@ -396,6 +426,192 @@ def _protocol(data, where, lattice):
     if sigma is not None and kind != "steady_state":
         raise where.error("protocol", "sigma", "is for kind = 'steady_state' (the stresses of P)")
     return kind, name, grid, sigma
+
+
+# -- transient kinds --------------------------------------------------------------------
+
+#: Arrays a transient kind can output (``t``, or ``omega`` for saos, always comes with them).
+TRANSIENT_OBSERVABLES = {
+    "startup": ("sigma_M", "D", "Gamma", "Gamma_plus", "Gamma_minus", "strain", "gammadot", "Sigma"),
+    "creep": ("gammadot", "strain", "sigma_M", "Sigma", "D", "Gamma", "Gamma_plus", "Gamma_minus"),
+    "relaxation": ("sigma_M", "D", "Gamma", "Gamma_plus", "Gamma_minus", "strain", "gammadot", "Sigma"),
+    "saos": ("G_storage", "G_loss"),
+    "laos": ("sigma_M", "strain", "gammadot", "Sigma", "D", "Gamma", "harmonics"),
+}
+#: Observables of a transient scene without ``observables`` (the arrays of ``alys transient --json``).
+TRANSIENT_DEFAULT = {"startup": ("sigma_M", "D", "Gamma", "strain"), "creep": ("gammadot", "strain"),
+                     "relaxation": ("sigma_M", "D"), "saos": ("G_storage", "G_loss"),
+                     "laos": ("strain", "sigma_M", "harmonics")}
+_GRID_KEYS = ("nodes", "degree")
+#: Protocol keys of each transient kind (besides kind, observables, rtol, method).
+TRANSIENT_KEYS = {
+    "startup": ("gammadot", "Sigma", "t_end", "initial", "space_error") + _GRID_KEYS,
+    "creep": ("sigma", "t_end", "initial") + _GRID_KEYS,
+    "relaxation": ("t_end", "initial", "strain") + _GRID_KEYS,
+    "saos": ("omega", "around_Sigma", "around") + _GRID_KEYS,
+    "laos": ("gamma0", "omega", "Sigma0", "initial", "tol", "periods_max", "samples") + _GRID_KEYS,
+}
+_REQUIRED = {"startup": ("t_end",), "creep": ("sigma", "t_end"), "relaxation": ("t_end",), "saos": ("omega",),
+             "laos": ("gamma0", "omega")}
+#: The library's default initial state of each kind (``around`` for saos).
+_INITIAL = {"startup": "quench", "creep": "quench", "relaxation": "steady:0.01", "saos": "rest:0.01",
+            "laos": "steady:0.01"}
+#: Rules of the numeric keys (besides finite): (rule in words, test).
+_REAL = {"gammadot": (" != 0", lambda x: x != 0), "Sigma": (" != 0", lambda x: x != 0),
+         "sigma": (" > 0", lambda x: x > 0), "t_end": (" > 0", lambda x: x > 0),
+         "strain": ("", lambda x: True), "around_Sigma": (" > 0", lambda x: x > 0),
+         "gamma0": (" > 0", lambda x: x > 0), "omega": (" > 0", lambda x: x > 0),
+         "Sigma0": (" >= 0", lambda x: x >= 0), "tol": (" in (0, 0.1]", lambda x: 0 < x <= 0.1)}
+#: Integer keys and their ranges (nodes and degree as ``alys transient``).
+_INTEGER = {"nodes": (2, 256), "degree": (4, 16), "periods_max": (1, 100_000), "samples": (4, 4096)}
+#: Time-step tolerance range of the transient solver.
+TRANSIENT_RTOL = (1e-13, 1e-2)
+#: Kinds that pass through gammadot = 0 (saos only around an arrested state).
+_ZERO_RATE = ("relaxation", "laos")
+
+
+def _transient_value(key, v, where):
+    """One value of a transient protocol key, checked (an InputError names key and line)."""
+    if key in ("initial", "around"):
+        from numerics.transient import parse_initial       # the solver's own reading of the spec
+        if not isinstance(v, str):
+            raise where.error("protocol", key, f"must be a string steady:S, rest:S or quench, got {v!r}")
+        try:
+            return parse_initial(v).spec
+        except InputError as err:
+            raise where.error("protocol", key, f"is invalid: {err}") from None
+    if key == "space_error":
+        if not isinstance(v, bool):
+            raise where.error("protocol", key, f"must be true or false, got {v!r}")
+        return v
+    if key in _INTEGER:
+        lo, hi = _INTEGER[key]
+        if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+            raise where.error("protocol", key, f"must be an integer in [{lo}, {hi}], got {v!r}")
+        return v
+    rule, ok = _REAL[key]
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not ok(v):
+        raise where.error("protocol", key, f"must be a finite number{rule}, got {v!r}")
+    return float(v)
+
+
+def _transient_protocol(kind, proto, where):
+    """``(values, axes)`` of a transient [protocol]: the first value of each key, and the lists."""
+    allowed = ("kind",) + TRANSIENT_KEYS[kind] + ("observables", "rtol", "method")
+    for key in proto:
+        if key not in allowed:
+            raise where.error("protocol", key, f"is not a key of kind = {kind!r} (allowed: {', '.join(allowed)})")
+    for key in _REQUIRED[kind]:
+        if key not in proto:
+            raise InputError(f"{where.source}: [protocol] of kind = {kind!r} needs {key}")
+    if kind == "startup":
+        given = [k for k in ("gammadot", "Sigma") if k in proto]
+        if len(given) != 1:
+            raise (where.error("protocol", "gammadot", "and protocol.Sigma are both given: give exactly one")
+                   if given else InputError(f"{where.source}: [protocol] of kind = 'startup' needs gammadot or "
+                                            f"Sigma (the imposed rate)"))
+    values, axes = {}, []
+    for key in TRANSIENT_KEYS[kind]:
+        if key not in proto:
+            continue
+        v = proto[key]
+        if kind == "saos" and key == "omega":
+            values[key] = [float(w) for w in _grid(v, "protocol", key, where)]
+            continue
+        items = v if isinstance(v, list) else [v]
+        if not items:
+            raise where.error("protocol", key, "is an empty list")
+        items = [_transient_value(key, item, where) for item in items]
+        if len(set(map(repr, items))) != len(items):
+            raise where.error("protocol", key, f"repeats a value: {v!r}")
+        values[key] = items[0]
+        if len(items) > 1:
+            axes.append((key, items))
+    return values, axes
+
+
+def _library_arguments(kind, values, rtol):
+    """The keyword arguments of the :mod:`numerics.transient` function, defaults as the library's."""
+    grid = {"p": values["degree"]} if "degree" in values else {}
+    common = {"nodes": values.get("nodes"), "grid": grid}
+    initial = values.get("initial", _INITIAL[kind])
+    if kind == "startup":
+        return {"gammadot": values.get("gammadot"), "Sigma": values.get("Sigma"), "t_end": values["t_end"],
+                "initial": initial, "rtol": rtol, "space_error": values.get("space_error", False), **common}
+    if kind == "creep":
+        return {"sigma": values["sigma"], "t_end": values["t_end"], "initial": initial, "rtol": rtol, **common}
+    if kind == "relaxation":
+        return {"t_end": values["t_end"], "initial": initial, "strain": values.get("strain"), "rtol": rtol,
+                **common}
+    if kind == "saos":
+        return {"omega": values["omega"], "around_Sigma": values.get("around_Sigma"),
+                "around": values.get("around", _INITIAL["saos"]), **common}
+    out = {"gamma0": values["gamma0"], "omega": values["omega"], "Sigma0": values.get("Sigma0", 0.0),
+           "initial": initial, "rtol": rtol, **common}
+    out.update({k: values[k] for k in ("tol", "periods_max", "samples") if k in values})
+    return out
+
+
+def _transient_options(kind, top, proto, where):
+    """``(observables, rtol, method)`` of a transient kind, from [protocol] or the top level."""
+    table, method = _pick(top, proto, "method", "transient")
+    if method != "transient":
+        raise where.error(table, "method", f"must be 'transient' (or absent) for kind = {kind!r}: a transient "
+                                           f"protocol has one solver, got {method!r}")
+    table, obs = _pick(top, proto, "observables", list(TRANSIENT_DEFAULT[kind]))
+    if not isinstance(obs, list) or not obs or not all(isinstance(o, str) for o in obs):
+        raise where.error(table, "observables", f"must be a non-empty list of names, got {obs!r}")
+    allowed = TRANSIENT_OBSERVABLES[kind]
+    for o in obs:
+        if o not in allowed:
+            raise where.error(table, "observables", f"has unknown {o!r} for kind = {kind!r} "
+                                                    f"(allowed: {', '.join(allowed)})")
+    table, rtol = _pick(top, proto, "rtol", None)
+    if kind == "saos":
+        if table is not None:
+            raise where.error(table, "rtol", "does not apply to kind = 'saos': the linearised eq. (1) is "
+                                             "solved directly, with no time steps")
+        return tuple(dict.fromkeys(obs)), math.nan, method
+    lo, hi = TRANSIENT_RTOL
+    rtol = DEFAULT_RTOL if table is None else rtol
+    if isinstance(rtol, bool) or not isinstance(rtol, (int, float)) or not lo <= rtol <= hi:
+        raise where.error(table, "rtol", f"must be a number in [{lo:g}, {hi:g}] (the time-step tolerance of "
+                                         f"kind = {kind!r}), got {rtol!r}")
+    return tuple(dict.fromkeys(obs)), float(rtol), method
+
+
+def _check_zero_rate(kind, values, model_values, model_axes, where):
+    """Kinds through gammadot = 0 need psi1 = psi2 = 0 (eq. (3) is 0 or infinite there)."""
+    if kind not in _ZERO_RATE and not (kind == "saos" and "around_Sigma" not in values):
+        return
+    what = "saos around an arrested state" if kind == "saos" else f"kind = {kind!r}"
+    swept = dict(model_axes)
+    for key in ("psi1", "psi2"):
+        for v in swept.get(key, [model_values.get(key, 0)]):
+            if float(getattr(Laws(**{key: str(v)}), key)) != 0:
+                raise where.error("model", key, f"must be 0 for {what}: it passes through gammadot = 0, where "
+                                                f"G0(gammadot) or tau(gammadot) of eq. (3) is 0 or infinite")
+
+
+def _transient_scene(data, proto, where, source):
+    """The Scene of a transient kind (see the module docstring)."""
+    kind = proto["kind"]
+    if "lattice" in data:
+        raise where.error("", "lattice", f"is for lattice flow curves, not kind = {kind!r}")
+    observables, rtol, method = _transient_options(kind, data, proto, where)
+    if "model" not in data:
+        raise InputError(f"{source}: a scene needs a [model] table")
+    model, model_values, model_axes = _model(data["model"], where)
+    values, protocol_axes = _transient_protocol(kind, proto, where)
+    _check_zero_rate(kind, values, model_values, model_axes, where)
+    axes = [("model", k, tuple(v)) for k, v in model_axes] + [("protocol", k, tuple(v)) for k, v in protocol_axes]
+    count = math.prod(len(v) for _, _, v in axes)
+    if count > MAX_TASKS:
+        raise InputError(f"{source}: the swept keys make {count} tasks (at most {MAX_TASKS})")
+    omega = np.array(values["omega"]) if kind == "saos" else None
+    return Scene(model=model, kind=kind, grid_name="omega" if kind == "saos" else None, grid=omega, sigma=None,
+                 observables=observables, rtol=rtol, method=method, source=source, raw=data, axes=tuple(axes),
+                 transient=_library_arguments(kind, values, rtol))
 
 
 def load_scene(path_or_dict, source=None):
@@ -426,6 +642,8 @@ def load_scene(path_or_dict, source=None):
     if "protocol" not in data:
         raise InputError(f"{source}: a scene needs a [protocol] table")
     proto = data["protocol"] if isinstance(data["protocol"], dict) else {}
+    if proto.get("kind") in TRANSIENT_KINDS:
+        return _transient_scene(data, proto, where, source)
     lattice, lattice_axes = (check_lattice(data["lattice"], where) if "lattice" in data else (None, []))
     observables, rtol, method = _options(data, proto, where, lattice is not None)
     uses_lattice = method == "lattice" or (method == "auto" and any(o in NEEDS_LATTICE for o in observables))

@@ -11,8 +11,11 @@ from alys.errors import InputError
 from alys.model import Dirac, Model
 from numerics.meanfield import steady_state
 from numerics.scenes import load_scene, run_scene
+from numerics.scenes.spec import TRANSIENT_KINDS
 
 EXAMPLES = sorted((pathlib.Path(__file__).resolve().parents[3] / "examples").glob("*.toml"))
+#: The steady examples (the transient ones run in test_transient_scenes.py).
+STEADY_EXAMPLES = [p for p in EXAMPLES if load_scene(p).kind not in TRANSIENT_KINDS]
 
 ISSUE_SCENE = """\
 [model]
@@ -55,7 +58,7 @@ def test_dict_equals_file(tmp_path):
     assert from_file["points"] == from_dict["points"]
 
 
-@pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.name)
+@pytest.mark.parametrize("path", STEADY_EXAMPLES, ids=lambda p: p.name)
 def test_every_example_runs(path):
     scene = load_scene(path)
     if scene.uses_lattice:                 # at a tiny size (the full runs: tests/numerics/sweeps/test_examples.py)
@@ -109,7 +112,8 @@ def bad(tmp_path, old, new, append=""):
 @pytest.mark.parametrize("old, new, append, match", [
     ("rtol = 1e-8", "rtol = 0.5", "", r"scene.toml:8: protocol.rtol must be"),
     ("rtol = 1e-8", 'rtol = "tight"', "", r"scene.toml:8: protocol.rtol"),
-    ('kind = "flow_curve"', 'kind = "creep"', "", r"scene.toml:5: protocol.kind 'creep' is not yet supported"),
+    ('kind = "flow_curve"', 'kind = "step_stress"', "", r"scene.toml:5: protocol.kind 'step_stress' is not a scene "
+                                                         r"kind: it is spelled creep"),
     ('kind = "flow_curve"', 'kind = "lattice_flow_curve"', "", r":5: protocol.kind must be one of .* with method = 'lattice'"),
     ('kind = "flow_curve"', 'kind = "flow"', "", r":5: protocol.kind must be one of"),
     ("Sigma = [1e-10, 1e-6, 1e-3]", "Sigma = [1e-10, -1, 1e-3]", "", r":6: protocol.Sigma must hold finite numbers > 0"),
