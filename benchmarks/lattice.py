@@ -100,12 +100,14 @@ def _marginal(per_step, n):
 #: Variants of the speed table: (label, backend, dtype, members per batch or None).
 VARIANTS = [("numpy engine", "numpy", np.float64, None), ("numba engine", "numba", np.float64, None),
             ("fftw engine", "fftw", np.float64, None), ("numba float32", "numba", np.float32, None),
-            ("fftw float32", "fftw", np.float32, None), ("fftw batched", "fftw", np.float64, "B")]
+            ("fftw float32", "fftw", np.float32, None), ("fftw32 engine", "fftw32", np.float64, None),
+            ("fftw batched", "fftw", np.float64, "B")]
 
 
 def _available(backend):
     from numerics.lattice import fft as lattice_fft, kernels as lattice_numba
-    return {"numpy": True, "numba": lattice_numba.available(), "fftw": lattice_fft.available()}[backend]
+    return {"numpy": True, "numba": lattice_numba.available(), "fftw": lattice_fft.available(),
+            "fftw32": lattice_fft.available() and lattice_numba.available()}[backend]
 
 
 def _bench_size(L, reps, variants):
@@ -177,7 +179,8 @@ def _bench_text(rows, acc, reps, load0):
              "element-wise passes fused into three compiled loops; bitwise equal to the numpy engine); 'fftw "
              "engine' = backend='fftw' (the numba passes around FFTW_MEASURE plans; equal to round-off per step and "
              "statistically over a run, see the accuracy table); float32 rows use the same engines in single "
-             "precision; 'batched' = B members in one (B, L, L) array, cost per member-step. Per-step cost = "
+             "precision; 'fftw32 engine' = backend='fftw32' (float32 FFTW transforms around the float64 state: "
+             "only each step's stress change is rounded to single precision); 'batched' = B members in one (B, L, L) array, cost per member-step. Per-step cost = "
              "marginal cost between runs of n and 4n steps (one-off setup excluded), in CPU time of the process. "
              "Variants interleaved, "
              f"{reps} repetitions, minimum reported with the median of the paired speed-ups; load average "
@@ -197,7 +200,9 @@ def _bench_text(rows, acc, reps, load0):
                           for (L, dt), r in sorted(best.items())) + "."]
     lines += ["", "Accuracy of the inexact engines (L=32, gammadot=0.01, strain 6, discard 3): sigma_M against the "
               "float64 numpy engine, per seed (trajectories separate, so single seeds differ by about their error "
-              "bar) and averaged over the seeds.", "",
+              "bar) and averaged over the seeds. The last row is the mean difference with its standard error "
+              "(spread of the per-seed differences over sqrt(seeds)): a bias is resolved only where it exceeds "
+              "about twice that error.", "",
               "| seed | numpy float64 | error bar | " + " | ".join(f"{k} (difference)" for k in acc["engines"])
               + " |", "|---|---|---|" + "---|" * len(acc["engines"])]
     for a in acc["rows"]:
@@ -206,6 +211,9 @@ def _bench_text(rows, acc, reps, load0):
     mean = acc["mean"]
     lines.append(f"| mean | {mean['ref']:.6f} | {mean['err']:.1e} | " + " | ".join(
         f"{mean[k]:.6f} ({mean[k] - mean['ref']:+.1e})" for k in acc["engines"]) + " |")
+    lines.append("| bias ± error | | | " + " | ".join(
+        f"{mean[k] - mean['ref']:+.1e} ± {acc['bias_err'][k]:.1e} ({abs(mean[k] - mean['ref']) / acc['bias_err'][k]:.1f}"
+        " errors)" for k in acc["engines"]) + " |")
     return "\n".join(lines) + "\n"
 
 
@@ -217,11 +225,13 @@ def _numba_version():
     return numba.__version__
 
 
-def float32_cost(seeds=(1, 2, 3, 4, 5, 6)):
+def float32_cost(seeds=tuple(range(1, 13))):
     """sigma_M of the inexact engines (float32, fftw) against the float64 numpy engine, per seed."""
     engines = {"numba float32": ("numba", np.float32)}
     if _available("fftw"):
         engines.update({"fftw float64": ("fftw", np.float64), "fftw float32": ("fftw", np.float32)})
+    if _available("fftw32"):
+        engines["fftw32"] = ("fftw32", np.float64)
     rows = []
     for s in seeds:
         a = LatticeModel(32, backend="numpy").run(0.01, 6, s, discard=3, progress=False)
@@ -231,7 +241,8 @@ def float32_cost(seeds=(1, 2, 3, 4, 5, 6)):
         rows.append(row)
     mean = {k: float(np.mean([r[k] for r in rows])) for k in ["ref", *engines]}
     mean["err"] = float(np.std([r["ref"] for r in rows], ddof=1) / np.sqrt(len(rows)))
-    return {"engines": list(engines), "rows": rows, "mean": mean}
+    bias_err = {k: float(np.std([r[k] - r["ref"] for r in rows], ddof=1) / np.sqrt(len(rows))) for k in engines}
+    return {"engines": list(engines), "rows": rows, "mean": mean, "bias_err": bias_err}
 
 
 # ----------------------------------------------------------------------------- studies

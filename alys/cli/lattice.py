@@ -38,9 +38,10 @@ def add(sub):
                    help="Euler step, in (0, 2) (default 0.01)")
     p.add_argument("--preset", default=None, help="named parameter set (default, flat)")
     p.add_argument("--float32", action="store_true", help="single precision")
-    p.add_argument("--backend", default="auto", choices=["auto", "numpy", "numba", "fftw"],
+    p.add_argument("--backend", default="auto", choices=["auto", "numpy", "numba", "fftw", "fftw32"],
                    help="per-step kernels (numpy and numba give the same numbers, numba needs alys[fast]; "
-                        "fftw, alys[fftw], is fastest and statistically equal; default auto)")
+                        "fftw, alys[fftw], is faster and statistically equal; fftw32 does its transforms in float32 "
+                        "around a float64 state, fastest at large L; default auto)")
     p.add_argument("--checkpoint", default=None,
                    help="checkpoint file (.npz) to write / resume (checked writable before the run)")
     p.add_argument("--json", action="store_true", help="print JSON")

@@ -34,9 +34,10 @@ try:  # direct pocketfft entry points: same transforms as scipy.fft, but with ou
 except ImportError:  # fall back to the public API (tested by forcing this branch)
     _r2c = _c2r = None
 
-__all__ = ["NumpyBackend", "NumbaBackend", "FFTWBackend", "FFTWNumpyBackend", "make_backend", "NAMES"]
+__all__ = ["NumpyBackend", "NumbaBackend", "FFTWBackend", "FFTWNumpyBackend", "FFTW32Backend", "make_backend",
+           "NAMES"]
 
-NAMES = ("numpy", "numba", "fftw")
+NAMES = ("numpy", "numba", "fftw", "fftw32")
 
 
 class NumpyBackend:
@@ -53,14 +54,20 @@ class NumpyBackend:
     #: FFTW plans instead of pocketfft (:class:`FFTWBackend`)
     fftw = False
 
+    #: precision of the transforms (None: the state's)
+    transform_dtype = None
+
     def __init__(self, eng):
         self.eng = eng
-        B, L, dtype = eng.B, eng.L, eng.dtype
+        B, L = eng.B, eng.L
+        dtype = np.dtype(self.transform_dtype or eng.dtype)
         cdt = np.complex64 if dtype == np.float32 else np.complex128
         self.P = _fftw.aligned_empty((B, L, L // 2 + 1), cdt)
         self.ds = _fftw.aligned_empty((B, L, L), dtype)
+        # the forward transform's input: the source row itself, or its copy in the transforms' precision
+        self.src = eng.tmp if dtype == eng.dtype else _fftw.aligned_empty((B, L, L), dtype)
         self.Pv = self.P.view(dtype)
-        self.K2 = np.repeat(eng.K, 2, axis=-1)
+        self.K2 = np.repeat(eng.K, 2, axis=-1).astype(dtype)
         self.flat = {a: getattr(eng, a).reshape(-1) for a in ("nmask", "sc_eff", "sc_next", "rec_thr", "acc")}
         self.yb = np.empty((B, L, L), bool)
         self.rb = np.empty((B, L, L), bool)
@@ -122,7 +129,7 @@ class NumpyBackend:
 
     def _forward(self):
         """``P = rfft2(p)``."""
-        _r2c(self.eng.tmp, (1, 2), True, 0, self.P, 1)
+        _r2c(self.src, (1, 2), True, 0, self.P, 1)
 
     def _inverse(self):
         """``ds = sum_q P(q) e^{iqr}`` (unnormalised; ``K`` holds the 1/N)."""
@@ -162,6 +169,7 @@ class NumbaBackend(NumpyBackend):
         super().__init__(eng)
         self.S2 = eng.S.reshape(_nb.ROWS, -1)
         self.f_ds = self.ds.reshape(-1)
+        self.f_src = self.src.reshape(-1)
         self.ybuf = np.empty(eng.B * eng.N, np.int64)
         self.ycount = np.zeros(eng.B, np.int64)
         # the recovery bound and n dt/tau_f as REC_THR and NMASK hold them (fused loop)
@@ -171,7 +179,8 @@ class NumbaBackend(NumpyBackend):
     def transitions(self, all_active):
         """Yield/recovery and the source ``p``, fused; thresholds drawn from numpy's streams."""
         e = self.eng
-        k = _nb.transitions(self.S2, e.active, e.rec, e.scale, e.N, self.ybuf, self.ycount, e.nplastic)
+        k = _nb.transitions(self.S2, e.active, e.rec, e.scale, e.N, self.ybuf, self.ycount, e.nplastic,
+                            self.f_src)
         if k:
             self.flat["sc_next"][self.ybuf[:k]] = e.draw_thresholds(self.ycount)
 
@@ -182,7 +191,7 @@ class NumbaBackend(NumpyBackend):
         _nb.spectral(self.Pv, self.K2, e.load)
         self._inverse()
         k = _nb.advance_transitions(self.S2, self.f_ds, self.rec, self.consts, e.N, self.ybuf, self.ycount,
-                                    e.nplastic)
+                                    e.nplastic, self.f_src)
         if k:
             self.flat["sc_next"][self.ybuf[:k]] = e.draw_thresholds(self.ycount)
         e.k += 1
@@ -210,7 +219,7 @@ class _FFTW:
 
     def __init__(self, eng):
         super().__init__(eng)
-        self.pair = _fftw.Pair(eng.tmp, self.P, self.ds)
+        self.pair = _fftw.Pair(self.src, self.P, self.ds)
 
     def _forward(self):
         self.pair.forward.execute()
@@ -227,6 +236,21 @@ class FFTWNumpyBackend(_FFTW, NumpyBackend):
     """numpy ufunc passes around FFTW transforms (``backend='fftw'`` without numba)."""
 
 
+class FFTW32Backend(FFTWBackend):
+    """Single-precision FFTW transforms around the state in its own precision (``backend='fftw32'``).
+
+    The stress, thresholds and accumulated strain stay in the model's dtype; only the
+    stress change of each step passes through float32 transforms (relative rounding
+    ``~6e-8`` of a change that is itself ``O(dt)``), so the state does not accumulate
+    single-precision rounding, which is what biases ``dtype=float32`` runs. Statistically
+    equal to the float64 path (tested; measured in ``benchmarks/results/lattice.md``).
+    Needs numba: its fused loops write the float32 source while they update the state.
+    """
+
+    name = "fftw32"
+    transform_dtype = np.float32
+
+
 def make_backend(name, eng):
     """The backend ``name`` ('numpy', 'numba' or 'fftw') for engine ``eng``.
 
@@ -235,6 +259,8 @@ def make_backend(name, eng):
     """
     if name == "fftw":
         return FFTWBackend(eng) if _nb.available() else FFTWNumpyBackend(eng)
+    if name == "fftw32":
+        return FFTW32Backend(eng)
     if name == "numba" and _r2c is not None:
         return NumbaBackend(eng)
     return NumpyBackend(eng)

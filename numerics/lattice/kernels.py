@@ -37,9 +37,11 @@ def available():
     return numba is not None
 
 
-def _transitions(S, active, rec, scale, N, yields, ycount, nplastic):
+def _transitions(S, active, rec, scale, N, yields, ycount, nplastic, src):
     """Yield/recovery from the state before the step, then the source ``TMP = SIG * NMASK``.
 
+    The source is also written to ``src`` (flat), the input of the forward FFT: the
+    ``TMP`` row itself, or a single-precision copy for the ``'fftw32'`` backend.
     Writes the flat indices of the yielding sites (increasing) into ``yields`` and
     their number per member into ``ycount``; returns the total. The caller draws
     the new thresholds (``SC_NEXT``) so that the random stream is numpy's.
@@ -69,9 +71,11 @@ def _transitions(S, active, rec, scale, N, yields, ycount, nplastic):
                     ycount[b] += 1
                     nplastic[b] += 1
                 tmp[j] = sig[j] * nmask[j]
+                src[lo + j] = tmp[j]
         else:
             for j in range(N):
                 tmp[j] = sig[j] * nmask[j]
+                src[lo + j] = tmp[j]
     return k
 
 
@@ -100,7 +104,7 @@ def _advance(S, ds, b, N):
         acc[j] += abs(d[j] + tmp[j])
 
 
-def _advance_transitions(S, ds, rec, consts, N, yields, ycount, nplastic):
+def _advance_transitions(S, ds, rec, consts, N, yields, ycount, nplastic, src):
     """:func:`_advance` of every member, then :func:`_transitions` of the next step, in one loop.
 
     Each site's update reads only that site, so doing both per site gives
@@ -111,7 +115,8 @@ def _advance_transitions(S, ds, rec, consts, N, yields, ycount, nplastic):
     elsewhere, the recovery bound ``rec[b]`` there and ``+inf`` elsewhere (what
     ``NMASK`` and ``REC_THR`` hold), and the source ``TMP`` is recomputed as
     ``SIG * NMASK`` (the same product of the same numbers, hence bitwise).
-    ``rec`` and ``consts`` have the state's dtype, as the rows they stand for.
+    ``rec`` and ``consts`` have the state's dtype, as the rows they stand for. ``ds`` and
+    ``src`` may be single precision (the ``'fftw32'`` backend): the state stays in its own.
     """
     inf = np.inf
     k = 0
@@ -150,7 +155,9 @@ def _advance_transitions(S, ds, rec, consts, N, yields, ycount, nplastic):
                 k += 1
                 ycount[b] += 1
                 nplastic[b] += 1
-            tmp[j] = s * nm
+            t = s * nm
+            tmp[j] = t
+            src[lo + j] = t
     return k
 
 

@@ -110,12 +110,12 @@ def _places(g0_in):
 
 
 def _backend(backend):
-    if backend not in ("auto", "numpy", "numba", "fftw"):
-        raise InputError(f"backend must be 'auto', 'numpy', 'numba' or 'fftw', got {backend!r}")
-    if backend == "numba" and not _nb.available():
-        raise MissingExtra("numba", "fast", "backend='numba'")
-    if backend == "fftw" and not _fftw.available():
-        raise MissingExtra("pyfftw", "fftw", "backend='fftw'")
+    if backend not in ("auto", "numpy", "numba", "fftw", "fftw32"):
+        raise InputError(f"backend must be 'auto', 'numpy', 'numba', 'fftw' or 'fftw32', got {backend!r}")
+    if backend in ("numba", "fftw32") and not _nb.available():
+        raise MissingExtra("numba", "fast", f"backend={backend!r}")
+    if backend in ("fftw", "fftw32") and not _fftw.available():
+        raise MissingExtra("pyfftw", "fftw", f"backend={backend!r}")
     return ("numba" if _nb.available() else "numpy") if backend == "auto" else backend
 
 
@@ -151,20 +151,24 @@ class LatticeModel:
     dtype : {numpy.float64, numpy.float32}
     preset : str, optional
         Name in :data:`PRESETS`; explicit keyword arguments override it.
-    backend : {'auto', 'numpy', 'numba', 'fftw'}
+    backend : {'auto', 'numpy', 'numba', 'fftw', 'fftw32'}
         Per-step kernels (:mod:`.backends`): numpy ufuncs, or fused compiled loops
         (numba, the optional extra ``alys[fast]``). Both give bitwise-identical
         runs; ``'auto'`` (default) takes numba when it is installed. ``'fftw'``
-        (extra ``alys[fftw]``, pyFFTW) is the fastest: the numba passes around
-        FFTW transforms, equal to the numpy path to round-off per step and
+        (extra ``alys[fftw]``, pyFFTW) runs the numba passes around FFTW
+        transforms, equal to the numpy path to round-off per step and
         statistically over a run, not bitwise (tolerance in :mod:`.fft`).
+        ``'fftw32'`` (both extras) is the fastest at large ``L``: the same, with
+        the transforms in single precision around a state kept in ``dtype``
+        (statistically equal; see :class:`.backends.FFTW32Backend`).
 
     Raises
     ------
     InputError
         Naming the parameter and its allowed range.
     ImportError
-        ``backend='numba'`` without numba or ``backend='fftw'`` without pyFFTW installed.
+        ``backend='numba'`` or ``'fftw32'`` without numba, ``backend='fftw'`` or ``'fftw32'``
+        without pyFFTW installed.
     """
 
     def __init__(self, L, gamma_c=0.01, *, g0=1.0, psi1=0.0, psi2=0.0, g0_in="full", E_mean=None, E_min=None,

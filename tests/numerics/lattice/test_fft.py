@@ -7,15 +7,24 @@ import pytest
 from alys.errors import InputError, MissingExtra
 from numerics.lattice import LatticeModel
 from numerics.lattice import fft as lfft
+from numerics.lattice import kernels
 
 needs_fftw = pytest.mark.skipif(not lfft.available(), reason="pyFFTW not installed (extra alys[fftw])")
 
 
-def test_fftw_backend_without_pyfftw_is_a_missing_extra(monkeypatch):
+@pytest.mark.parametrize("backend", ["fftw", "fftw32"])
+def test_fftw_backend_without_pyfftw_is_a_missing_extra(monkeypatch, backend):
     monkeypatch.setattr(lfft, "available", lambda: False)
     with pytest.raises(MissingExtra, match=r"alys\[fftw\]"):
-        LatticeModel(8, backend="fftw")
+        LatticeModel(8, backend=backend)
     assert LatticeModel(8, backend="numpy").backend == "numpy"
+
+
+def test_fftw32_without_numba_is_a_missing_extra(monkeypatch):
+    from numerics.lattice import kernels
+    monkeypatch.setattr(kernels, "available", lambda: False)
+    with pytest.raises(MissingExtra, match=r"alys\[fast\]"):
+        LatticeModel(8, backend="fftw32")
 
 
 def test_aligned_buffers_are_aligned():
@@ -24,13 +33,19 @@ def test_aligned_buffers_are_aligned():
         assert a.shape == shape and a.ctypes.data % 64 == 0 and a.flags.c_contiguous
 
 
+needs_fftw32 = pytest.mark.skipif(not (lfft.available() and kernels.available()),
+                                  reason="backend='fftw32' needs pyFFTW and numba (extras alys[fftw,fast])")
+
+
 @needs_fftw
-@pytest.mark.parametrize("dtype, tol", [(np.float64, 1e-12), (np.float32, 2e-5)])
-def test_fftw_steps_equal_the_numpy_path_to_round_off(dtype, tol):
+@pytest.mark.parametrize("dtype, backend, tol", [(np.float64, "fftw", 1e-12), (np.float32, "fftw", 2e-5),
+                                                 # float32 transforms of a change ~1e-2 over 250 steps
+                                                 pytest.param(np.float64, "fftw32", 1e-8, marks=needs_fftw32)])
+def test_fftw_steps_equal_the_numpy_path_to_round_off(dtype, backend, tol):
     # short enough that no yield decision flips: the trajectories agree to rounding
     a = LatticeModel(16, dtype=dtype, backend="numpy").run(0.02, 0.05, 5, discard=0.0, progress=False, sample=1e-3)
-    b = LatticeModel(16, dtype=dtype, backend="fftw").run(0.02, 0.05, 5, discard=0.0, progress=False, sample=1e-3)
-    assert b.backend == "fftw" and a.backend == "numpy"
+    b = LatticeModel(16, dtype=dtype, backend=backend).run(0.02, 0.05, 5, discard=0.0, progress=False, sample=1e-3)
+    assert b.backend == backend and a.backend == "numpy"
     assert a.plastic_fraction.max() > 0                      # sites yielded and relaxed
     np.testing.assert_array_equal(a.plastic_fraction, b.plastic_fraction)
     np.testing.assert_allclose(b.final_state.sigma, a.final_state.sigma, rtol=0, atol=tol)
@@ -45,14 +60,15 @@ def test_fftw_runs_are_reproducible_in_a_process():
 
 
 @needs_fftw
-@pytest.mark.parametrize("dtype", [np.float64, np.float32])
-def test_fftw_steady_stress_is_statistically_the_numpy_one(dtype):
+@pytest.mark.parametrize("dtype, backend", [(np.float64, "fftw"), (np.float32, "fftw"),
+                                            pytest.param(np.float64, "fftw32", marks=needs_fftw32)])
+def test_fftw_steady_stress_is_statistically_the_numpy_one(dtype, backend):
     # trajectories separate (chaos), the steady statistics must not: seed-averaged sigma_M
     # of 'fftw' against the float64 numpy path, within 3.5 combined standard errors
     seeds = range(1, 7)
     ref = [LatticeModel(16, backend="numpy").run(0.02, 1.2, s, discard=0.4, progress=False).sigma_M
            for s in seeds]
-    new = [LatticeModel(16, dtype=dtype, backend="fftw").run(0.02, 1.2, s, discard=0.4, progress=False).sigma_M
+    new = [LatticeModel(16, dtype=dtype, backend=backend).run(0.02, 1.2, s, discard=0.4, progress=False).sigma_M
            for s in seeds]
     ref, new = np.array(ref), np.array(new)
     err = np.hypot(ref.std(ddof=1), new.std(ddof=1)) / np.sqrt(len(ref))
@@ -61,9 +77,22 @@ def test_fftw_steady_stress_is_statistically_the_numpy_one(dtype):
 
 
 @needs_fftw
-def test_fftw_stress_control_conserves_the_mean_stress():
-    r = LatticeModel(12, control="stress", backend="fftw").run_stress(0.1, 1.0, 2, sample=0.05)
-    assert r.backend == "fftw" and r.final_state.sigma.mean() == pytest.approx(0.1, abs=1e-13)
+@pytest.mark.parametrize("backend, tol", [("fftw", 1e-13),
+                                          # the float32 inverse transform keeps the mean of a change only to
+                                          # its rounding: measured drift 3e-12 in 100 steps, 4e-11 in 5000
+                                          pytest.param("fftw32", 1e-10, marks=needs_fftw32)])
+def test_fftw_stress_control_conserves_the_mean_stress(backend, tol):
+    r = LatticeModel(12, control="stress", backend=backend).run_stress(0.1, 1.0, 2, sample=0.05)
+    assert r.backend == backend and r.final_state.sigma.mean() == pytest.approx(0.1, abs=tol)
+
+
+@needs_fftw32
+def test_fftw32_keeps_the_state_in_double_precision():
+    # only the transforms are single: the stress field, and so a run's statistics, stay float64
+    m = LatticeModel(16, backend="fftw32")
+    r = m.run(0.02, 0.2, 3, discard=0.0, progress=False)
+    assert r.final_state.sigma.dtype == np.float64 and m.dtype == np.float64
+    assert r.provenance()["precision"] == "float64" and r.backend == "fftw32"
 
 
 @needs_fftw
