@@ -119,6 +119,16 @@ class Model:
             raise InputError(f"residual support [{rlo}, {rhi}] must lie inside "
                              f"|sigma| < sigma_c_min = {lo}")
 
+    def __hash__(self):
+        # computed once: hashing the exact (SymPy) parameters costs ~10 µs, and every solve
+        # looks the model up in its memo tables several times
+        try:
+            return self.__dict__["_hash"]
+        except KeyError:
+            h = hash((self.alpha, self.thresholds, self.residual, self.laws))
+            object.__setattr__(self, "_hash", h)
+            return h
+
     @property
     def sigma_c_min(self):
         return self.thresholds.support[0]

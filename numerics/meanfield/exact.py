@@ -401,7 +401,7 @@ def _solve(model, Sigma, S64, dps, nodes, tol):
         slices=prob.c, slice_weights=prob.w, method="exact", precision=precision, iterations=iters,
         refined=refined, rung=rung, success=True, message="closure root converged", model=model,
     )
-    ss["closure_residual"] = _f(d) / (float(_float_problem(model, nodes).alpha) * _f(sol["g"])) - 1
+    ss["closure_residual"] = _f(d) / (float(prob.alpha) * _f(sol["g"])) - 1
     ss["flux_residual"] = flux if flux is not None else _flux_residual(prob, S64, _f(d), _f(sol["f_plus"]),
                                                                        _f(sol["f_minus"]))
     ss._density = _make_density(prob, Sig, d, sol)

@@ -142,24 +142,39 @@ class _Atoms:
 
 
 def _root(prob, S, maxiter=200):
-    """The closure root in ``x = ln d``: the bracket and iteration of :func:`.exact._root_d`."""
+    """The closure root in ``x = ln d``: bracketed by secant steps from the guess
+    ``d = alpha Gamma0`` (``Gamma0 = 1 / (1 + shift/|Sigma|)``, the yield rate of a drift
+    ``Sigma`` across the gap ``shift``; within 0.2 of the root in ``ln d`` below alpha_c),
+    then refined by the Illinois and secant iteration of :func:`.exact._root_d`."""
     tol, flat = 4 * _EPS, 4 * _EPS
-    g0 = 1 / (1 + prob.shift / abs(S))
-    top = math.log(prob.alpha)
-    lo, hi = math.log(prob.alpha * g0) - 1, top
-    f_lo, f_hi = prob.closure(S, lo), prob.closure(S, hi)
-    for _ in range(60):
-        if f_lo <= 0 and f_hi >= 0:
+    top = math.log(prob.alpha)           # d = alpha: the closure is >= 0 there
+    xp = min(math.log(prob.alpha / (1 + prob.shift / abs(S))), top)
+    fp = prob.closure(S, xp)
+    seen = [(xp, fp)]
+    if abs(fp) <= flat:
+        return math.exp(xp), 1, _slope(prob, S, xp, fp, seen)
+    xl = min(xp - fp, top)               # the closure's slope in ln d is ~1 below alpha_c
+    reach = 1.1                          # overshoot of the secant, doubled while it falls short
+    for k in range(60):
+        if xl == xp:                     # at d = alpha and still below: no root
             break
-        if f_lo > 0:
-            lo -= 5
-            f_lo = prob.closure(S, lo)
-        if f_hi < 0:
-            hi = min(hi + 5, top)
-            f_hi = prob.closure(S, hi)
-    if f_lo > 0 or f_hi < 0:
+        fl = prob.closure(S, xl)
+        seen.append((xl, fl))
+        if abs(fl) <= flat:              # landed on the root
+            return math.exp(xl), k + 2, _slope(prob, S, xl, fl, seen)
+        if (fl > 0) != (fp > 0):
+            break
+        slope = (fl - fp) / (xl - xp)
+        # at and above alpha_c the closure flattens towards a far root: the secant falls short
+        step = -reach * fl / slope if slope > 0 else 2 * (xl - xp)
+        reach = min(2 * reach, 64.0)
+        cap, least = 4 * abs(xl - xp) + 1, 16 * _EPS * max(1.0, abs(xl))
+        step = math.copysign(min(max(abs(step), least), cap), step)
+        xp, fp, xl = xl, fl, min(xl + step, top)
+    (a, fa), (b, fb) = sorted([(xp, fp), (xl, fl if xl != xp else fp)])
+    if not fa <= 0 < fb:
         raise SolverError("closure root not bracketed", Sigma=[S])
-    a, b, fa, fb, ga, gb = lo, hi, f_lo, f_hi, f_lo, f_hi
+    ga, gb = fa, fb
     xp, fp, xl, fl = a, fa, b, fb
     side = 0
     for it in range(maxiter):
@@ -171,8 +186,12 @@ def _root(prob, S, maxiter=200):
             if a < sec < b:
                 x, use = sec, True
         if not a < x < b:
-            x = (a + b) / 2
+            # on an end (whose |f| is at rounding level): probe two ulps inside it, which
+            # collapses the bracket if the root is there, rather than bisect from the far end
+            nudge = 2 * _EPS * max(1.0, abs(a), abs(b))
+            x = (a + b) / 2 if b - a <= 4 * nudge else (a + nudge if x <= a else b - nudge)
         fx = prob.closure(S, x)
+        seen.append((x, fx))
         if fx * gb > 0:
             b, fb, gb = x, fx, fx
             if side == -1:
@@ -190,12 +209,29 @@ def _root(prob, S, maxiter=200):
             break
     else:
         raise SolverError("closure root did not converge", iterations=maxiter, Sigma=[S], worst_width=b - a)
-    x = a if abs(ga) < abs(gb) else b
+    x, fx = (a, ga) if abs(ga) < abs(gb) else (b, gb)
     if abs(fl) <= min(abs(ga), abs(gb)):
-        x = xl
+        x, fx = xl, fl
+    return math.exp(x), it + 1, _slope(prob, S, x, fx, seen)
+
+
+#: Spacings (relative to max(1, |x|)) at which an iterate gives the slope of the closure as
+#: well as the central difference does: rounding ~eps/h, truncation ~h f''/f'.
+_SLOPE_H = (1e-7, 1e-5)
+
+
+def _slope(prob, S, x, fx, seen):
+    """``d closure / d ln d`` at the root ``x``: from the nearest earlier iterate when its
+    spacing is in :data:`_SLOPE_H` (no new evaluation), else by a central difference."""
+    scale = max(1.0, abs(x))
+    lo, hi = _SLOPE_H[0] * scale, _SLOPE_H[1] * scale
+    near = [(abs(xi - x), xi, fi) for xi, fi in seen if abs(xi - x) >= lo]
+    if near:
+        h, xi, fi = min(near)
+        if h <= hi:
+            return (fi - fx) / (xi - x)
     delta = 1e-6
-    slope = (prob.closure(S, x + delta) - prob.closure(S, x - delta)) / (2 * delta)
-    return math.exp(x), it + 1, slope
+    return (prob.closure(S, x + delta) - prob.closure(S, x - delta)) / (2 * delta)
 
 
 def _flux(prob, S, d, f_plus, f_minus):
