@@ -143,12 +143,11 @@ def check_sigma(Sigma, name="Sigma", signed=False):
         Non-numeric, NaN, infinite, zero, or (unless ``signed``) negative values. The
         allowed range is ``0 < |Sigma| < inf`` (signed) or ``0 < Sigma < inf``.
     """
+    if type(Sigma) is float and (0 < Sigma < math.inf or signed and Sigma != 0 and abs(Sigma) < math.inf):
+        return np.array([Sigma])     # the one-point call: no object-array round trip
     try:
-        if type(Sigma) is float:     # the one-point call: skip the object-array round trip
-            S = np.array([Sigma])
-        else:
-            flat = np.ravel(np.asarray(Sigma, dtype=object))
-            S = np.array([_real(v) for v in flat], dtype=float)
+        flat = np.ravel(np.asarray(Sigma, dtype=object))
+        S = np.array([_real(v) for v in flat], dtype=float)
     except (TypeError, ValueError, OverflowError):
         raise InputError(f"{name} must be real numbers, got {Sigma!r}") from None
     allowed = f"0 < |{name}| < inf" if signed else f"{name} in (0, inf)"

@@ -349,7 +349,7 @@ def _float_pass(model, S64, nodes):
     (:mod:`.exact_scalar`, no numpy call overhead), which also gives the flux residual;
     otherwise ``flux`` is None.
     """
-    if model.thresholds.atomic and model.residual.atomic and S64.size <= SCALAR_MAX:
+    if _scalar(model, S64):
         out = solve_points(model, S64)
         arr = {k: np.array(v, dtype=float) for k, v in out.items() if k != "iterations"}
         sol = {k: arr[k] for k in ("g", "f_plus", "f_minus", "sigma_M", "abs_sigma", "mass")}
@@ -372,8 +372,48 @@ def _float_problem(model, nodes):
         return _Problem(model, _Float, nodes)
 
 
+def _scalar(model, S64):
+    """Whether the points go through the scalar transcription (:mod:`.exact_scalar`)."""
+    return model.thresholds.atomic and model.residual.atomic and S64.size <= SCALAR_MAX
+
+
+def _scalar_steady(model, prob, S64, tol):
+    """The float64 result of the scalar path, its estimates in Python floats (a numpy call on
+    one point costs about as much as a closure evaluation); None when a point needs a
+    higher rung. The same operations as :func:`_solve`, so the same numbers."""
+    out = solve_points(model, S64)
+    cond_m = [a / max(abs(s), 1e-300) for a, s in zip(out["abs_sigma"], out["sigma_M"])]
+    cond_d = [1 / max(abs(s), 1e-300) for s in out["slope"]]
+    err = [rounding(_EPS, m, r) for m, r in zip(cond_m, cond_d)]
+    if not max(err) <= tol:
+        return None
+    alpha, g = float(prob.alpha), out["g"]
+    sol = {k: np.array(out[k]) for k in ("g", "f_plus", "f_minus", "sigma_M", "mass")}
+    d = np.array(out["d"])
+    n = len(S64)
+    return _assemble(model, prob, S64, sol, d, np.array(err), np.array([max(m, r) for m, r in zip(cond_m, cond_d)]),
+                     out["iterations"], np.zeros(n, bool), np.full(n, "float64", dtype=object), "float64",
+                     np.array([di / (alpha * gi) - 1 for di, gi in zip(out["d"], g)]), np.array(out["flux"]))
+
+
+def _assemble(model, prob, Sig, sol, d, err, cond, iters, refined, rung, precision, closure, flux):
+    ss = SteadyState(
+        Sigma=Sig, sigma_M=sol["sigma_M"], D_tau=d, Gamma_tau=sol["g"], Gamma_plus_tau=sol["g"] * sol["f_plus"],
+        Gamma_minus_tau=sol["g"] * sol["f_minus"], error_estimate=err, condition=cond,
+        normalization_residual=_f(sol["mass"]) - 1, closure_residual=closure, flux_residual=flux,
+        slices=prob.c, slice_weights=prob.w, method="exact", precision=precision, iterations=iters,
+        refined=refined, rung=rung, success=True, message="closure root converged", model=model,
+    )
+    ss._density = _make_density(prob, Sig, d, sol)
+    return ss
+
+
 def _solve(model, Sigma, S64, dps, nodes, tol):
     prob = _float_problem(model, nodes)
+    if dps is None and _scalar(model, S64):
+        ss = _scalar_steady(model, prob, S64, tol)
+        if ss is not None:
+            return ss
     d, iters, slope, sol, flux = _float_pass(model, S64, nodes)
     cond_m = sol["abs_sigma"] / np.maximum(np.abs(sol["sigma_M"]), 1e-300)
     cond_d = 1 / np.maximum(np.abs(slope), 1e-300)
@@ -394,18 +434,10 @@ def _solve(model, Sigma, S64, dps, nodes, tol):
         sol, d, prob = _solve_mp(model, Sigma, d, dps, nodes)
         Sig, precision = prob.Sigma, prob.B.name
         err = 8 * 10.0 ** (-dps) * (1 + cond)
-    ss = SteadyState(
-        Sigma=Sig, sigma_M=sol["sigma_M"], D_tau=d, Gamma_tau=sol["g"], Gamma_plus_tau=sol["g"] * sol["f_plus"],
-        Gamma_minus_tau=sol["g"] * sol["f_minus"], error_estimate=err, condition=cond,
-        normalization_residual=_f(sol["mass"]) - 1, closure_residual=None, flux_residual=None,
-        slices=prob.c, slice_weights=prob.w, method="exact", precision=precision, iterations=iters,
-        refined=refined, rung=rung, success=True, message="closure root converged", model=model,
-    )
-    ss["closure_residual"] = _f(d) / (float(prob.alpha) * _f(sol["g"])) - 1
-    ss["flux_residual"] = flux if flux is not None else _flux_residual(prob, S64, _f(d), _f(sol["f_plus"]),
-                                                                       _f(sol["f_minus"]))
-    ss._density = _make_density(prob, Sig, d, sol)
-    return ss
+    closure = _f(d) / (float(prob.alpha) * _f(sol["g"])) - 1
+    if flux is None:
+        flux = _flux_residual(prob, S64, _f(d), _f(sol["f_plus"]), _f(sol["f_minus"]))
+    return _assemble(model, prob, Sig, sol, d, err, cond, iters, refined, rung, precision, closure, flux)
 
 
 def _refine(model, prob, S64, d, slope, sol, err, refined, cond, cond_d, nodes, tol, rung):
