@@ -169,7 +169,9 @@ class NumbaBackend(NumpyBackend):
         super().__init__(eng)
         self.S2 = eng.S.reshape(_nb.ROWS, -1)
         self.f_ds = self.ds.reshape(-1)
-        self.f_src = self.src.reshape(-1)
+        # the FFT's input when it is not the source row itself (then the kernels write it too)
+        self.f_src = None if self.src is eng.tmp else self.src.reshape(-1)
+        self.flags = np.zeros(eng.N, np.uint8)       # sites crossing a bound in a step (kernels.py)
         self.ybuf = np.empty(eng.B * eng.N, np.int64)
         self.ycount = np.zeros(eng.B, np.int64)
         # the recovery bound and n dt/tau_f as REC_THR and NMASK hold them (fused loop)
@@ -191,7 +193,7 @@ class NumbaBackend(NumpyBackend):
         _nb.spectral(self.Pv, self.K2, e.load)
         self._inverse()
         k = _nb.advance_transitions(self.S2, self.f_ds, self.rec, self.consts, e.N, self.ybuf, self.ycount,
-                                    e.nplastic, self.f_src)
+                                    e.nplastic, self.f_src, self.flags)
         if k:
             self.flat["sc_next"][self.ybuf[:k]] = e.draw_thresholds(self.ycount)
         e.k += 1

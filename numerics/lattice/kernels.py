@@ -40,8 +40,8 @@ def available():
 def _transitions(S, active, rec, scale, N, yields, ycount, nplastic, src):
     """Yield/recovery from the state before the step, then the source ``TMP = SIG * NMASK``.
 
-    The source is also written to ``src`` (flat), the input of the forward FFT: the
-    ``TMP`` row itself, or a single-precision copy for the ``'fftw32'`` backend.
+    The source is also written to ``src`` (flat), the forward FFT's input in single
+    precision for the ``'fftw32'`` backend (None: the FFT reads ``TMP`` itself).
     Writes the flat indices of the yielding sites (increasing) into ``yields`` and
     their number per member into ``ycount``; returns the total. The caller draws
     the new thresholds (``SC_NEXT``) so that the random stream is numpy's.
@@ -71,11 +71,13 @@ def _transitions(S, active, rec, scale, N, yields, ycount, nplastic, src):
                     ycount[b] += 1
                     nplastic[b] += 1
                 tmp[j] = sig[j] * nmask[j]
-                src[lo + j] = tmp[j]
+                if src is not None:
+                    src[lo + j] = tmp[j]
         else:
             for j in range(N):
                 tmp[j] = sig[j] * nmask[j]
-                src[lo + j] = tmp[j]
+                if src is not None:
+                    src[lo + j] = tmp[j]
     return k
 
 
@@ -104,66 +106,109 @@ def _advance(S, ds, b, N):
         acc[j] += abs(d[j] + tmp[j])
 
 
-def _advance_transitions(S, ds, rec, consts, N, yields, ycount, nplastic, src):
-    """:func:`_advance` of every member, then :func:`_transitions` of the next step, in one loop.
+def _advance_transitions(S, ds, rec, consts, N, yields, ycount, nplastic, src, flags):
+    """:func:`_advance` of every member, then :func:`_transitions` of the next step.
 
     Each site's update reads only that site, so doing both per site gives
     exactly the two loops' results (every member active: the lock-step case).
-    The loop is bound by memory traffic at large L, so it reads four rows, not
-    seven: a site is plastic exactly when its ``SC_EFF`` is ``+inf``, so
-    ``NMASK`` is ``consts[0]`` (``dt/tau_f``) there and ``consts[1]`` (0)
-    elsewhere, the recovery bound ``rec[b]`` there and ``+inf`` elsewhere (what
-    ``NMASK`` and ``REC_THR`` hold), and the source ``TMP`` is recomputed as
-    ``SIG * NMASK`` (the same product of the same numbers, hence bitwise).
-    ``rec`` and ``consts`` have the state's dtype, as the rows they stand for. ``ds`` and
-    ``src`` may be single precision (the ``'fftw32'`` backend): the state stays in its own.
+    It reads four rows, not seven: a site is plastic exactly when its ``SC_EFF``
+    is ``+inf``, so ``NMASK`` is ``consts[0]`` (``dt/tau_f``) there and
+    ``consts[1]`` (0) elsewhere, the recovery bound ``rec[b]`` there and ``+inf``
+    elsewhere (what ``NMASK`` and ``REC_THR`` hold), and the source ``TMP`` is
+    recomputed as ``SIG * NMASK`` (the same product of the same numbers, hence
+    bitwise). Per member, a branch-free pass (:func:`_advance_sites`, which the
+    compiler vectorises) updates every site and flags those that cross a bound
+    (``flags``, uint8, length ``N``, a multiple of 8); a second pass
+    (:func:`_settle`) applies the few transitions, in increasing site order.
+    ``rec`` and ``consts`` have the state's dtype, as the rows they stand for.
+    ``ds`` and ``src`` (the forward FFT's input, or None when that is ``TMP``
+    itself) may be single precision (the ``'fftw32'`` backend).
     """
-    inf = np.inf
     k = 0
     scl, zro = consts[0], consts[1]
     for b in range(ycount.size):
         lo = b * N
         sig, nmask, sc_eff = S[SIG, lo:lo + N], S[NMASK, lo:lo + N], S[SC_EFF, lo:lo + N]
         sc_next, rec_thr, acc, tmp = S[SC_NEXT, lo:lo + N], S[REC_THR, lo:lo + N], S[ACC, lo:lo + N], S[TMP, lo:lo + N]
-        d = ds[lo:lo + N]
+        sv = None if src is None else src[lo:lo + N]
         rb = rec[b]
         ycount[b] = 0
-        for j in range(N):
+        if _advance_sites(sig, sc_eff, acc, ds[lo:lo + N], tmp, sv, flags, scl, zro, rb):
+            count, change = _settle(sig, nmask, sc_eff, sc_next, rec_thr, acc, tmp, sv, flags, scl, zro, rb, lo,
+                                    yields, k)
+            k += count
+            ycount[b] = count
+            nplastic[b] += change
+    return k
+
+
+def _advance_sites(sig, sc_eff, acc, d, tmp, src, flags, scl, zro, rb):
+    """The update of every site with the transition rule's bounds as data; returns the
+    number of sites flagged. (Separate arrays, no stores behind a branch: vectorisable.)"""
+    inf = np.inf
+    hits = 0
+    for j in range(sig.size):
+        se = sc_eff[j]
+        plastic = se == inf
+        nm = scl if plastic else zro
+        s0 = sig[j]
+        dj = d[j]
+        s = s0 + dj
+        sig[j] = s
+        a = acc[j] + abs(dj + s0 * nm)
+        acc[j] = a
+        bound = rb if plastic else inf
+        hit = (a >= bound) | (abs(s) >= se)
+        flags[j] = hit
+        hits += hit
+        t = s * nm
+        tmp[j] = t
+        if src is not None:
+            src[j] = t
+    return hits
+
+
+def _settle(sig, nmask, sc_eff, sc_next, rec_thr, acc, tmp, src, flags, scl, zro, rb, lo, yields, k):
+    """The transitions of the flagged sites (eq. (10)); returns (yields, change of the plastic count)."""
+    inf = np.inf
+    words = flags.view(np.uint64)        # eight sites per test: most words are zero
+    count = change = 0
+    for w in range(words.size):
+        if words[w] == 0:
+            continue
+        for j in range(8 * w, 8 * w + 8):
+            if not flags[j]:
+                continue
             se = sc_eff[j]
             plastic = se == inf
-            nm = scl if plastic else zro
-            s0 = sig[j]
-            dj = d[j]
-            s = s0 + dj
-            sig[j] = s
-            a = acc[j] + abs(dj + s0 * nm)
-            acc[j] = a
-            bound = rb if plastic else inf
-            if a >= bound:                            # plastic site recovers
+            s = sig[j]
+            if acc[j] >= (rb if plastic else inf):    # plastic site recovers
                 nmask[j] = zro
-                nm = zro
                 rec_thr[j] = inf
                 sc_eff[j] = sc_next[j]
-                nplastic[b] -= 1
+                change -= 1
+                t = s * zro
             elif abs(s) >= se:                        # elastic site yields
                 nmask[j] = scl
-                nm = scl
                 sc_eff[j] = inf
                 rec_thr[j] = rb
                 acc[j] = 0.0
-                yields[k] = lo + j
-                k += 1
-                ycount[b] += 1
-                nplastic[b] += 1
-            t = s * nm
+                yields[k + count] = lo + j
+                count += 1
+                change += 1
+                t = s * scl
+            else:
+                continue
             tmp[j] = t
-            src[lo + j] = t
-    return k
+            if src is not None:
+                src[j] = t
+    return count, change
 
 
 if numba is not None:
     _jit = numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy")
     transitions, spectral, advance = _jit(_transitions), _jit(_spectral), _jit(_advance)
+    _advance_sites, _settle = _jit(_advance_sites), _jit(_settle)
     advance_transitions = _jit(_advance_transitions)
 else:
     transitions, spectral, advance = _transitions, _spectral, _advance

@@ -21,7 +21,7 @@ def _step(S, rec=0.5, scale=0.1):
     N = S.shape[1]
     yields, ycount = np.zeros(N, np.int64), np.zeros(1, np.int64)
     nplastic = np.array([int((S[K.NMASK] > 0).sum())], np.int64)
-    k = K.transitions(S, np.ones(1, bool), np.array([rec]), scale, N, yields, ycount, nplastic, S[K.TMP])
+    k = K.transitions(S, np.ones(1, bool), np.array([rec]), scale, N, yields, ycount, nplastic, None)
     return k, yields[:k], nplastic[0]
 
 
