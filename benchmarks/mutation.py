@@ -67,15 +67,15 @@ MUTANTS = [
     ("bvp-tail-mass-doubled", "bvp", "numerics/meanfield/bvp_problem.py",
      'Cb[r, self.iA[last]] = q["R"] / (2 * self.Z)', 'Cb[r, self.iA[last]] = q["R"] / self.Z',
      [BVP_T, "tests/numerics/meanfield/test_bvp_mutants.py"]),
-    # the error estimate ignores the half-node solve (continuous rho): estimate too small
-    ("bvp-estimate-ignores-half-nodes", "bvp", "numerics/meanfield/bvp.py",
-     'err = max(err, abs(coarse.observables()["sigma_M"] - sigma_M) / abs(sigma_M))', "err = err",
+    # the reference of the embedded pair is solved on the same threshold slices (continuous rho):
+    # the quadrature error of the slices is not seen, estimate too small
+    ("bvp-estimate-reference-on-the-same-slices", "bvp", "numerics/meanfield/bvp.py",
+     "else Geometry(model, 2 * nodes)", "else Geometry(model, nodes)",
      [BVP_T, "tests/numerics/meanfield/test_bvp_mutants.py"]),
-    # the Richardson estimate loses its safety factor: 4x too small. (It replaces "the loose first
-    # solve uses tol itself", which became a cost-only change when the final solve moved to a
-    # halved mesh: the estimate stays valid, only the first solve is 10x tighter.)
-    ("bvp-richardson-factor-dropped", "bvp", "numerics/meanfield/bvp.py",
-     "err = RICHARDSON / (q - 1) * abs(sigma_M - loose)", "err = 1 / (q - 1) * abs(sigma_M - loose)",
+    # the embedded-pair estimate loses its factor 2: below the true error where the reference
+    # is only a few times more accurate than the returned solve
+    ("bvp-embedded-factor-dropped", "bvp", "numerics/meanfield/bvp.py",
+     "err = EMBEDDED * abs(", "err = abs(",
      [BVP_T, "tests/numerics/meanfield/test_bvp_mutants.py"]),
     # --- asymptotic expansion (asymptotics/*)
     # off-by-one in the D tau exponent 2 l / s of the balance

@@ -42,7 +42,17 @@ Formulation
   the normalisation is closed by a secant in ``ln d`` on ``ln(mass)``.
 * **Continuous rho** is sampled at ``nodes`` Gauss-Legendre points (default
   :data:`RHO_NODES` = 8: 3e-14 against 64 nodes for rho = U(1, 2), 2e-11 for U(1, 10));
-  the error estimate then includes the change with half the nodes (conservative).
+  the error estimate then includes the rule's error (below).
+
+Error estimate
+--------------
+The solve at ``tol`` is returned; a reference solve at ``tol / 10`` on its mesh with every
+interval halved gives ``error_estimate = 2 |sigma_M - sigma_M(reference)| / sigma_M`` (an
+embedded pair: the reference is at least 16 times more accurate, so the estimate is about twice
+the true error where that is resolved; :data:`EMBEDDED`). For a continuous ``rho`` the slice error is added: the
+exact solver's change from ``nodes`` to ``2 nodes`` (:func:`.exact.quadrature_error`), or, where
+that solver cannot tell (continuous ``Delta+`` too), the reference is solved on twice the slices.
+The floor is the rounding (:func:`_rounding`).
 
 The problem is linear in ``P`` at fixed ``p``, so Newton converges in a few steps once
 ``ln d`` is close; flow curves are continued in ``Sigma`` with ``ln d`` extrapolated in
@@ -53,6 +63,7 @@ retries, stacked and sliced solves, continuation, the work budget) and this driv
 """
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -64,9 +75,10 @@ from .base import SteadySolver, SteadyState
 from .bvp_problem import Geometry
 from .bvp_solve import Budget, extrapolate, initial_history, path_to, reseed, solve_point
 from .exact import quadrature_error
+from .exact import steady_state as exact_steady_state
 
 __all__ = ["steady_state", "BVPSolver", "RHO_NODES", "MAX_NODES", "MAX_CALLS", "MAX_VALUES", "FIRST_TOL_MAX",
-           "RICHARDSON"]
+           "REFERENCE_RATIO", "EMBEDDED"]
 
 #: Gauss-Legendre nodes over a continuous threshold density rho(sigma_c).
 RHO_NODES = 8
@@ -80,24 +92,32 @@ MAX_CALLS = 400
 #: point, plus :data:`MAX_VALUES_PER_SLICE` per slice solved on its own. It bounds a single call
 #: that keeps refining its mesh. The test suite needs at most 0.84e6 (one system) and 5.4e6
 #: (16 slices), 14.4e6 for alpha = 1e-3, rho = U(1e-3, 1) at Sigma = 1e-14 (8 slices, 5 to 24 s here); a
-#: model out of reach computes 0.2e6 to 1e6 values per second.
+#: model out of reach computes 0.2e6 to 1e6 values per second. Doubled with the estimate, whose
+#: reference is solved on the returned mesh halved (without it, tol = 1e-9 is refused for
+#: Dirac(0.3) at Sigma = 10).
 MAX_VALUES = 4_000_000
 MAX_VALUES_PER_SLICE = 1_500_000
 #: Loosest tolerance of any solve: solve_bvp at 1e-2 retries (4.7 s at HL, Sigma = 10, against
 #: 40 ms at 1e-3; a 23-point curve costs 26 ms/pt at 1e-2 against 15 at 1e-3), so a looser ``tol``
 #: is solved at this one (more accurate, and as cheap as it).
 FIRST_TOL_MAX = 1e-3
-#: The error of the returned (fine) solve is the coarse-fine change divided by ``q - 1``, with ``q``
-#: the fourth power of the ratio of mesh intervals (16 when the fine mesh is exactly the coarse one
-#: halved); the estimate is ``RICHARDSON`` = 4 times that. Measured (``benchmarks/bvp.py``):
-#: median est/err ~4; up to ~200 where the fine error vanishes by accident; one point found below 1
-#: (0.67: threshold disorder at alpha_c, Sigma = 1e-7, tol = 1e-4, where the mesh changes regime).
-RICHARDSON = 4.0
-#: Floor of the estimate: the rounding of the collocation's linear algebra.
-ROUND_FLOOR = 16 * np.finfo(float).eps
-#: Part of the estimate proportional to ``tol``: Newton's stopping error on ``(ln d, eps)`` and
-#: the boundary conditions, which mesh halving does not see (measured up to 1e-4 tol).
-NEWTON = 1e-4
+#: The reference solve of the estimate is at ``tol / REFERENCE_RATIO`` on the returned mesh with
+#: every interval halved. The halving alone makes it 16 times more accurate (error O(h**4); at
+#: equal tol est/err = 2 (1 - 1/16) = 1.87 on every resolved point of HL, alpha = 0.3 and 0.5,
+#: and Dirac(0.3) at alpha_c), the tighter tol also tightens Newton's and the ln d secant's stops.
+REFERENCE_RATIO = 10.0
+#: Tightest reference tolerance: at 1e-10 solve_bvp exhausts the budget at Sigma >= 3 (HL).
+REFERENCE_TOL_MIN = 1e-9
+#: Safety factor on the returned-reference change: est/err = EMBEDDED |1 - e_ref / e_tol|, so the
+#: estimate bounds the error while the reference is at least 1 / (1 - 1 / EMBEDDED) = 2 times
+#: more accurate. Measured (``benchmarks/bvp.py``: HL, Dirac(0.3), Uniform(-0.2, 0.4) residual and
+#: Uniform(0.5, 1.5) thresholds, below and at alpha_c, tol 1e-2 to 1e-9, 23 points each): the
+#: true error never exceeds the estimate; est/err is 1.8 to 2.3 on every point whose error is
+#: above 1e-12, 5.1 at one (disorder at alpha_c, tol = 1e-8), never above 10.
+EMBEDDED = 2.0
+#: Least floor of the estimate, the rounding of the collocation's linear algebra: at tol = 1e-10
+#: on HL (alpha = 0.3) the error is 5e-15 where the exact solver's rounding estimate is 4.7e-15.
+ROUND_FLOOR = 64 * np.finfo(float).eps
 
 _FIELDS = ("sigma_M", "D_tau", "Gamma_tau", "Gamma_plus_tau", "Gamma_minus_tau", "error_estimate",
            "normalization_residual", "closure_residual", "point_wall_s")
@@ -135,25 +155,27 @@ class BVPSolver(SteadySolver):
         scalar = np.ndim(Sigma) == 0 and not isinstance(Sigma, (list, tuple))
         geo = Geometry(model, nodes)
         quad = None if model.thresholds.atomic or not estimate else quadrature_error(model, S, nodes)
-        # the half-slice re-solve only where the exact solver cannot give the rule's error
-        half = None if model.thresholds.atomic or not estimate or quad is not None \
-            else Geometry(model, nodes // 2)
+        floor = _rounding(model, S) if estimate else np.zeros(S.size)
+        # the reference on twice the slices only where the exact solver cannot give the rule's error
+        fine = None if model.thresholds.atomic or not estimate or quad is not None \
+            else Geometry(model, 2 * nodes)
         fields = {k: np.empty(S.size) for k in _FIELDS}
         mesh = np.empty(S.size, int)
-        parts = geo.c.size if geo.sliced else 0
-        history, half_history, points = initial_history(guess, geo, S[0]), [], []
+        # every slice solved on its own adds its allowance, the reference's slices too
+        parts = sum(g.c.size for g in (geo, fine) if g is not None and g.sliced)
+        history, fine_history, points = initial_history(guess, geo, S[0]), [], []
         for i, Sig in enumerate(S):
             ti = time.perf_counter()
             budget = Budget(Sig, max_nodes, MAX_CALLS * max(parts, 1),
-                            MAX_VALUES + MAX_VALUES_PER_SLICE * parts)
-            first, point, err, half_history = _point(geo, half, Sig, tol, estimate, history,
-                                                     half_history, budget)
-            history = (history + [first])[-2:]   # the first solve seeds the next point
+                            (MAX_VALUES + MAX_VALUES_PER_SLICE * parts) * (2 if estimate else 1))
+            point, err, fine_history = _point(geo, fine, Sig, tol, estimate, history, fine_history,
+                                              budget)
+            history = (history + [point])[-2:]
             obs = point.observables()
             for key in ("sigma_M", "D", "Gamma", "Gamma_plus", "Gamma_minus"):
                 fields[key if key == "sigma_M" else key + "_tau"][i] = obs[key]
             err += 0.0 if quad is None else quad[i]
-            fields["error_estimate"][i] = max(err, ROUND_FLOOR if estimate else 0.0)
+            fields["error_estimate"][i] = max(err, floor[i])
             fields["normalization_residual"][i] = obs["mass"] - 1
             fields["closure_residual"][i] = (obs["Gamma_plus"] + obs["Gamma_minus"]) / obs["Gamma"] - 1
             fields["point_wall_s"][i] = time.perf_counter() - ti
@@ -169,15 +191,16 @@ class BVPSolver(SteadySolver):
         return out
 
 
-def _point(geo, half, Sigma, tol, estimate, history, half_history, budget):
-    """One point: solved from the continuation seed (or a path from ``Sigma = 1`` for a lone
-    point), then, with ``estimate``, re-solved at ``tol`` on the halved mesh and with half
-    the slices. Returns the first and the final solve, the error estimate and the
-    half-slice history."""
+def _point(geo, fine, Sigma, tol, estimate, history, fine_history, budget):
+    """One point: solved at ``tol`` from the continuation seed (or a path from ``Sigma = 1``
+    for a lone point) and returned; with ``estimate``, a reference solve at ``tol /``
+    :data:`REFERENCE_RATIO` on the returned mesh with every interval halved (on ``fine``,
+    twice the slices, when the exact solver cannot give the slice error) gives the estimate
+    ``EMBEDDED * |returned - reference|``. Returns the solve, its estimate and the
+    reference-slice history."""
     tol = min(tol, FIRST_TOL_MAX)       # looser is slower, never cheaper (FIRST_TOL_MAX)
-    first_tol = min(10 * tol, FIRST_TOL_MAX) if estimate else tol
     try:
-        point = solve_point(geo, Sigma, first_tol, extrapolate(history, Sigma, geo), budget)
+        point = solve_point(geo, Sigma, tol, extrapolate(history, Sigma, geo), budget)
     except SolverError as failure:
         if history or failure.diagnostics.get("calls"):   # a spent budget is final
             raise
@@ -187,28 +210,42 @@ def _point(geo, half, Sigma, tol, estimate, history, half_history, budget):
             if path_failure.diagnostics.get("calls"):
                 raise
             raise failure from None   # report the requested point, not the path's
-        point = solve_point(geo, Sigma, first_tol, path, budget)
+        point = solve_point(geo, Sigma, tol, path, budget)
     if not estimate:
-        return point, point, tol, half_history
-    first = point
-    loose = point.observables()["sigma_M"]
-    # halve every interval so the two solves never share a discretisation
-    meshes = []
-    for _, sol in point.parts:
-        x = np.sort(np.concatenate([sol.x, (sol.x[1:] + sol.x[:-1]) / 2]))
-        meshes.append((x, sol.sol(x)))
-    point = solve_point(geo, Sigma, tol, (meshes, point.p), budget)
+        return point, tol, fine_history
+    ref_tol = max(tol / REFERENCE_RATIO, REFERENCE_TOL_MIN)
+    if fine is None:
+        # halve every interval so the two solves never share a discretisation
+        meshes = []
+        for _, sol in point.parts:
+            x = np.sort(np.concatenate([sol.x, (sol.x[1:] + sol.x[:-1]) / 2]))
+            meshes.append((x, sol.sol(x)))
+        reference = solve_point(geo, Sigma, ref_tol, (meshes, point.p), budget)
+    else:
+        seed = extrapolate(fine_history, Sigma, fine) or reseed(fine, Sigma, point.p)
+        reference = solve_point(fine, Sigma, ref_tol, seed, budget)
+        fine_history = (fine_history + [reference])[-2:]
     sigma_M = point.observables()["sigma_M"]
-    # fourth order: the error falls as (intervals)^-4; exact halving gives q = 16
-    parts = len(point.parts)
-    q = max(((point.nodes - parts) / max(first.nodes - parts, 1)) ** 4, 16.0)
-    err = RICHARDSON / (q - 1) * abs(sigma_M - loose) / abs(sigma_M) + NEWTON * tol
-    if half is not None:
-        hseed = extrapolate(half_history, Sigma, half) or reseed(half, Sigma, point.p)
-        coarse = solve_point(half, Sigma, tol, hseed, budget)
-        half_history = (half_history + [coarse])[-2:]
-        err = max(err, abs(coarse.observables()["sigma_M"] - sigma_M) / abs(sigma_M))
-    return first, point, err, half_history
+    err = EMBEDDED * abs(sigma_M / reference.observables()["sigma_M"] - 1)
+    return point, err, fine_history
+
+
+def _rounding(model, S):
+    """Floor of the estimate: for threshold atoms, the exact solver's float64 rounding
+    estimate of ``sigma_M`` (``eps`` times the condition numbers of the closure root and of
+    the first moment, which the collocation shares; a continuous ``Delta+`` at its default
+    32 nodes, where its quadrature part is below the rounding), at least :data:`ROUND_FLOOR`;
+    :data:`ROUND_FLOOR` for a continuous ``rho``, whose rounding is in
+    :func:`.exact.quadrature_error`, or where that solver fails."""
+    floor = np.full(S.size, ROUND_FLOOR)
+    if not model.thresholds.atomic:
+        return floor
+    try:
+        with np.errstate(all="ignore"):
+            rounding = np.asarray(exact_steady_state(model, S, tol=math.inf).error_estimate, float)
+    except SolverError:
+        return floor
+    return np.where(np.isfinite(rounding), np.maximum(rounding, floor), floor)
 
 
 _SOLVER = BVPSolver()
@@ -230,19 +267,20 @@ def steady_state(model, Sigma, tol=1e-8, guess=None, *, nodes=RHO_NODES, estimat
     tol : float
         Relative collocation-residual tolerance of ``solve_bvp`` (also its boundary
         tolerance), in ``[1e-13, 0.1)``. The residual is O(h**3) while the solution error
-        is O(h**4), so the error of ``sigma_M`` is typically far below ``tol`` (see
-        ``benchmarks/bvp.py``). A ``tol`` above :data:`FIRST_TOL_MAX` (1e-3) is solved at
-        1e-3: looser, solve_bvp retries and costs more.
+        is O(h**4), so the error of ``sigma_M`` is typically far below ``tol`` below alpha_c,
+        and about ``tol`` at alpha_c and small ``Sigma`` (``benchmarks/bvp.py``). A ``tol``
+        above :data:`FIRST_TOL_MAX` (1e-3) is solved at 1e-3: looser, solve_bvp retries and
+        costs more.
     guess : float or SteadyState, optional
         ``D tau`` for the first point, or a previous bvp result whose last point seeds
         the first one. By default a crude analytic ``d`` (drift or pure diffusion).
     nodes : int
         Gauss-Legendre nodes for a continuous ``rho(sigma_c)`` (>= 2; ignored otherwise).
     estimate : bool
-        Estimate the relative error of ``sigma_M`` as its change from a solve at
-        ``10 tol`` (whose mesh, with every interval halved, seeds the solve at ``tol``;
-        the change bounds the error of the returned, finer solve), and, for a continuous
-        ``rho``, from a solve with ``nodes // 2`` slices. When False the estimate is
+        Estimate the relative error of ``sigma_M`` as :data:`EMBEDDED` times its change to a
+        reference solve at ``tol /`` :data:`REFERENCE_RATIO` (on the returned mesh with every
+        interval halved; for a continuous ``rho``, plus the slice error: this module's
+        docstring). The returned solve is the same either way; when False the estimate is
         ``tol`` and only one solve is made per point.
     max_nodes : int
         Mesh-size limit passed to ``solve_bvp``.
