@@ -290,6 +290,20 @@ class Expansion(Result):
         """Jupyter: the closed forms as one ``align*`` block."""
         return _latex.block(self)
 
+    def hb_exponent(self):
+        """The exponent ``n`` of ``sigma_M - sigma_Y`` in ``gammadot``: ``1/2`` below alpha_c,
+        ``(1 + psi1 - psi2)/2`` with the rate laws of eq. (3) (eq. (4)), ``1/5`` at alpha_c.
+
+        Raises
+        ------
+        InputError
+            When the model has no low-rate law (above alpha_c, or rate laws the engine cannot
+            combine), with the engine's reason.
+        """
+        if not self.rates.get("valid", False):
+            raise InputError(f"model {self.model.key()}: no low-rate law ({self.rates.get('reason')})")
+        return float(self.rates["n"])
+
     def summary(self):
         """Plain-text summary: regime, exponents and closed forms."""
         head = [f"model: {self.model.key()}", f"regime: {self.regime}  alpha_c = {self.alpha_c}",

@@ -9,6 +9,9 @@ propagate
     Delta-method map ``T C T^T`` of such a covariance, keeping infinite variances infinite.
 residual_bootstrap
     Residual bootstrap of a weighted least-squares fit, seeded by ``SeedSequence``.
+passes, verdict, nearest
+    The pass rule of a measured exponent against a prediction and the alternative it
+    must reject (used by ``alys verify`` and the fluidisation relation).
 """
 from __future__ import annotations
 
@@ -16,7 +19,14 @@ import math
 
 import numpy as np
 
-__all__ = ["blocking_error", "covariance", "propagate", "residual_bootstrap"]
+__all__ = ["blocking_error", "covariance", "propagate", "residual_bootstrap", "PASS_SIGMAS", "VERDICTS", "passes",
+           "verdict", "nearest"]
+
+#: A row passes when the measured exponent is within this many error bars.
+PASS_SIGMAS = 3.0
+
+#: The verdicts of a row.
+VERDICTS = ("PASS", "FAIL", "INCONCLUSIVE")
 
 
 def blocking_error(x, min_blocks=4, alpha=0.01):
@@ -193,3 +203,31 @@ def residual_bootstrap(model, r, c, relative, nparams, nboot, seed, refit, failu
     if isinstance(seed, np.random.SeedSequence):
         seed = ss.entropy if isinstance(ss.entropy, int) else None
     return out, nfail, seed
+
+
+def passes(measured, predicted, error):
+    """Agreement: ``|measured - predicted| <= PASS_SIGMAS * error`` with a finite ``error``.
+
+    A NaN measurement or error fails.
+    """
+    return bool(math.isfinite(error) and abs(measured - predicted) <= PASS_SIGMAS * error)
+
+
+def verdict(measured, predicted, error, alternative):
+    """``"PASS"``, ``"FAIL"`` or ``"INCONCLUSIVE"``.
+
+    PASS when the measurement agrees with ``predicted`` (:func:`passes`) and is more than
+    ``PASS_SIGMAS`` error bars from ``alternative``; INCONCLUSIVE when it agrees with
+    both (the row cannot tell them apart); FAIL otherwise (NaN included).
+    """
+    if not passes(measured, predicted, error):
+        return "FAIL"
+    return "INCONCLUSIVE" if passes(measured, alternative, error) else "PASS"
+
+
+def nearest(measured, alternatives):
+    """The alternative nearest to ``measured`` (the first one for a NaN measurement)."""
+    alternatives = [float(a) for a in alternatives]
+    if not math.isfinite(measured):
+        return alternatives[0]
+    return min(alternatives, key=lambda a: abs(measured - a))

@@ -17,7 +17,7 @@ import math
 
 from alys.errors import InputError
 from alys.result import Result, make_provenance
-from numerics.verify.table import PASS_SIGMAS, verdict
+from numerics.stats import PASS_SIGMAS, verdict
 
 __all__ = ["ratio", "relation_test", "RelationTest"]
 

@@ -25,9 +25,8 @@ from alys.errors import InputError
 from alys.io import atomic_write, to_jsonable
 from alys.model import Dirac, Discrete, Laws, Model
 from alys.result import Result, SolverError, make_provenance
-
+from asymptotics import expand
 from numerics.transient.protocols import creep, startup, steady_rate
-from numerics.verify.checks import predicted_exponent
 
 from .exponents import creep_exponent, fit_exponent, fit_power_law
 from .relation import relation_test
@@ -85,8 +84,8 @@ QUICK = Plan(rates=tuple(np.logspace(-3, -1, 5)), distances=tuple(np.logspace(-2
 
 def yield_stress(model):
     """``sigma_Y`` (float) of the expansion, and the predicted HB exponent ``n``."""
-    n, ex = predicted_exponent(model)
-    return float(ex.evaluate(dps=20)["sigma_Y"]), n
+    ex = expand(model)
+    return float(ex.evaluate(dps=20)["sigma_Y"]), ex.hb_exponent()
 
 
 def _steady_gammadot(model, sigma):

@@ -56,10 +56,7 @@ def predicted_exponent(model):
     expansion : asymptotics.Expansion
     """
     ex = expand(model)
-    rates = ex.rates
-    if not rates.get("valid", False):
-        raise InputError(f"model {model.key()}: no low-rate law ({rates.get('reason')})")
-    return float(rates["n"]), ex
+    return ex.hb_exponent(), ex
 
 
 def rate_exponent(psi1, psi2):

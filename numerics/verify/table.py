@@ -28,15 +28,10 @@ import math
 
 from alys.io import atomic_write, to_jsonable
 from alys.result import Result
+from numerics.stats import PASS_SIGMAS, VERDICTS, nearest, passes, verdict
 
 __all__ = ["PASS_SIGMAS", "VERDICTS", "passes", "verdict", "nearest", "Row", "MeanFieldRow", "LatticeRow",
            "CollapseRow", "CalibratedRow", "ROW_TYPES", "VerifyResult"]
-
-#: A row passes when the measured exponent is within this many error bars.
-PASS_SIGMAS = 3.0
-
-#: The verdicts of a row.
-VERDICTS = ("PASS", "FAIL", "INCONCLUSIVE")
 
 #: Columns of every row, in the order of ``verify.csv`` and of each JSON row.
 COLUMNS = ("prediction", "case", "predicted", "measured", "error", "error_fit", "error_window", "window",
@@ -44,34 +39,6 @@ COLUMNS = ("prediction", "case", "predicted", "measured", "error", "error_fit", 
 _CSV_COLUMNS = ("prediction", "case", "predicted", "measured", "error", "error_fit", "error_window",
                 "window_min", "window_max", "method", "kind", "wall_s", "pass", "alternative", "verdict")
 _NUMBERS = ("predicted", "measured", "error", "error_fit", "error_window", "wall_s", "alternative")
-
-
-def passes(measured, predicted, error):
-    """Agreement: ``|measured - predicted| <= PASS_SIGMAS * error`` with a finite ``error``.
-
-    A NaN measurement or error fails.
-    """
-    return bool(math.isfinite(error) and abs(measured - predicted) <= PASS_SIGMAS * error)
-
-
-def verdict(measured, predicted, error, alternative):
-    """``"PASS"``, ``"FAIL"`` or ``"INCONCLUSIVE"``.
-
-    PASS when the measurement agrees with ``predicted`` (:func:`passes`) and is more than
-    ``PASS_SIGMAS`` error bars from ``alternative``; INCONCLUSIVE when it agrees with
-    both (the row cannot tell them apart); FAIL otherwise (NaN included).
-    """
-    if not passes(measured, predicted, error):
-        return "FAIL"
-    return "INCONCLUSIVE" if passes(measured, alternative, error) else "PASS"
-
-
-def nearest(measured, alternatives):
-    """The alternative nearest to ``measured`` (the first one for a NaN measurement)."""
-    alternatives = [float(a) for a in alternatives]
-    if not math.isfinite(measured):
-        return alternatives[0]
-    return min(alternatives, key=lambda a: abs(measured - a))
 
 
 class Row(Result):
