@@ -4,9 +4,9 @@ The error of each method is measured against mpmath at 60 digits over
 Sigma in [1e-14, 1e3], for models in every regime. Prints a markdown table and writes it
 to benchmarks/results/exact.md.
 
-``--speed`` measures before and after in the same run: the solver of a git revision (default
-5db1117, before the scalar path and the longdouble rung; its modules are loaded from
-``git show`` into a private package name, next to today's) against today's, interleaved, for
+``--speed`` measures before and after in the same run: the package of a git revision (default
+5db1117, before the scalar path and the longdouble rung; ``git archive`` into a temporary
+directory, timed in its own process) against today's, in alternating chunks of calls, for
 one point (HL, partial relaxation, two thresholds; min and median of repeated calls) and for a
 1000-point batch at alpha_c and away from it, at the default tolerance. Writes
 benchmarks/results/exact_speed.md.
@@ -17,7 +17,7 @@ benchmarks/results/exact_speed.md.
 from __future__ import annotations
 
 import argparse
-import importlib.util
+import json
 import math
 import os
 import pathlib
@@ -57,26 +57,67 @@ def rel_error(values, reference):
     return float(rel_errors(values, reference).max())
 
 
-def solver_at(rev):
-    """``steady_state`` of numerics/meanfield/exact.py at git revision ``rev`` (read-only ``git show``)."""
-    root = pathlib.Path(__file__).resolve().parents[1]
-    text = subprocess.run(["git", "show", f"{rev}:numerics/meanfield/exact.py"], cwd=root, check=True,
-                          capture_output=True, text=True).stdout
-    path = pathlib.Path(tempfile.mkdtemp()) / "exact_before.py"
-    path.write_text(text)
-    spec = importlib.util.spec_from_file_location("numerics.meanfield._exact_before", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module.steady_state
+#: A timing worker: one process per tree, so that "before" runs its own whole package.
+#: It reads JSON lines ``{"model": [alpha, thresholds spec, residual spec], "Sigma": ..., "reps": n}``
+#: and answers ``{"times": [...], "refined": k}`` (wall seconds of each call; points re-solved).
+_WORKER = """
+import json, sys, time
+import numpy as np
+from alys.model import Model, parse_spec
+from numerics.meanfield.exact import steady_state
+for line in sys.stdin:
+    job = json.loads(line)
+    alpha, thresholds, residual = job["model"]
+    model = Model(alpha, parse_spec(thresholds, "thresholds"), parse_spec(residual, "residual"))
+    S = job["Sigma"] if isinstance(job["Sigma"], float) else np.asarray(job["Sigma"])
+    steady_state(model, S)
+    times = []
+    for _ in range(job["reps"]):
+        t0 = time.perf_counter()
+        ss = steady_state(model, S)
+        times.append(time.perf_counter() - t0)
+    print(json.dumps({"times": times, "refined": int(np.sum(ss.refined))}), flush=True)
+"""
 
 
-def speed(before_rev, reps=200):
-    """Before/after timings in one run (interleaved, so that the machine's load hits both)."""
-    before = solver_at(before_rev)
+class Worker:
+    """A timing process over the package of git revision ``rev`` (``git archive``), or of
+    this tree when ``rev`` is None."""
+
+    def __init__(self, rev=None):
+        root = pathlib.Path(__file__).resolve().parents[1]
+        if rev is None:
+            tree = root
+        else:
+            tree = pathlib.Path(tempfile.mkdtemp())
+            archive = subprocess.run(["git", "archive", rev], cwd=root, check=True, capture_output=True).stdout
+            subprocess.run(["tar", "-x", "-C", str(tree)], input=archive, check=True)
+        env = {**os.environ, "PYTHONPATH": str(tree)}
+        self.proc = subprocess.Popen([sys.executable, "-c", _WORKER], cwd=tree, env=env, stdin=subprocess.PIPE,
+                                     stdout=subprocess.PIPE, text=True)
+
+    def time(self, model, Sigma, reps):
+        """Wall times of ``reps`` calls of ``steady_state(model, Sigma)`` and the points refined."""
+        job = {"model": [str(model.alpha), model.thresholds.spec(), model.residual.spec()],
+               "Sigma": Sigma if isinstance(Sigma, float) else [float(s) for s in Sigma], "reps": reps}
+        self.proc.stdin.write(json.dumps(job) + "\n")
+        self.proc.stdin.flush()
+        answer = json.loads(self.proc.stdout.readline())
+        return answer["times"], answer["refined"]
+
+    def close(self):
+        self.proc.stdin.close()
+        self.proc.wait()
+
+
+def speed(before_rev, reps=200, chunk=20):
+    """Before/after timings in one run: two worker processes, each over its own tree, called in
+    alternating chunks of ``chunk`` calls (so that the machine's load hits both)."""
+    before, after = Worker(before_rev), Worker()
     lines = [f"# Exact solver: before ({before_rev}) and after, measured in the same run", "",
-             f"Load average at start {os.getloadavg()[0]:.1f} on a shared 2-core machine; the ratio survives "
-             "the load, absolute µs do not.", "",
+             f"Load average at start {os.getloadavg()[0]:.1f} on a shared {os.cpu_count()}-core machine; the ratio "
+             "survives the load, absolute µs do not. Each side runs in its own process over its own tree "
+             "(`git archive` of the before revision), in alternating chunks of calls.", "",
              "## One point (`steady_state(model, Sigma)`, default tol)", "",
              "| model | Σ | before µs min / median | after µs min / median | speed-up (median) |",
              "|---|---:|---:|---:|---:|"]
@@ -86,9 +127,9 @@ def speed(before_rev, reps=200):
     for name, model in singles.items():
         for s in (1e-10, 1e-3, 1.0):
             tb, ta = [], []
-            for _ in range(reps if name != "HL α=α_c" else reps // 10):
-                tb += repeat_times(lambda: before(model, s), 1)
-                ta += repeat_times(lambda: steady_state(model, s), 1)
+            for _ in range(max(1, (reps if name != "HL α=α_c" else reps // 10) // chunk)):
+                tb += before.time(model, s, chunk)[0]
+                ta += after.time(model, s, chunk)[0]
             lines.append(f"| {name} | {s:g} | {1e6 * min(tb):,.0f} / {1e6 * np.median(tb):,.0f} "
                          f"| {1e6 * min(ta):,.0f} / {1e6 * np.median(ta):,.0f} | {np.median(tb) / np.median(ta):.1f}× |")
             print(lines[-1], flush=True)
@@ -102,17 +143,21 @@ def speed(before_rev, reps=200):
             S = np.logspace(lo, 0, 1000)
             tb, ta = [], []
             for _ in range(2):
-                tb += repeat_times(lambda: before(model, S), 1)
-                ta += repeat_times(lambda: steady_state(model, S), 1)
-            b, a = before(model, S), steady_state(model, S)
+                times, refined_before = before.time(model, S, 1)
+                tb += times
+                ta += after.time(model, S, 1)[0]
+            a = steady_state(model, S)
             rung = list(a.rung)
             sub = S[::20]
             err = _true_error(np.asarray(a.sigma_M)[::20], steady_state(model, sub, dps=45).sigma_M)
             lines.append(f"| {name} | 1e{lo}..1 | {1e3 * min(tb):,.1f} / {1e3 * np.median(tb):,.1f} "
-                         f"| {1e3 * min(ta):,.1f} / {1e3 * np.median(ta):,.1f} | {int(np.sum(b.refined))} → "
+                         f"| {1e3 * min(ta):,.1f} / {1e3 * np.median(ta):,.1f} | {refined_before} → "
                          f"{rung.count('longdouble')} / {sum(r.startswith('mp') for r in rung)} | {err:.1e} |")
             print(lines[-1], flush=True)
-    lines.append(f"\nLoad average at the end {os.getloadavg()[0]:.1f}. Produced by `python -m benchmarks.exact --speed`.")
+    before.close()
+    after.close()
+    lines.append(f"\nLoad average at the end {os.getloadavg()[0]:.1f}. Produced by "
+                 f"`python -m benchmarks.exact --speed --before {before_rev}`.")
     text = "\n".join(lines) + "\n"
     atomic_write(pathlib.Path(__file__).with_name("results") / "exact_speed.md", text)
     print(text)

@@ -173,6 +173,8 @@ def check_tol(tol, lo, hi, hi_open=False, allow_inf=False, method=None):
     -------
     The ``tol`` given, unchanged.
     """
+    if type(tol) is float and lo <= tol and (tol < hi if hi_open else tol <= hi):
+        return tol                           # the common case, without the ABC checks
     where = f" for method={method!r}" if method else ""
     top = "inf]" if allow_inf else f"{hi:g}{')' if hi_open else ']'}"
     text = f"[{lo:g}, {top}"
@@ -204,6 +206,8 @@ def check_dps(dps):
 
 def check_nodes(nodes, name="nodes"):
     """An integer number of quadrature nodes ``>= 2``."""
+    if type(nodes) is int and nodes >= 2:    # the common case, without the ABC checks
+        return nodes
     if isinstance(nodes, (bool, np.bool_)) or not isinstance(nodes, numbers.Integral) or nodes < 2:
         raise InputError(f"{name} must be an integer >= 2, got {nodes!r}")
     return int(nodes)

@@ -378,31 +378,35 @@ def _scalar(model, S64):
 
 
 def _scalar_steady(model, prob, S64, tol):
-    """The float64 result of the scalar path, its estimates in Python floats (a numpy call on
-    one point costs about as much as a closure evaluation); None when a point needs a
-    higher rung. The same operations as :func:`_solve`, so the same numbers."""
+    """The float64 result of the scalar path, its estimates in Python floats and its arrays
+    made in one numpy call (a numpy call on one point costs as much as a compiled solve);
+    None when a point needs a higher rung. The same operations as :func:`_solve`, so the
+    same numbers."""
     out = solve_points(model, S64)
     cond_m = [a / max(abs(s), 1e-300) for a, s in zip(out["abs_sigma"], out["sigma_M"])]
     cond_d = [1 / max(abs(s), 1e-300) for s in out["slope"]]
-    err = [rounding(_EPS, m, r) for m, r in zip(cond_m, cond_d)]
+    eps = float(_EPS)                    # numpy scalars cost a µs per operation
+    err = [rounding(eps, m, r) for m, r in zip(cond_m, cond_d)]
     if not max(err) <= tol:
         return None
-    alpha, g = float(prob.alpha), out["g"]
-    sol = {k: np.array(out[k]) for k in ("g", "f_plus", "f_minus", "sigma_M", "mass")}
-    d = np.array(out["d"])
+    alpha, g, d = float(prob.alpha), out["g"], out["d"]
+    rows = np.array([out["sigma_M"], d, g, [a * b for a, b in zip(g, out["f_plus"])],
+                     [a * b for a, b in zip(g, out["f_minus"])], err, [max(m, r) for m, r in zip(cond_m, cond_d)],
+                     [m - 1 for m in out["mass"]], [a / (alpha * b) - 1 for a, b in zip(d, g)], out["flux"],
+                     out["f_plus"], out["f_minus"]])
     n = len(S64)
-    return _assemble(model, prob, S64, sol, d, np.array(err), np.array([max(m, r) for m, r in zip(cond_m, cond_d)]),
-                     out["iterations"], np.zeros(n, bool), np.full(n, "float64", dtype=object), "float64",
-                     np.array([di / (alpha * gi) - 1 for di, gi in zip(out["d"], g)]), np.array(out["flux"]))
+    sol = {"g": rows[2], "f_plus": rows[10], "f_minus": rows[11]}
+    return _assemble(model, prob, S64, *rows[:10], out["iterations"], np.zeros(n, bool),
+                     np.full(n, "float64", dtype=object), "float64", sol)
 
 
-def _assemble(model, prob, Sig, sol, d, err, cond, iters, refined, rung, precision, closure, flux):
+def _assemble(model, prob, Sig, sigma_M, d, g, g_plus, g_minus, err, cond, normalization, closure, flux, iters,
+              refined, rung, precision, sol):
     ss = SteadyState(
-        Sigma=Sig, sigma_M=sol["sigma_M"], D_tau=d, Gamma_tau=sol["g"], Gamma_plus_tau=sol["g"] * sol["f_plus"],
-        Gamma_minus_tau=sol["g"] * sol["f_minus"], error_estimate=err, condition=cond,
-        normalization_residual=_f(sol["mass"]) - 1, closure_residual=closure, flux_residual=flux,
-        slices=prob.c, slice_weights=prob.w, method="exact", precision=precision, iterations=iters,
-        refined=refined, rung=rung, success=True, message="closure root converged", model=model,
+        Sigma=Sig, sigma_M=sigma_M, D_tau=d, Gamma_tau=g, Gamma_plus_tau=g_plus, Gamma_minus_tau=g_minus,
+        error_estimate=err, condition=cond, normalization_residual=normalization, closure_residual=closure,
+        flux_residual=flux, slices=prob.c, slice_weights=prob.w, method="exact", precision=precision,
+        iterations=iters, refined=refined, rung=rung, success=True, message="closure root converged", model=model,
     )
     ss._density = _make_density(prob, Sig, d, sol)
     return ss
@@ -437,7 +441,9 @@ def _solve(model, Sigma, S64, dps, nodes, tol):
     closure = _f(d) / (float(prob.alpha) * _f(sol["g"])) - 1
     if flux is None:
         flux = _flux_residual(prob, S64, _f(d), _f(sol["f_plus"]), _f(sol["f_minus"]))
-    return _assemble(model, prob, Sig, sol, d, err, cond, iters, refined, rung, precision, closure, flux)
+    g = sol["g"]
+    return _assemble(model, prob, Sig, sol["sigma_M"], d, g, g * sol["f_plus"], g * sol["f_minus"], err, cond,
+                     _f(sol["mass"]) - 1, closure, flux, iters, refined, rung, precision, sol)
 
 
 def _refine(model, prob, S64, d, slope, sol, err, refined, cond, cond_d, nodes, tol, rung):

@@ -10,6 +10,10 @@ longdouble or mpmath rungs (those fall back to the vectorised path).
 The formulas, the root finder and the error estimate are those of :mod:`.exact` (its
 docstring); the phi-functions use the same Taylor coefficients, summed only as far as the
 first term below the float64 rounding of the result.
+
+The functions take the model as tuples of floats and return status codes rather than
+raise, so that numba (the optional extra ``alys[fast]``) compiles them as they are: with
+numba a point costs a few µs, without it the same code runs as plain Python.
 """
 from __future__ import annotations
 
@@ -18,6 +22,11 @@ import math
 from alys.result import SolverError
 
 from .base import per_model
+
+try:
+    import numba
+except ImportError:
+    numba = None
 
 __all__ = ["SCALAR_MAX", "solve_points", "atoms"]
 
@@ -34,18 +43,18 @@ def _series_terms(kind):
     return tuple(rule(j) for j in range(22))
 
 
-_COEF = {k: _series_terms(k) for k in ("phi2", "chi2", "chi3")}
-#: x below which the series can stop after n terms: x**n / n! < eps / 32 (the coefficients
-#: of every kind are at most 1 / n! from the n-th on, and the sums are >= 1/6).
-_CUT = [(n, (_EPS / 32 * math.factorial(n)) ** (1 / n)) for n in range(2, 23)]
+_PHI2, _CHI2, _CHI3 = (_series_terms(k) for k in ("phi2", "chi2", "chi3"))
+#: x below which the series can stop after n = 2, 3, ... terms: x**n / n! < eps / 32 (the
+#: coefficients of every kind are at most 1 / n! from the n-th on, and the sums are >= 1/6).
+_CUT = tuple((_EPS / 32 * math.factorial(n)) ** (1 / n) for n in range(2, 23))
 
 
 def _horner(coef, x):
-    for n, top in _CUT:
-        if x < top:
+    n = 22
+    for i in range(len(_CUT)):
+        if x < _CUT[i]:
+            n = i + 2
             break
-    else:
-        n = 22
     acc = coef[n - 1]
     mx = -x
     for j in range(n - 2, -1, -1):
@@ -56,12 +65,12 @@ def _horner(coef, x):
 def _phi(x, e, moments):
     """``phi1, phi2, chi1`` (and ``chi2, chi3`` with ``moments``) at ``x >= 0``, ``e = exp(-x)``."""
     if x < 1.0:
-        phi2 = _horner(_COEF["phi2"], x)
+        phi2 = _horner(_PHI2, x)
         phi1 = 1 - x * phi2
         chi1 = phi1 - phi2
         if not moments:
             return phi1, phi2, chi1, 0.0, 0.0
-        return phi1, phi2, chi1, _horner(_COEF["chi2"], x), _horner(_COEF["chi3"], x)
+        return phi1, phi2, chi1, _horner(_CHI2, x), _horner(_CHI3, x)
     phi1 = -math.expm1(-x) / x
     phi2 = (1 - phi1) / x
     chi1 = (phi1 - e) / x
@@ -93,7 +102,7 @@ def _source(c, y, S, d, moments):
     mLi = atL * (lam_p * L2 * p1_2 + (L2 * L2 / d) * c1_2)
     m = aR + mRi + mLi + aL
     if not moments:
-        return (aL, aR, m) if neg else (aR, aL, m)
+        return (aL, aR, m, 0.0, 0.0) if neg else (aR, aL, m, 0.0, 0.0)
     uG = aR * ((L1 ** 3 / d) * c3_1 + lam_m * L1 ** 2 * c1_1)
     wG = atL * (lam_p * L2 ** 2 * c1_2 + (L2 ** 3 / d) * c2_2)
     tails_R, tails_L = aR * (c + 1 / lam_m), aL * (c + 1 / lam_p)
@@ -103,65 +112,83 @@ def _source(c, y, S, d, moments):
 
 
 class _Atoms:
-    """Thresholds ``c`` (weights ``w``) and residual atoms ``y`` (weights ``v``) as floats."""
+    """The model as tuples of floats: the (threshold, residual atom, weight) pairs, the
+    thresholds ``c``, residual atoms ``y`` and their weights ``v``, ``alpha`` and the gap
+    ``shift`` between the largest threshold and the smallest residual stress."""
 
     def __init__(self, model):
         c, w = model.thresholds.nodes()
         y, v = model.residual.nodes()
-        self.alpha = float(model.alpha)
-        self.pairs = tuple((float(cj), float(yi), float(wj) * float(vi))
-                           for cj, wj in zip(c, w) for yi, vi in zip(y, v))
-        self.c, self.w = tuple(float(t) for t in c), tuple(float(t) for t in w)
+        pairs = [(float(cj), float(yi), float(wj) * float(vi)) for cj, wj in zip(c, w) for yi, vi in zip(y, v)]
+        self.pc, self.py, self.pw = (tuple(p[i] for p in pairs) for i in range(3))
+        self.c = tuple(float(t) for t in c)
         self.y, self.v = tuple(float(t) for t in y), tuple(float(t) for t in v)
+        self.alpha = float(model.alpha)
         self.shift = max(self.c) - min(self.y)
 
+    def args(self):
+        """The arguments of :func:`_solve_point` before ``Sigma``."""
+        return self.pc, self.py, self.pw, self.c, self.y, self.v, self.alpha, self.shift
+
     def combine(self, S, d, moments):
-        """``T``, ``f+``, ``f-`` (and the weighted first moments) at one point."""
-        AL_p = AR_m = Mp = Mm = mu_p = mu_m = ab_p = ab_m = 0.0
-        for c, y, W in self.pairs:
-            plus = _source(c, y, S, d, moments)
-            minus = plus if y == 0 else _source(c, -y, S, d, moments)   # full relaxation: one source
-            AL_p += W * plus[1]
-            AR_m += W * minus[0]
-            Mp += W * plus[2]
-            Mm += W * minus[2]
-            if moments:
-                mu_p += W * plus[3]
-                mu_m += W * minus[3]
-                ab_p += W * plus[4]
-                ab_m += W * minus[4]
-        f_plus, f_minus = AR_m / (AL_p + AR_m), AL_p / (AL_p + AR_m)
-        T = f_plus * Mp + f_minus * Mm
-        if not moments:
-            return T, f_plus, f_minus
-        return T, f_plus, f_minus, f_plus * mu_p + f_minus * mu_m, f_plus * ab_p + f_minus * ab_m
+        return _combine(self.pc, self.py, self.pw, S, d, moments)
 
     def closure(self, S, x):
-        d = math.exp(x)
-        return math.log(d * self.combine(S, d, False)[0] / self.alpha)
+        return _closure(self.pc, self.py, self.pw, self.alpha, S, x)
 
 
-def _root(prob, S, maxiter=200):
+def _combine(pc, py, pw, S, d, moments):
+    """``T``, ``f+``, ``f-`` and (with ``moments``) the weighted first moments at one point."""
+    AL_p = AR_m = Mp = Mm = mu_p = mu_m = ab_p = ab_m = 0.0
+    for i in range(len(pc)):
+        c, y, W = pc[i], py[i], pw[i]
+        plus = _source(c, y, S, d, moments)
+        minus = plus if y == 0 else _source(c, -y, S, d, moments)   # full relaxation: one source
+        AL_p += W * plus[1]
+        AR_m += W * minus[0]
+        Mp += W * plus[2]
+        Mm += W * minus[2]
+        if moments:
+            mu_p += W * plus[3]
+            mu_m += W * minus[3]
+            ab_p += W * plus[4]
+            ab_m += W * minus[4]
+    f_plus, f_minus = AR_m / (AL_p + AR_m), AL_p / (AL_p + AR_m)
+    T = f_plus * Mp + f_minus * Mm
+    return T, f_plus, f_minus, f_plus * mu_p + f_minus * mu_m, f_plus * ab_p + f_minus * ab_m
+
+
+def _closure(pc, py, pw, alpha, S, x):
+    d = math.exp(x)
+    return math.log(d * _combine(pc, py, pw, S, d, False)[0] / alpha)
+
+
+def _root(pc, py, pw, alpha, shift, S, maxiter=200):
     """The closure root in ``x = ln d``: bracketed by secant steps from the guess
     ``d = alpha Gamma0`` (``Gamma0 = 1 / (1 + shift/|Sigma|)``, the yield rate of a drift
     ``Sigma`` across the gap ``shift``; within 0.2 of the root in ``ln d`` below alpha_c),
-    then refined by the Illinois and secant iteration of :func:`.exact._root_d`."""
+    then refined by the Illinois and secant iteration of :func:`.exact._root_d`.
+
+    Returns ``(d, iterations, slope, status)``: status 0, or 1 (not bracketed) or 2 (no
+    convergence within ``maxiter``)."""
     tol, flat = 4 * _EPS, 4 * _EPS
-    top = math.log(prob.alpha)           # d = alpha: the closure is >= 0 there
-    xp = min(math.log(prob.alpha / (1 + prob.shift / abs(S))), top)
-    fp = prob.closure(S, xp)
-    seen = [(xp, fp)]
+    top = math.log(alpha)           # d = alpha: the closure is >= 0 there
+    xp = min(math.log(alpha / (1 + shift / abs(S))), top)
+    fp = _closure(pc, py, pw, alpha, S, xp)
+    seen_x, seen_f = [xp], [fp]
     if abs(fp) <= flat:
-        return math.exp(xp), 1, _slope(prob, S, xp, fp, seen)
+        return math.exp(xp), 1, _slope(pc, py, pw, alpha, S, xp, fp, seen_x, seen_f), 0
     xl = min(xp - fp, top)               # the closure's slope in ln d is ~1 below alpha_c
     reach = 1.1                          # overshoot of the secant, doubled while it falls short
+    fl = fp
     for k in range(60):
         if xl == xp:                     # at d = alpha and still below: no root
             break
-        fl = prob.closure(S, xl)
-        seen.append((xl, fl))
+        fl = _closure(pc, py, pw, alpha, S, xl)
+        seen_x.append(xl)
+        seen_f.append(fl)
         if abs(fl) <= flat:              # landed on the root
-            return math.exp(xl), k + 2, _slope(prob, S, xl, fl, seen)
+            return math.exp(xl), k + 2, _slope(pc, py, pw, alpha, S, xl, fl, seen_x, seen_f), 0
         if (fl > 0) != (fp > 0):
             break
         slope = (fl - fp) / (xl - xp)
@@ -171,9 +198,11 @@ def _root(prob, S, maxiter=200):
         cap, least = 4 * abs(xl - xp) + 1, 16 * _EPS * max(1.0, abs(xl))
         step = math.copysign(min(max(abs(step), least), cap), step)
         xp, fp, xl = xl, fl, min(xl + step, top)
-    (a, fa), (b, fb) = sorted([(xp, fp), (xl, fl if xl != xp else fp)])
+    if xl == xp:                         # (also when the march ran out: then fl is fp's side)
+        fl = fp
+    a, fa, b, fb = (xp, fp, xl, fl) if xp < xl else (xl, fl, xp, fp)
     if not fa <= 0 < fb:
-        raise SolverError("closure root not bracketed", Sigma=[S])
+        return math.nan, 0, math.nan, 1
     ga, gb = fa, fb
     xp, fp, xl, fl = a, fa, b, fb
     side = 0
@@ -190,8 +219,9 @@ def _root(prob, S, maxiter=200):
             # collapses the bracket if the root is there, rather than bisect from the far end
             nudge = 2 * _EPS * max(1.0, abs(a), abs(b))
             x = (a + b) / 2 if b - a <= 4 * nudge else (a + nudge if x <= a else b - nudge)
-        fx = prob.closure(S, x)
-        seen.append((x, fx))
+        fx = _closure(pc, py, pw, alpha, S, x)
+        seen_x.append(x)
+        seen_f.append(fx)
         if fx * gb > 0:
             b, fb, gb = x, fx, fx
             if side == -1:
@@ -208,11 +238,11 @@ def _root(prob, S, maxiter=200):
         if done:
             break
     else:
-        raise SolverError("closure root did not converge", iterations=maxiter, Sigma=[S], worst_width=b - a)
+        return math.nan, maxiter, math.nan, 2
     x, fx = (a, ga) if abs(ga) < abs(gb) else (b, gb)
     if abs(fl) <= min(abs(ga), abs(gb)):
         x, fx = xl, fl
-    return math.exp(x), it + 1, _slope(prob, S, x, fx, seen)
+    return math.exp(x), it + 1, _slope(pc, py, pw, alpha, S, x, fx, seen_x, seen_f), 0
 
 
 #: Spacings (relative to max(1, |x|)) at which an iterate gives the slope of the closure as
@@ -220,35 +250,38 @@ def _root(prob, S, maxiter=200):
 _SLOPE_H = (1e-7, 1e-5)
 
 
-def _slope(prob, S, x, fx, seen):
+def _slope(pc, py, pw, alpha, S, x, fx, seen_x, seen_f):
     """``d closure / d ln d`` at the root ``x``: from the nearest earlier iterate when its
     spacing is in :data:`_SLOPE_H` (no new evaluation), else by a central difference."""
     scale = max(1.0, abs(x))
     lo, hi = _SLOPE_H[0] * scale, _SLOPE_H[1] * scale
-    near = [(abs(xi - x), xi, fi) for xi, fi in seen if abs(xi - x) >= lo]
-    if near:
-        h, xi, fi = min(near)
-        if h <= hi:
-            return (fi - fx) / (xi - x)
+    best, slope = math.inf, 0.0
+    for i in range(len(seen_x)):
+        h = abs(seen_x[i] - x)
+        if lo <= h < best:
+            best, slope = h, (seen_f[i] - fx) / (seen_x[i] - x)
+    if best <= hi:
+        return slope
     delta = 1e-6
-    return (prob.closure(S, x + delta) - prob.closure(S, x - delta)) / (2 * delta)
+    return (_closure(pc, py, pw, alpha, S, x + delta) - _closure(pc, py, pw, alpha, S, x - delta)) / (2 * delta)
 
 
-def _flux(prob, S, d, f_plus, f_minus):
+def _flux(c, y, v, S, d, f_plus, f_minus):
     """Largest residual of eq. (6) over slices (as :func:`.exact._flux_residual`)."""
     worst = 0.0
-    for cj in prob.c:
+    neg = S < 0
+    for j in range(len(c)):
         jump = 0.0
-        for frac, sign in ((f_plus, 1), (f_minus, -1)):
+        for side in range(2):
+            frac, sign = (f_plus, 1.0) if side == 0 else (f_minus, -1.0)
             part = 0.0
-            for yi, vi in zip(prob.y, prob.v):
-                yy = sign * yi
-                neg = S < 0
-                aR, aL, lam_p, lam_m, k = _edges(cj, -yy if neg else yy, abs(S), d)
+            for i in range(len(y)):
+                yy = sign * y[i]
+                aR, aL, lam_p, lam_m, k = _edges(c[j], -yy if neg else yy, abs(S), d)
                 Pc, Pmc, dPc, dPmc = aR * lam_m, aL * lam_p, -aR * lam_m * lam_m, aL * (k * lam_p + 1 / d)
                 if neg:
                     Pc, Pmc, dPc, dPmc = Pmc, Pc, -dPmc, -dPc
-                part += vi * (S * (Pc - Pmc) - d * (dPc - dPmc))
+                part += v[i] * (S * (Pc - Pmc) - d * (dPc - dPmc))
             jump += frac * part
         worst = max(worst, abs(jump - 1))
     return worst
@@ -266,25 +299,41 @@ def _edges(c, y, S, d):
     return rL / den, qR / den * E2, lam_p, lam_m, k
 
 
+def _solve_point(pc, py, pw, c, y, v, alpha, shift, S):
+    """One point: ``(status, d, iterations, slope, g, f_plus, f_minus, sigma_M, abs_sigma,
+    mass, flux)`` (status as :func:`_root`)."""
+    d, it, slope, status = _root(pc, py, pw, alpha, shift, S)
+    if status:
+        return status, d, it, slope, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    T, f_plus, f_minus, mu, mu_abs = _combine(pc, py, pw, S, d, True)
+    g = 1 / T
+    return 0, d, it, slope, g, f_plus, f_minus, g * mu, g * mu_abs, T * g, _flux(c, y, v, S, d, f_plus, f_minus)
+
+
+if numba is not None:
+    _jit = numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy")
+    _horner, _phi, _source = _jit(_horner), _jit(_phi), _jit(_source)
+    _combine, _closure, _slope = _jit(_combine), _jit(_closure), _jit(_slope)
+    _root, _edges, _flux, _solve_point = _jit(_root), _jit(_edges), _jit(_flux), _jit(_solve_point)
+
 atoms = per_model(_Atoms)
+
+_FAILURES = {1: "closure root not bracketed", 2: "closure root did not converge"}
 
 
 def solve_points(model, S):
-    """Float64 steady states at the floats ``S`` (one by one): a dict of lists, keyed as
-    :func:`.exact._solve`'s float64 pass (``d``, ``g``, ``f_plus``, ``f_minus``, ``sigma_M``,
-    ``abs_sigma``, ``mass``, ``slope``, ``iterations``, ``flux``)."""
-    prob = atoms(model)
-    keys = ("d", "g", "f_plus", "f_minus", "sigma_M", "abs_sigma", "mass", "slope", "flux")
-    out = {k: [] for k in keys}
-    iters = 0
+    """Float64 steady states at the floats ``S`` (one by one): a dict of tuples (one entry
+    per point), keyed as :func:`.exact._solve`'s float64 pass (``d``, ``slope``, ``g``,
+    ``f_plus``, ``f_minus``, ``sigma_M``, ``abs_sigma``, ``mass``, ``flux``), and
+    ``iterations`` (the largest)."""
+    args = atoms(model).args()
+    rows = []
     for s in S:
-        s = float(s)
-        d, it, slope = _root(prob, s)
-        T, f_plus, f_minus, mu, mu_abs = prob.combine(s, d, True)
-        g = 1 / T
-        row = (d, g, f_plus, f_minus, g * mu, g * mu_abs, T * g, slope, _flux(prob, s, d, f_plus, f_minus))
-        for k, v in zip(keys, row):
-            out[k].append(v)
-        iters = max(iters, it)
-    out["iterations"] = iters
+        row = _solve_point(*args, float(s))
+        if row[0]:
+            raise SolverError(_FAILURES[row[0]], Sigma=[float(s)], iterations=row[2])
+        rows.append(row)
+    _, d, iterations, slope, *rest = zip(*rows)
+    out = dict(zip(("g", "f_plus", "f_minus", "sigma_M", "abs_sigma", "mass", "flux"), rest))
+    out.update(d=d, slope=slope, iterations=max(iterations))
     return out
