@@ -23,11 +23,6 @@ from alys.result import SolverError
 
 from .base import per_model
 
-try:
-    import numba
-except ImportError:
-    numba = None
-
 __all__ = ["SCALAR_MAX", "solve_points", "atoms"]
 
 #: Most points solved one by one here: ~70 µs each against ~3 ms + 5 µs per point vectorised.
@@ -310,11 +305,27 @@ def _solve_point(pc, py, pw, c, y, v, alpha, shift, S):
     return 0, d, it, slope, g, f_plus, f_minus, g * mu, g * mu_abs, T * g, _flux(c, y, v, S, d, f_plus, f_minus)
 
 
-if numba is not None:
-    _jit = numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy")
-    _horner, _phi, _source = _jit(_horner), _jit(_phi), _jit(_source)
-    _combine, _closure, _slope = _jit(_combine), _jit(_closure), _jit(_slope)
-    _root, _edges, _flux, _solve_point = _jit(_root), _jit(_edges), _jit(_flux), _jit(_solve_point)
+_COMPILED = []
+
+
+def _point_solver():
+    """:func:`_solve_point`, compiled on first use when numba is installed (imported here,
+    not at import time: numba costs half a second to import)."""
+    if not _COMPILED:
+        try:
+            import numba
+        except ImportError:
+            _COMPILED.append(_solve_point)
+        else:
+            jit = numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy")
+            names = ("_horner", "_phi", "_source", "_combine", "_closure", "_slope", "_root", "_edges", "_flux",
+                     "_solve_point")
+            # every function reaches the others through this module's globals: compile them all
+            for name in names:
+                globals()[name] = jit(globals()[name])
+            _COMPILED.append(globals()["_solve_point"])
+    return _COMPILED[0]
+
 
 atoms = per_model(_Atoms)
 
@@ -326,10 +337,10 @@ def solve_points(model, S):
     per point), keyed as :func:`.exact._solve`'s float64 pass (``d``, ``slope``, ``g``,
     ``f_plus``, ``f_minus``, ``sigma_M``, ``abs_sigma``, ``mass``, ``flux``), and
     ``iterations`` (the largest)."""
-    args = atoms(model).args()
+    args, solve = atoms(model).args(), _point_solver()
     rows = []
     for s in S:
-        row = _solve_point(*args, float(s))
+        row = solve(*args, float(s))
         if row[0]:
             raise SolverError(_FAILURES[row[0]], Sigma=[float(s)], iterations=row[2])
         rows.append(row)
