@@ -95,7 +95,8 @@ def run(args):
         omega = floats(args.omega, "--omega", lo=0, lo_open=True)[0]
         res = tr.laos(model, args.gamma0, omega, Sigma0=args.Sigma0, initial=args.initial or "steady:0.01",
                       rtol=max(args.rtol, 1e-10), **common)
-        text = _summary(res, ["G1_storage", "G1_loss", "harmonics", "periods", "periodicity_residual"])
+        text = _summary(res, ["G1_storage", "G1_loss", "harmonics", "periods", "shooting_iterations",
+                              "periodicity_residual"])
     if args.out:
         if args.out.endswith(".csv"):
             res.to_csv(args.out)

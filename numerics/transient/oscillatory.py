@@ -12,9 +12,12 @@ closure). At high frequency ``G* -> G0 int P0 = G0``. Around an arrested state (
 ``rest:S`` state, ``Sigma0 = 0``) the same formula gives the response of the frozen state;
 the state still ages at the rate reported as ``base_residual``.
 
-LAOS. ``gamma(t) = gamma0 sin(omega t)`` is integrated for whole periods until two
-successive periods differ by less than ``tol`` times the peak-to-peak ``sigma_M``; the last period gives the
-Lissajous data and the odd Fourier harmonics of ``sigma_M``.
+LAOS. ``gamma(t) = gamma0 sin(omega t)``: the periodic orbit is a fixed point of the period
+map ``Phi(P(0)) = P(T)``, found by a few plain periods and then Anderson acceleration on
+``Phi(P) - P``; it is accepted when two successive periods differ by less than ``tol`` times
+the peak-to-peak ``sigma_M``. The last period gives the Lissajous data and the odd Fourier
+harmonics of ``sigma_M``. Below the dynamic yield amplitude the orbit arrests (``D -> 0``,
+reached only algebraically): that is reported as a SolverError, not stepped into.
 """
 from __future__ import annotations
 
@@ -35,7 +38,7 @@ from .operator import discretise
 from .protocols import _check_rtol, _check_zero_rate_laws, _finite, _grid_options, imposed_rate, rate_scales
 from .results import Spectrum, TimeSeries
 
-__all__ = ["saos", "laos", "steady_discrete"]
+__all__ = ["saos", "laos", "steady_discrete", "anderson_step"]
 
 
 def steady_discrete(op, P, Sigma, tol=1e-12, maxiter=30):
@@ -124,21 +127,67 @@ def saos(model, omega, around_Sigma=None, around="rest:0.01", nodes=None, grid=N
     return out
 
 
+#: Depth of the Anderson acceleration (past periods kept) and plain periods before it starts.
+ANDERSON_DEPTH, PLAIN_PERIODS = 5, 3
+#: Largest negative density (relative to the largest) of a LAOS period before the layers
+#: count as unresolved; resolved runs undershoot by ~1e-10 (Galerkin projection).
+UNDERSHOOT_TOL = 1e-6
+
+
+def anderson_step(X, F, weight):
+    """The next iterate of Anderson acceleration (Walker and Ni 2011, mixing 1) for ``x = Phi(x)``.
+
+    Parameters
+    ----------
+    X, F : list of ndarray
+        The last ``m + 1`` iterates ``x_i`` and residuals ``f_i = Phi(x_i) - x_i``, oldest first.
+    weight : ndarray
+        Weights of the least-squares norm (``sqrt`` of the mass matrix: the L2 norm in sigma).
+
+    Returns
+    -------
+    ndarray
+        ``x_m + f_m - (dX + dF) g`` with ``g`` minimising ``|weight (f_m - dF g)|``. For an
+        affine ``Phi`` this is GMRES on ``(I - Phi') x = Phi(0)``, so the slow modes that plain
+        iteration leaves behind are removed after as many periods as there are such modes.
+    """
+    dX, dF = np.diff(np.array(X), axis=0).T, np.diff(np.array(F), axis=0).T
+    g = np.linalg.lstsq(weight[:, None] * dF, weight * F[-1], rcond=1e-12)[0]
+    return X[-1] + F[-1] - (dX + dF) @ g
+
+
 def laos(model, gamma0, omega, Sigma0=0.0, initial="steady:0.01", periods_max=200, tol=1e-7,
          rtol=1e-9, samples=64, nodes=None, grid=None):
     """The periodic orbit at strain amplitude ``gamma0`` and frequency ``omega`` (``psi1 = psi2 = 0``).
 
     The drift is ``Sigma(t) = Sigma0 + g0 tau0 gamma0 omega cos(omega t)`` (``Sigma0 > 0``
-    superposes a steady flow).
+    superposes a steady flow). The orbit is a fixed point of the period map
+    ``Phi(P(0)) = P(T)`` of eq. (1), found by shooting: ``PLAIN_PERIODS`` plain periods to
+    get near it, then Anderson acceleration of depth ``ANDERSON_DEPTH`` on ``Phi(P) - P``
+    (mass-weighted least squares; the combinations keep mass 1 because ``Phi`` conserves
+    it), which removes the slow Floquet modes that make plain period stepping crawl. The
+    orbit is accepted when two *successive* periods (a plain step, taken once the calibrated
+    estimate says it will pass) agree to ``tol``.
 
     Returns
     -------
     TimeSeries
         The last period: ``t``, ``strain``, ``gammadot``, ``sigma_M``, ``D``, ...; ``harmonics``
         (``n``, amplitude, phase of the odd harmonics of ``sigma_M`` up to 9),
-        ``G1_storage``, ``G1_loss`` (first harmonic over ``gamma0``), ``periods``,
+        ``G1_storage``, ``G1_loss`` (first harmonic over ``gamma0``), ``periods`` (periods
+        integrated), ``shooting_iterations`` (accelerated steps among them),
         ``periodicity_residual`` (``max |sigma_M(t + T) - sigma_M(t)|`` over the last period,
-        relative to the peak-to-peak ``sigma_M``).
+        relative to the peak-to-peak ``sigma_M``), ``state_residual`` (``int |P(T) - P(0)|``
+        of the last period).
+
+    Raises
+    ------
+    SolverError
+        When no orbit is found within ``periods_max`` periods, or when the orbit arrests:
+        ``D`` falls so low that the layer ``sqrt(D tau)`` is thinner than the finest element
+        (below the dynamic yield amplitude the orbit ages towards the elastic one,
+        ``D = 0``, ``G1' = g0``, ``G1'' = 0``, which no finite grid resolves; stepping on
+        would make ``P``, then ``D``, negative and the time step underflow).
     """
     _check_zero_rate_laws(model, "LAOS")
     gamma0, omega = _finite(gamma0, "gamma0"), float(_check_omega(omega)[0])
@@ -153,24 +202,72 @@ def laos(model, gamma0, omega, Sigma0=0.0, initial="steady:0.01", periods_max=20
     w = omega * tau    # frequency in reduced time
     drive = RateDrive(op, lambda s: Sigma0 + amp * math.cos(w * s), lambda s: -amp * w * math.sin(w * s))
     period = 2 * math.pi / w
-    P = init.values(op, model, nodes)
-    previous = None
+    stops = period * np.arange(1, samples) / samples
+    sample_times = np.concatenate([[0.0], stops])
+
+    def one_period(P, max_steps=None):
+        run = integrate(drive, P, period, rtol=rtol, stops=stops, record=lambda s, P, z: op.observables(P),
+                        **({} if max_steps is None else {"max_steps": max_steps}))
+        run.keep = np.isin(run.s, sample_times)
+        return run
+
+    weight = np.sqrt(op.M)
+    x = init.values(op, model, nodes)
+    X, F = [], []                       # Anderson history: iterates and their residuals Phi(x) - x
+    previous, plain, kappa, steps = None, False, None, 0
+    d_peaks, residuals, accelerated = [], [], 0
     for k in range(1, periods_max + 1):
-        stops = period * np.arange(1, samples) / samples
-        run = integrate(_Shifted(drive, (k - 1) * period), P, period, rtol=rtol, stops=stops,
-                        record=lambda s, P, z: op.observables(P))
-        P = run.P
-        keep = np.isin(run.s, np.concatenate([[0.0], stops]))
-        sig = run.records["sigma_M"][keep]
-        miss = math.inf if previous is None else float(np.max(np.abs(sig - previous)) / np.ptp(sig))
-        if miss < tol:
-            break
+        try:
+            # an extrapolated state gets a step budget: one the stepping cannot follow fails fast
+            run = one_period(x, None if plain or not steps else 4 * steps + 1000)
+        except SolverError:
+            if plain:
+                raise
+            # an extrapolated state the stepping cannot follow: back to the last period's end
+            x, X, F, plain = X[-1] + F[-1], X[-1:], F[-1:], True
+            continue
+        sig, steps = run.records["sigma_M"][run.keep], run.steps
+        miss = math.inf
+        if plain:
+            miss = float(np.max(np.abs(sig - previous)) / np.ptp(sig))
+            # miss / |f| of the step just taken: turns a state residual into a predicted miss
+            kappa = miss / residuals[-1] if residuals[-1] > 0 else kappa
+            if miss < tol:
+                break
+        d_peaks.append(float(run.records["d"].max()))
+        undershoot = -float(run.records["P_min"].min()) / float(np.max(x))
+        if undershoot > UNDERSHOOT_TOL:
+            raise SolverError("LAOS: the layers are no longer resolved (P < 0): the orbit arrests, D -> 0, "
+                              "and the layer D tau / |Sigma| upstream of +-sigma_c becomes thinner than the "
+                              "finest element; if D_max_per_period does not decay, refine the grid "
+                              "(h_factor)", periods=k, undershoot=undershoot, tolerance=UNDERSHOOT_TOL,
+                              D_min=float(run.records["d"].min()) / tau,
+                              D_max_per_period=[v / tau for v in d_peaks[-6:]], relative_residual=miss,
+                              elastic_limit={"G1_storage": g0, "G1_loss": 0.0})
+        f = run.P - x
+        residuals.append(float(op.M @ np.abs(f)))
+        X.append(x), F.append(f)
+        if len(residuals) > 1 and residuals[-1] > residuals[-2]:
+            X, F = X[-1:], F[-1:]       # the extrapolation overshot: restart from the newest point
+        X, F = X[-ANDERSON_DEPTH - 1:], F[-ANDERSON_DEPTH - 1:]
         previous = sig
+        plain = k <= PLAIN_PERIODS or len(F) < 2 or (kappa is not None and kappa * residuals[-1] < 0.5 * tol)
+        if plain:
+            x = run.P
+        else:
+            trial = anderson_step(X, F, weight)
+            trial = trial / (op.M @ trial)
+            if -trial.min() > UNDERSHOOT_TOL * trial.max():   # extrapolated past P >= 0: step plainly
+                x, X, F, plain = run.P, X[-1:], F[-1:], True
+            else:
+                x = trial
+                accelerated += 1
     else:
         raise SolverError("LAOS: no periodic orbit within periods_max", periods=periods_max,
-                          relative_residual=miss)
-    rec = {key: v[keep] for key, v in run.records.items()}
-    t = (run.s[keep] + (k - 1) * period) * tau
+                          relative_residual=miss, state_residual=residuals[-1] if residuals else None,
+                          shooting_iterations=accelerated)
+    rec = {key: v[run.keep] for key, v in run.records.items()}
+    t = (run.s[run.keep] + (k - 1) * period) * tau
     coef = np.fft.rfft(sig) / samples
     harmonics = [{"n": n, "amplitude": float(2 * abs(coef[n])), "phase": float(np.angle(coef[n]))}
                  for n in range(1, min(10, samples // 2), 2)]
@@ -183,27 +280,13 @@ def laos(model, gamma0, omega, Sigma0=0.0, initial="steady:0.01", periods_max=20
                      Gamma=(rec["g_plus"] + rec["g_minus"]) / tau)
     c1 = c1 * phase
     out.update(harmonics=harmonics, G1_storage=float(-c1.imag / gamma0), G1_loss=float(c1.real / gamma0),
-               periods=k, periodicity_residual=miss, gamma0=gamma0,
-               omega=omega)
+               periods=k, shooting_iterations=accelerated, periodicity_residual=miss,
+               state_residual=float(op.M @ np.abs(run.P - x)), gamma0=gamma0, omega=omega)
+    out._state, out._operator = run.P, op    # the state at the end of the last period
     out._provenance = make_provenance(model.to_dict(), "transient:sem-rodas4", tol=rtol, precision="float64",
                                       protocol="laos", gamma0=gamma0, omega=omega, Sigma0=Sigma0,
-                                      initial=init.spec, grid=op.settings)
+                                      initial=init.spec, grid=op.settings, shooting="anderson",
+                                      anderson_depth=ANDERSON_DEPTH)
     return out
 
 
-class _Shifted:
-    """A drive seen from ``s0``: the integrator always starts at ``s = 0``."""
-
-    def __init__(self, drive, s0):
-        self.d, self.s0 = drive, s0
-        self.M, self.Mmat, self.alpha, self.functionals = drive.M, drive.Mmat, drive.alpha, drive.functionals
-        self.project = drive.project
-
-    def rhs(self, s, P):
-        return self.d.rhs(s + self.s0, P)
-
-    def linear(self, s, P):
-        return self.d.linear(s + self.s0, P)
-
-    def dRds(self, s, P):
-        return self.d.dRds(s + self.s0, P)
