@@ -49,7 +49,7 @@ from alys.result import SolverError
 from .base import SteadySolver, SteadyState
 from .exact_kernel import (LONG_EPS, _edge_values, _Float, _Long, _Mp, _to_long, _unit_density,
                            unit_source)
-from .exact_scalar import SCALAR_MAX, solve_points
+from .exact_scalar import FIELDS as SCALAR_FIELDS, max_points, solve_points
 
 __all__ = ["steady_state", "SteadyState", "ExactSolver", "unit_source", "quadrature_error", "rounding",
            "ROUNDING", "ROUNDING_MOMENT"]
@@ -342,23 +342,6 @@ def _sensitivity(prob, S, d, sigma_M, h=1e-6):
     return np.abs((up - down) / (2 * h * sigma_M))
 
 
-def _float_pass(model, S64, nodes):
-    """The float64 roots, slopes and first moments: ``(d, iterations, slope, sol, flux)``.
-
-    A few points of a point-mass model go through the scalar transcription
-    (:mod:`.exact_scalar`, no numpy call overhead), which also gives the flux residual;
-    otherwise ``flux`` is None.
-    """
-    if _scalar(model, S64):
-        out = solve_points(model, S64)
-        arr = {k: np.array(v, dtype=float) for k, v in out.items() if k != "iterations"}
-        sol = {k: arr[k] for k in ("g", "f_plus", "f_minus", "sigma_M", "abs_sigma", "mass")}
-        return arr["d"], out["iterations"], arr["slope"], sol, arr["flux"]
-    prob = _float_problem(model, nodes)
-    d, iters, slope = _root_d(prob, S64)
-    return d, iters, slope, prob.solve(S64, d), None
-
-
 @lru_cache(maxsize=64)
 def _cached_problem(model, nodes):
     return _Problem(model, _Float, nodes)
@@ -374,30 +357,7 @@ def _float_problem(model, nodes):
 
 def _scalar(model, S64):
     """Whether the points go through the scalar transcription (:mod:`.exact_scalar`)."""
-    return model.thresholds.atomic and model.residual.atomic and S64.size <= SCALAR_MAX
-
-
-def _scalar_steady(model, prob, S64, tol):
-    """The float64 result of the scalar path, its estimates in Python floats and its arrays
-    made in one numpy call (a numpy call on one point costs as much as a compiled solve);
-    None when a point needs a higher rung. The same operations as :func:`_solve`, so the
-    same numbers."""
-    out = solve_points(model, S64)
-    cond_m = [a / max(abs(s), 1e-300) for a, s in zip(out["abs_sigma"], out["sigma_M"])]
-    cond_d = [1 / max(abs(s), 1e-300) for s in out["slope"]]
-    eps = float(_EPS)                    # numpy scalars cost a µs per operation
-    err = [rounding(eps, m, r) for m, r in zip(cond_m, cond_d)]
-    if not max(err) <= tol:
-        return None
-    alpha, g, d = float(prob.alpha), out["g"], out["d"]
-    rows = np.array([out["sigma_M"], d, g, [a * b for a, b in zip(g, out["f_plus"])],
-                     [a * b for a, b in zip(g, out["f_minus"])], err, [max(m, r) for m, r in zip(cond_m, cond_d)],
-                     [m - 1 for m in out["mass"]], [a / (alpha * b) - 1 for a, b in zip(d, g)], out["flux"],
-                     out["f_plus"], out["f_minus"]])
-    n = len(S64)
-    sol = {"g": rows[2], "f_plus": rows[10], "f_minus": rows[11]}
-    return _assemble(model, prob, S64, *rows[:10], out["iterations"], np.zeros(n, bool),
-                     np.full(n, "float64", dtype=object), "float64", sol)
+    return model.thresholds.atomic and model.residual.atomic and S64.size <= max_points()
 
 
 def _assemble(model, prob, Sig, sigma_M, d, g, g_plus, g_minus, err, cond, normalization, closure, flux, iters,
@@ -414,11 +374,21 @@ def _assemble(model, prob, Sig, sigma_M, d, g, g_plus, g_minus, err, cond, norma
 
 def _solve(model, Sigma, S64, dps, nodes, tol):
     prob = _float_problem(model, nodes)
-    if dps is None and _scalar(model, S64):
-        ss = _scalar_steady(model, prob, S64, tol)
-        if ss is not None:
-            return ss
-    d, iters, slope, sol, flux = _float_pass(model, S64, nodes)
+    if _scalar(model, S64):
+        # the scalar path's float64 pass, with its estimates (the same operations as below)
+        rows = dict(zip(SCALAR_FIELDS, solve_points(model, S64, float(_EPS), ROUNDING, ROUNDING_MOMENT)))
+        iters = int(rows["iterations"].max())
+        if dps is None and rows["error_estimate"].max() <= tol:
+            n = len(S64)
+            return _assemble(model, prob, S64, rows["sigma_M"], rows["d"], rows["g"], rows["g_plus"],
+                             rows["g_minus"], rows["error_estimate"], rows["condition"], rows["normalization"],
+                             rows["closure"], rows["flux"], iters, np.zeros(n, bool),
+                             np.full(n, "float64", dtype=object), "float64", rows)
+        d, slope, flux = rows["d"], rows["slope"], rows["flux"]
+        sol = {k: rows[k] for k in ("g", "f_plus", "f_minus", "sigma_M", "abs_sigma", "mass")}
+    else:
+        d, iters, slope = _root_d(prob, S64)
+        sol, flux = prob.solve(S64, d), None
     cond_m = sol["abs_sigma"] / np.maximum(np.abs(sol["sigma_M"]), 1e-300)
     cond_d = 1 / np.maximum(np.abs(slope), 1e-300)
     cond = np.maximum(cond_m, cond_d)

@@ -19,13 +19,16 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from alys.result import SolverError
 
 from .base import per_model
 
-__all__ = ["SCALAR_MAX", "solve_points", "atoms"]
+__all__ = ["SCALAR_MAX", "max_points", "solve_points", "atoms"]
 
-#: Most points solved one by one here: ~70 µs each against ~3 ms + 5 µs per point vectorised.
+#: Most points solved one by one here in plain Python (~100 µs each against ~3 ms + 5 µs per
+#: point vectorised); compiled (:func:`max_points`), every point of a point-mass model.
 SCALAR_MAX = 32
 _EPS = 2.0 ** -52
 
@@ -294,18 +297,31 @@ def _edges(c, y, S, d):
     return rL / den, qR / den * E2, lam_p, lam_m, k
 
 
-def _solve_point(pc, py, pw, c, y, v, alpha, shift, S):
-    """One point: ``(status, d, iterations, slope, g, f_plus, f_minus, sigma_M, abs_sigma,
-    mass, flux)`` (status as :func:`_root`)."""
+def _solve_point(pc, py, pw, c, y, v, alpha, shift, S, eps, r_root, r_moment):
+    """One point: ``(status, d, iterations, slope, f_plus, f_minus, g, g_plus, g_minus, sigma_M,
+    abs_sigma, mass, condition, error estimate, mass - 1, closure residual, flux residual)``, status as
+    :func:`_root`; the estimate is ``eps (r_root (1 + cond_root) + r_moment cond_moment)``
+    (:func:`.exact.rounding`), the same operations as the vectorised solver's."""
     d, it, slope, status = _root(pc, py, pw, alpha, shift, S)
     if status:
-        return status, d, it, slope, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        return status, d, it, slope, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     T, f_plus, f_minus, mu, mu_abs = _combine(pc, py, pw, S, d, True)
     g = 1 / T
-    return 0, d, it, slope, g, f_plus, f_minus, g * mu, g * mu_abs, T * g, _flux(c, y, v, S, d, f_plus, f_minus)
+    sigma_M, abs_sigma = g * mu, g * mu_abs
+    cond_m = abs_sigma / max(abs(sigma_M), 1e-300)
+    cond_d = 1 / max(abs(slope), 1e-300)
+    err = eps * (r_root * (1 + cond_d) + r_moment * cond_m)
+    return (0, d, it, slope, f_plus, f_minus, g, g * f_plus, g * f_minus, sigma_M, abs_sigma, T * g,
+            max(cond_m, cond_d), err, T * g - 1, d / (alpha * g) - 1, _flux(c, y, v, S, d, f_plus, f_minus))
 
 
 _COMPILED = []
+
+
+def max_points():
+    """How many points this module solves: :data:`SCALAR_MAX` in plain Python, any number
+    when compiled (~10 µs a point against ~25 µs vectorised)."""
+    return math.inf if _point_solver() is not _solve_point_py else SCALAR_MAX
 
 
 def _point_solver():
@@ -315,7 +331,7 @@ def _point_solver():
         try:
             import numba
         except ImportError:
-            _COMPILED.append(_solve_point)
+            _COMPILED.append(_solve_point_py)
         else:
             jit = numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy")
             names = ("_horner", "_phi", "_source", "_combine", "_closure", "_slope", "_root", "_edges", "_flux",
@@ -327,24 +343,26 @@ def _point_solver():
     return _COMPILED[0]
 
 
+_solve_point_py = _solve_point
 atoms = per_model(_Atoms)
 
 _FAILURES = {1: "closure root not bracketed", 2: "closure root did not converge"}
 
 
-def solve_points(model, S):
-    """Float64 steady states at the floats ``S`` (one by one): a dict of tuples (one entry
-    per point), keyed as :func:`.exact._solve`'s float64 pass (``d``, ``slope``, ``g``,
-    ``f_plus``, ``f_minus``, ``sigma_M``, ``abs_sigma``, ``mass``, ``flux``), and
-    ``iterations`` (the largest)."""
+#: What :func:`solve_points` returns per point, in the order of :func:`_solve_point`.
+FIELDS = ("d", "iterations", "slope", "f_plus", "f_minus", "g", "g_plus", "g_minus", "sigma_M", "abs_sigma",
+          "mass", "condition", "error_estimate", "normalization", "closure", "flux")
+
+
+def solve_points(model, S, eps, r_root, r_moment):
+    """Float64 steady states at the floats ``S`` (one by one), with their round-off estimates
+    (``eps``, ``r_root``, ``r_moment``: :func:`.exact.rounding`): an array of shape
+    ``(len(FIELDS), len(S))``, rows in the order of :data:`FIELDS`."""
     args, solve = atoms(model).args(), _point_solver()
     rows = []
     for s in S:
-        row = solve(*args, float(s))
+        row = solve(*args, float(s), eps, r_root, r_moment)
         if row[0]:
             raise SolverError(_FAILURES[row[0]], Sigma=[float(s)], iterations=row[2])
-        rows.append(row)
-    _, d, iterations, slope, *rest = zip(*rows)
-    out = dict(zip(("g", "f_plus", "f_minus", "sigma_M", "abs_sigma", "mass", "flux"), rest))
-    out.update(d=d, slope=slope, iterations=max(iterations))
-    return out
+        rows.append(row[1:])
+    return np.array(rows).T
