@@ -377,8 +377,8 @@ def _solve(model, Sigma, S64, dps, nodes, tol):
     if _scalar(model, S64):
         # the scalar path's float64 pass, with its estimates (the same operations as below)
         rows = dict(zip(SCALAR_FIELDS, solve_points(model, S64, float(_EPS), ROUNDING, ROUNDING_MOMENT)))
-        iters = int(rows["iterations"].max())
-        if dps is None and rows["error_estimate"].max() <= tol:
+        iters = int(max(rows["iterations"].tolist()))       # (ndarray.max costs µs on a few points)
+        if dps is None and all(e <= tol for e in rows["error_estimate"].tolist()):   # (NaN: not)
             n = len(S64)
             return _assemble(model, prob, S64, rows["sigma_M"], rows["d"], rows["g"], rows["g_plus"],
                              rows["g_minus"], rows["error_estimate"], rows["condition"], rows["normalization"],
