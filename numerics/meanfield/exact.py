@@ -29,8 +29,9 @@ estimate is ``eps (ROUNDING (1 + cond_root) + ROUNDING_MOMENT cond_moment)`` (:f
 Points where it exceeds ``tol`` are solved
 again in longdouble (x87 extended, vectorised: the root polished from the float64 one by a
 Newton and a secant step), and only where that is not enough either in mpmath at the
-digits the condition number asks for. Few points of a point-mass model take a scalar
-transcription of the float64 path (:mod:`.exact_scalar`), free of numpy call overhead.
+digits the condition number asks for. The points of a point-mass model take a scalar
+transcription of the float64 path (:mod:`.exact_scalar`: up to 32 in plain Python, any
+number when numba compiles it), free of numpy call overhead.
 
 Continuous ``rho`` or ``Delta+`` (``Uniform``) are integrated by Gauss-Legendre
 quadrature; the error estimate then includes the difference with half the nodes.

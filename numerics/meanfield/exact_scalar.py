@@ -1,11 +1,12 @@
-"""A scalar transcription of the exact solver's float64 path, for a few points of a point-mass model.
+"""A scalar transcription of the exact solver's float64 path, point by point, for a point-mass model.
 
 The vectorised solver (:mod:`.exact`) spends about 90 µs of numpy call overhead on every
 evaluation of the closure, whatever the number of points; a single point needs some
-twenty of them. The same mathematics on Python floats (``math``) costs a few µs per
-evaluation for the HL model: this module is used for up to :data:`SCALAR_MAX` points of a
-model whose thresholds and residual stresses are point masses, when no point needs the
-longdouble or mpmath rungs (those fall back to the vectorised path).
+ten of them. The same mathematics on floats costs a few µs per evaluation in plain
+Python and a fraction of a µs compiled: :mod:`.exact` sends here the points of a model
+whose thresholds and residual stresses are point masses (up to :data:`SCALAR_MAX` in plain
+Python, any number compiled, :func:`max_points`); the points whose float64 estimate
+exceeds ``tol`` then go up its longdouble and mpmath rungs.
 
 The formulas, the root finder and the error estimate are those of :mod:`.exact` (its
 docstring); the phi-functions use the same Taylor coefficients, summed only as far as the
@@ -25,7 +26,7 @@ from alys.result import SolverError
 
 from .base import per_model
 
-__all__ = ["SCALAR_MAX", "max_points", "solve_points", "atoms"]
+__all__ = ["SCALAR_MAX", "FIELDS", "max_points", "solve_points", "atoms"]
 
 #: Most points solved one by one here in plain Python (~100 µs each against ~3 ms + 5 µs per
 #: point vectorised); compiled (:func:`max_points`), every point of a point-mass model.
@@ -127,12 +128,6 @@ class _Atoms:
     def args(self):
         """The arguments of :func:`_solve_point` before ``Sigma``."""
         return self.pc, self.py, self.pw, self.c, self.y, self.v, self.alpha, self.shift
-
-    def combine(self, S, d, moments):
-        return _combine(self.pc, self.py, self.pw, S, d, moments)
-
-    def closure(self, S, x):
-        return _closure(self.pc, self.py, self.pw, self.alpha, S, x)
 
 
 def _combine(pc, py, pw, S, d, moments):
