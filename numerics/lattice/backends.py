@@ -19,7 +19,8 @@ same order, so runs are bitwise identical (tested). Their FFTs are pocketfft's
 these sizes). The ``'fftw'`` backend runs the numba passes (numpy ufuncs without
 numba) around FFTW plans (:mod:`.fft`): about twice as fast a transform, equal
 to the numpy path to round-off per step and statistically over a run (its
-tolerance is documented in :mod:`.fft`).
+tolerance is documented in :mod:`.fft`). The ``'fftw32'`` backend does those
+transforms in single precision around the state in its own (:class:`FFTW32Backend`).
 """
 from __future__ import annotations
 
@@ -244,8 +245,9 @@ class FFTW32Backend(FFTWBackend):
     The stress, thresholds and accumulated strain stay in the model's dtype; only the
     stress change of each step passes through float32 transforms (relative rounding
     ``~6e-8`` of a change that is itself ``O(dt)``), so the state does not accumulate
-    single-precision rounding, which is what biases ``dtype=float32`` runs. Statistically
-    equal to the float64 path (tested; measured in ``benchmarks/results/lattice.md``).
+    single-precision rounding (a float32 state rounds each drive increment ``G0 gammadot dt``
+    to ~1e-3 of itself). Statistically equal to the float64 path (tested; measured in
+    ``benchmarks/results/lattice.md``).
     Needs numba: its fused loops write the float32 source while they update the state.
     """
 
@@ -254,7 +256,7 @@ class FFTW32Backend(FFTWBackend):
 
 
 def make_backend(name, eng):
-    """The backend ``name`` ('numpy', 'numba' or 'fftw') for engine ``eng``.
+    """The backend ``name`` ('numpy', 'numba', 'fftw' or 'fftw32') for engine ``eng``.
 
     'numba' falls back to numpy ufuncs when scipy lacks the pocketfft entry
     points; 'fftw' uses the numba passes when numba is installed.
