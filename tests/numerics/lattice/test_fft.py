@@ -15,6 +15,7 @@ needs_fftw = pytest.mark.skipif(not lfft.available(), reason="pyFFTW not install
 @pytest.mark.parametrize("backend", ["fftw", "fftw32"])
 def test_fftw_backend_without_pyfftw_is_a_missing_extra(monkeypatch, backend):
     monkeypatch.setattr(lfft, "available", lambda: False)
+    monkeypatch.setattr(kernels, "available", lambda: True)      # fftw32 also needs numba: asked first
     with pytest.raises(MissingExtra, match=r"alys\[fftw\]"):
         LatticeModel(8, backend=backend)
     assert LatticeModel(8, backend="numpy").backend == "numpy"
