@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -38,25 +39,37 @@ class Laws:
         """Exponent ``1 + psi1 - psi2`` of ``Sigma`` in ``gammadot``."""
         return 1 + self.psi1 - self.psi2
 
+    @cached_property
+    def _floats(self):
+        """``g0, psi1, tau0, psi2, g0 tau0, 1 + psi1 - psi2`` as floats (SymPy arithmetic and
+        conversions would cost a single-point solve's time on every call)."""
+        return (*(float(v) for v in (self.g0, self.psi1, self.tau0, self.psi2)), float(self.g0 * self.tau0),
+                float(self.sigma_exponent))
+
     def G0(self, gammadot):
-        return float(self.g0) * np.asarray(gammadot, float) ** float(self.psi1)
+        g0, psi1 = self._floats[:2]
+        return g0 * np.asarray(gammadot, float) ** psi1
 
     def tau(self, gammadot):
-        return float(self.tau0) * np.asarray(gammadot, float) ** (-float(self.psi2))
+        tau0, psi2 = self._floats[2:4]
+        return tau0 * np.asarray(gammadot, float) ** -psi2
 
     def Sigma(self, gammadot):
         """``Sigma(gammadot)``; ``gammadot`` must be > 0."""
         gammadot = _check_positive(gammadot, "gammadot")
-        return float(self.g0 * self.tau0) * gammadot ** float(self.sigma_exponent)
+        scale, e = self._floats[4:]
+        return scale * gammadot ** e
 
     def gammadot(self, Sigma):
         """Invert ``Sigma(gammadot)``; needs ``1 + psi1 - psi2 > 0``."""
         Sigma = _check_positive(Sigma, "Sigma")
-        e = float(self.sigma_exponent)
+        scale, e = self._floats[4:]
+        if scale == 1 and e == 1:           # Sigma = gammadot (the default laws)
+            return Sigma.copy()
         if e <= 0:
             raise InputError(f"1 + psi1 - psi2 must be > 0 to invert Sigma(gammadot), got {e:g}")
         with np.errstate(over="ignore", under="ignore"):
-            gd = (Sigma / float(self.g0 * self.tau0)) ** (1.0 / e)
+            gd = (Sigma / scale) ** (1.0 / e)
         bad = (gd == 0) | np.isinf(gd)
         if np.any(bad):
             s = float(np.ravel(Sigma)[np.argmax(np.ravel(bad))])
@@ -67,6 +80,8 @@ class Laws:
 
 def _check_positive(x, name):
     x = np.asarray(x, dtype=float)
+    if x.size == 1 and 0 < x.flat[0] < np.inf:      # one point: without the array reductions
+        return x
     if np.isnan(x).any():
         raise InputError(f"{name} must not be NaN")
     if (x <= 0).any() or np.isinf(x).any():

@@ -22,6 +22,8 @@ import numpy as np
 
 from alys.errors import InputError
 
+from .base import per_model
+
 __all__ = ["Series", "series", "RATIO_MAX", "ROUNDOFF", "ORDER"]
 
 #: Largest ``r = rho Sigma^(1/2)`` at which the series is used.
@@ -30,8 +32,6 @@ RATIO_MAX = 0.25
 ROUNDOFF = 4 * np.finfo(float).eps
 #: Order of the expansion: terms ``Sigma^(k/2)``, k = 0..3; the value uses k <= 2.
 ORDER = 3
-#: Series by model key (the derivation costs 0.4-1 s once, then ~50 ms from the disk cache).
-_MEMO = {}
 
 
 class Series:
@@ -85,21 +85,19 @@ def series(model):
     NotImplementedError
         A model outside the symbolic engine's families.
     """
-    key = model.key() if model.cacheable else None
-    if key in _MEMO:
-        out = _MEMO[key]
-        if isinstance(out, str):          # memoized refusal: no expansion is loaded again
-            raise InputError(out)
-        return out
+    out = _series(model)
+    if isinstance(out, str):              # a memoized refusal: no expansion is loaded again
+        raise InputError(out)
+    return out
+
+
+@per_model
+def _series(model):
+    """The :class:`Series` of ``model``, or the text of its refusal (memoized per model: the
+    derivation costs 0.4-1 s once, then ~50 ms from the disk cache)."""
     from asymptotics import expand        # the symbolic engine, loaded only when the series is asked for
     exp = expand(model, order=ORDER)
     if exp.regime != "below":
-        text = (f"the asymptotic series with a remainder bound exists below alpha_c only; "
+        return (f"the asymptotic series with a remainder bound exists below alpha_c only; "
                 f"alpha = {float(model.alpha):g} is {exp.regime} (alpha_c = {float(exp.alpha_c):g})")
-        if key is not None:
-            _MEMO[key] = text
-        raise InputError(text)
-    out = Series(exp.evaluate())
-    if key is not None:
-        _MEMO[key] = out
-    return out
+    return Series(exp.evaluate())

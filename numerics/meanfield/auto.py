@@ -81,15 +81,14 @@ class _Table:
 
     def __init__(self, gammadot, S):
         N = len(S)
-        self.cols = {k: np.full(N, np.nan) for k in _COLUMNS}
+        self.cols = dict(zip(_COLUMNS, np.full((len(_COLUMNS), N), np.nan)))     # one allocation
         self.cols["gammadot"], self.cols["Sigma"] = np.asarray(gammadot, float), S
-        self.methods = np.full(N, None, dtype=object)
-        self.reasons = np.full(N, None, dtype=object)
+        self.methods, self.reasons, self.best_method = np.full((3, N), None, dtype=object)
         self.best_err = np.full(N, math.inf)
-        self.best_method = np.full(N, None, dtype=object)
+        self.open = np.ones(N, bool)
 
     def todo(self):
-        return np.flatnonzero(np.equal(self.methods, None))      # elementwise on an object array
+        return np.flatnonzero(self.open)
 
     def offer(self, idx, est, labels):
         """Record the estimates ``est`` of the points ``idx`` (by ``labels``) as the best seen."""
@@ -102,6 +101,7 @@ class _Table:
             self.cols[k][idx] = v
         self.methods[idx] = labels
         self.reasons[idx] = reasons
+        self.open[idx] = False
 
 
 def _series_rung(model, S, rtol, table, todo):
@@ -198,10 +198,10 @@ def auto_flow_curve(model, gammadot=None, Sigma=None, rtol=1e-8, observables=("s
     table = _Table(gammadot, S)
     why = []
     prefix = ""
-    if set(observables) <= {"sigma_M"} and table.todo().size:
+    if set(observables) <= {"sigma_M"}:
         why.append(_series_rung(model, S, rtol, table, table.todo()))
         prefix = why[-1] + "; "
-    if table.todo().size:
+    if table.open.any():
         why.append(_exact_rung(model, S, rtol, table, table.todo(), prefix))
     dps = _digits(rtol)
     rungs = [("exact", {"dps": dps}, f"exact mp{dps}", f"float64 and longdouble estimates above rtol; {dps} digits")]
@@ -210,7 +210,7 @@ def auto_flow_curve(model, gammadot=None, Sigma=None, rtol=1e-8, observables=("s
         rungs.append(("bvp", {"tol": min(max(rtol / 10, 1e-13), 0.05), "nodes": 16}, "bvp",
                       "exact solver could not meet rtol"))
     for method, options, label, reason in rungs:
-        if table.todo().size:
+        if table.open.any():
             why.append(_solver_rung(model, S, rtol, table, table.todo(), method, options, label,
                                     prefix + reason))
     left = table.todo()

@@ -292,6 +292,10 @@ class SteadySolver:
         else:
             with np.errstate(all="ignore"):
                 out = self._solve(model, Sigma, S, **opts)
+        return self._finish(out, model, opts, t0)
+
+    def _finish(self, out, model, opts, t0):
+        """``out`` with its wall time since ``t0`` and its provenance."""
         out["wall_s"] = time.perf_counter() - t0
         out._provenance = make_provenance(model_dict(model), out["method"], tol=out.get("tol"),
                                           precision=out.get("precision"),

@@ -31,7 +31,8 @@ again in longdouble (x87 extended, vectorised: the root polished from the float6
 Newton and a secant step), and only where that is not enough either in mpmath at the
 digits the condition number asks for. The points of a point-mass model take a scalar
 transcription of the float64 path (:mod:`.exact_scalar`: up to 32 in plain Python, any
-number when numba compiles it), free of numpy call overhead.
+number when numba compiles it), free of numpy call overhead; one float ``Sigma`` that float64
+meets also skips the array checks and the refinement machinery (:meth:`ExactSolver.solve`).
 
 Continuous ``rho`` or ``Delta+`` (``Uniform``) are integrated by Gauss-Legendre
 quadrature; the error estimate then includes the difference with half the nodes.
@@ -39,6 +40,7 @@ quadrature; the error estimate then includes the difference with half the nodes.
 from __future__ import annotations
 
 import math
+import time
 from functools import lru_cache
 
 import mpmath
@@ -50,18 +52,20 @@ from alys.result import SolverError
 from .base import SteadySolver, SteadyState
 from .exact_kernel import (LONG_EPS, _edge_values, _Float, _Long, _Mp, _to_long, _unit_density,
                            unit_source)
-from .exact_scalar import FIELDS as SCALAR_FIELDS, max_points, solve_points
+from .exact_scalar import FIELDS as SCALAR_FIELDS, atoms, max_points, point_solver, solve_points
 
 __all__ = ["steady_state", "SteadyState", "ExactSolver", "unit_source", "quadrature_error", "rounding",
            "ROUNDING", "ROUNDING_MOMENT"]
 
 _EPS = np.finfo(float).eps
+_F64 = np.dtype(float)
 #: Round-off estimate ``eps (ROUNDING (1 + cond_root) + ROUNDING_MOMENT cond_moment)``. Measured
 #: over nine models x 35 Sigma in [1e-14, 1e3] (float64 against mpmath at 45 digits), the error is at
 #: most 3.1 eps cond_root where the root dominates (median 0.9) and 0.82 eps cond_moment where the
 #: first moment does (median 0.27): both constants leave a margin of about 2.
 ROUNDING = 6
 ROUNDING_MOMENT = 1.5
+_ROW_ERROR = 1 + SCALAR_FIELDS.index("error_estimate")     # in a scalar row, after its status
 
 
 def rounding(eps, cond_moment, cond_root):
@@ -253,6 +257,29 @@ class ExactSolver(SteadySolver):
     # below 8 eps every float64 point would be re-solved in mpmath; inf means pure float64
     tol_range = (1e-15, math.inf, False, True)
 
+    def solve(self, model, Sigma, **options):
+        one = type(Sigma) is float or type(Sigma) is np.ndarray and Sigma.shape == (1,) and Sigma.dtype == _F64
+        out = self._one_point(model, float(Sigma[0]) if one and type(Sigma) is np.ndarray else Sigma, **options) \
+            if one else None
+        return super().solve(model, Sigma, **options) if out is None else out
+
+    def _one_point(self, model, Sigma, dps=None, nodes=32, tol=1e-13, **unknown):
+        """One float ``Sigma`` of a point-mass model that float64 meets: the scalar path without
+        the array machinery, which would cost ten times the compiled point. None for anything
+        else, which the general path then checks, solves, refines or refuses."""
+        t0 = time.perf_counter()
+        if (unknown or dps is not None or not 0 < abs(Sigma) < math.inf or type(tol) is not float
+                or not tol >= self.tol_range[0] or type(nodes) is not int or nodes < 2
+                or not (model.thresholds.atomic and model.residual.atomic)):
+            return None
+        row = point_solver()(*atoms(model).args(), Sigma, float(_EPS), ROUNDING, ROUNDING_MOMENT)
+        if row[0] or not row[_ROW_ERROR] <= tol:       # failed (the general path raises) or needs a rung
+            return None
+        rows = dict(zip(SCALAR_FIELDS, np.array(row[1:]).reshape(-1, 1)))
+        out = _from_rows(model, _float_problem(model, nodes), np.array([Sigma]), rows)
+        out["tol"] = tol
+        return self._finish(out, model, {"dps": None, "nodes": nodes, "tol": tol}, t0)
+
     def _solve(self, model, Sigma, S64, dps, nodes, tol):
         continuous = not (model.thresholds.atomic and model.residual.atomic)
         out = _solve(model, Sigma, S64, dps, nodes, tol)
@@ -373,18 +400,23 @@ def _assemble(model, prob, Sig, sigma_M, d, g, g_plus, g_minus, err, cond, norma
     return ss
 
 
+def _from_rows(model, prob, S64, rows):
+    """The float64 result of the scalar path's rows (:data:`.exact_scalar.FIELDS`), met in float64."""
+    n = len(S64)
+    return _assemble(model, prob, S64, rows["sigma_M"], rows["d"], rows["g"], rows["g_plus"], rows["g_minus"],
+                     rows["error_estimate"], rows["condition"], rows["normalization"], rows["closure"],
+                     rows["flux"], int(max(rows["iterations"].tolist())), np.zeros(n, bool),
+                     np.array(["float64"] * n, dtype=object), "float64", rows)
+
+
 def _solve(model, Sigma, S64, dps, nodes, tol):
     prob = _float_problem(model, nodes)
     if _scalar(model, S64):
         # the scalar path's float64 pass, with its estimates (the same operations as below)
         rows = dict(zip(SCALAR_FIELDS, solve_points(model, S64, float(_EPS), ROUNDING, ROUNDING_MOMENT)))
-        iters = int(max(rows["iterations"].tolist()))       # (ndarray.max costs µs on a few points)
         if dps is None and all(e <= tol for e in rows["error_estimate"].tolist()):   # (NaN: not)
-            n = len(S64)
-            return _assemble(model, prob, S64, rows["sigma_M"], rows["d"], rows["g"], rows["g_plus"],
-                             rows["g_minus"], rows["error_estimate"], rows["condition"], rows["normalization"],
-                             rows["closure"], rows["flux"], iters, np.zeros(n, bool),
-                             np.full(n, "float64", dtype=object), "float64", rows)
+            return _from_rows(model, prob, S64, rows)
+        iters = int(max(rows["iterations"].tolist()))       # (ndarray.max costs µs on a few points)
         d, slope, flux = rows["d"], rows["slope"], rows["flux"]
         sol = {k: rows[k] for k in ("g", "f_plus", "f_minus", "sigma_M", "abs_sigma", "mass")}
     else:

@@ -26,7 +26,7 @@ from alys.result import SolverError
 
 from .base import per_model
 
-__all__ = ["SCALAR_MAX", "FIELDS", "max_points", "solve_points", "atoms"]
+__all__ = ["SCALAR_MAX", "FIELDS", "max_points", "point_solver", "solve_points", "atoms"]
 
 #: Most points solved one by one here in plain Python (~100 µs each against ~3 ms + 5 µs per
 #: point vectorised); compiled (:func:`max_points`), every point of a point-mass model.
@@ -316,10 +316,10 @@ _COMPILED = []
 def max_points():
     """How many points this module solves: :data:`SCALAR_MAX` in plain Python, any number
     when compiled (~10 µs a point against ~25 µs vectorised)."""
-    return math.inf if _point_solver() is not _solve_point_py else SCALAR_MAX
+    return math.inf if point_solver() is not _solve_point_py else SCALAR_MAX
 
 
-def _point_solver():
+def point_solver():
     """:func:`_solve_point`, compiled on first use when numba is installed (imported here,
     not at import time: numba costs half a second to import)."""
     if not _COMPILED:
@@ -353,7 +353,7 @@ def solve_points(model, S, eps, r_root, r_moment):
     """Float64 steady states at the floats ``S`` (one by one), with their round-off estimates
     (``eps``, ``r_root``, ``r_moment``: :func:`.exact.rounding`): an array of shape
     ``(len(FIELDS), len(S))``, rows in the order of :data:`FIELDS`."""
-    args, solve = atoms(model).args(), _point_solver()
+    args, solve = atoms(model).args(), point_solver()
     rows = []
     for s in S:
         row = solve(*args, float(s), eps, r_root, r_moment)

@@ -123,17 +123,16 @@ def flow_curve(model, gammadot=None, Sigma=None, method="exact", **options):
         Sigma = check_sigma(Sigma, "Sigma")
         gammadot = laws.gammadot(Sigma)
     ss = run.solve(model, Sigma, **options)
-    tau = laws.tau(gammadot)
-    sigma = np.asarray(ss.sigma_M, float)
-    err = np.asarray(ss.error_estimate, float)
+    sigma = np.asarray(ss["sigma_M"], float)
+    err = np.asarray(ss["error_estimate"], float)
+    # the four rates in one division (a single point is dominated by per-call costs)
+    D, Gamma, Gamma_plus, Gamma_minus = np.array(
+        [ss["D_tau"], ss["Gamma_tau"], ss["Gamma_plus_tau"], ss["Gamma_minus_tau"]], float) / laws.tau(gammadot)
     curve = FlowCurve(
-        gammadot=gammadot, Sigma=Sigma, sigma_M=sigma, sigma_M_err=err * np.abs(sigma),
-        error_estimate=err,
-        D=np.asarray(ss.D_tau, float) / tau, Gamma=np.asarray(ss.Gamma_tau, float) / tau,
-        Gamma_plus=np.asarray(ss.Gamma_plus_tau, float) / tau,
-        Gamma_minus=np.asarray(ss.Gamma_minus_tau, float) / tau,
-        method=ss.method, model=model, steady=ss, success=ss.success, message=ss.message,
-        wall_s=ss.wall_s,
+        gammadot=gammadot, Sigma=Sigma, sigma_M=sigma, sigma_M_err=err * np.abs(sigma), error_estimate=err,
+        D=D, Gamma=Gamma, Gamma_plus=Gamma_plus, Gamma_minus=Gamma_minus,
+        method=ss["method"], model=model, steady=ss, success=ss["success"], message=ss["message"],
+        wall_s=ss["wall_s"],
     )
     curve._provenance = ss.provenance()
     return curve

@@ -14,7 +14,9 @@ import math
 import mpmath
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 
+from alys.errors import InputError
 from alys.model import Dirac, Discrete, Model, Uniform
 from numerics.meanfield import bvp, exact
 from numerics.meanfield.auto import auto_flow_curve
@@ -88,6 +90,43 @@ def test_scalar_path_equals_the_vectorised_one(model, monkeypatch):
     for i, o in enumerate(one):
         assert o.flux_residual[0] < 1e-12
         assert np.allclose(o.P(sig), many.P(sig, point=i), rtol=1e-12 + 100 * bound[i], atol=1e-300)
+
+
+def assert_same_result(a, b):
+    """Every field, its dtype and shape, the provenance and the density agree exactly."""
+    assert a.keys() == b.keys()
+    for key in a.keys() - {"wall_s"}:
+        if isinstance(a[key], np.ndarray):
+            assert a[key].dtype == b[key].dtype and np.array_equal(a[key], b[key]), key
+        else:
+            assert type(a[key]) is type(b[key]) and a[key] == b[key], key
+    assert a.provenance() == b.provenance()
+    sig = np.linspace(-3, 3, 13)
+    assert np.array_equal(a.P(sig), b.P(sig))
+
+
+@settings(max_examples=40, deadline=None)
+@given(model=st.sampled_from(ELSEWHERE + NEAR_CRITICAL), logS=st.floats(-14, 3), sign=st.sampled_from([1, -1]),
+       tol=st.sampled_from([1e-13, 1e-10, math.inf]))
+def test_one_float_sigma_is_the_one_point_list(model, logS, sign, tol):
+    # a float Sigma takes the lean path (no array checks, no refinement machinery), a list the
+    # general one; where float64 does not meet tol both go up the same rungs
+    s = sign * 10.0 ** logS
+    assert_same_result(exact.steady_state(model, s, tol=tol), exact.steady_state(model, [s], tol=tol))
+
+
+def test_one_float_sigma_keeps_the_general_checks():
+    model = Model("0.3")
+    for bad, match in ((0.0, "nonzero"), (math.nan, "NaN"), (math.inf, "finite")):
+        with pytest.raises(InputError, match=match):
+            exact.steady_state(model, bad)
+    with pytest.raises(InputError, match="tol"):
+        exact.steady_state(model, 1e-3, tol=1e-16)
+    with pytest.raises(InputError, match="nodes"):
+        exact.steady_state(model, 1e-3, nodes=1)
+    assert_same_result(exact.steady_state(model, 1e-3, dps=20), exact.steady_state(model, [1e-3], dps=20))
+    continuous = Model("0.3", Uniform("0.5", "1.5"))
+    assert_same_result(exact.steady_state(continuous, 1e-3), exact.steady_state(continuous, [1e-3]))
 
 
 def test_scalar_path_feeds_the_refinement_ladder():
