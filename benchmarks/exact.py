@@ -7,7 +7,8 @@ to benchmarks/results/exact.md.
 ``--speed`` measures before and after in the same run: the package of a git revision (default
 5db1117, before the scalar path and the longdouble rung; ``git archive`` into a temporary
 directory, timed in its own process) against today's, in alternating chunks of calls, for
-one point (HL, partial relaxation, two thresholds; min and median of repeated calls) and for a
+one point (HL, partial relaxation, two thresholds; min and median of repeated calls; also through
+``flow_curve`` and ``auto``) and for a
 1000-point batch at alpha_c and away from it, at the default tolerance. Writes
 benchmarks/results/exact_speed.md.
 
@@ -57,26 +58,33 @@ def rel_error(values, reference):
     return float(rel_errors(values, reference).max())
 
 
-#: A timing worker: one process per tree, so that "before" runs its own whole package.
-#: It reads JSON lines ``{"model": [alpha, thresholds spec, residual spec], "Sigma": ..., "reps": n}``
-#: and answers ``{"times": [...], "refined": k}`` (wall seconds of each call; points re-solved).
+#: A timing worker: one process per tree, so that "before" runs its own whole package. It reads
+#: JSON lines ``{"model": [alpha, thresholds spec, residual spec], "Sigma": ..., "reps": n, "call": c}``
+#: (``c``: ``steady_state``, ``flow_curve`` or ``auto``, the last at rtol 1e-8) and answers
+#: ``{"times": [...], "refined": k}`` (wall seconds of each call; points re-solved, -1 for auto).
 _WORKER = """
 import json, sys, time
 import numpy as np
 from alys.model import Model, parse_spec
 from numerics.meanfield.exact import steady_state
+from numerics.meanfield.flow import flow_curve
+from numerics.meanfield.auto import auto_flow_curve
+calls = {"steady_state": lambda m, S: steady_state(m, S), "flow_curve": lambda m, S: flow_curve(m, Sigma=S).steady,
+         "auto": lambda m, S: auto_flow_curve(m, Sigma=S, rtol=1e-8)}
 for line in sys.stdin:
     job = json.loads(line)
     alpha, thresholds, residual = job["model"]
     model = Model(alpha, parse_spec(thresholds, "thresholds"), parse_spec(residual, "residual"))
     S = job["Sigma"] if isinstance(job["Sigma"], float) else np.asarray(job["Sigma"])
-    steady_state(model, S)
+    call = calls[job.get("call", "steady_state")]
+    call(model, S)
     times = []
     for _ in range(job["reps"]):
         t0 = time.perf_counter()
-        ss = steady_state(model, S)
+        ss = call(model, S)
         times.append(time.perf_counter() - t0)
-    print(json.dumps({"times": times, "refined": int(np.sum(ss.refined))}), flush=True)
+    refined = int(np.sum(ss.refined)) if "refined" in ss else -1
+    print(json.dumps({"times": times, "refined": refined}), flush=True)
 """
 
 
@@ -96,10 +104,11 @@ class Worker:
         self.proc = subprocess.Popen([sys.executable, "-c", _WORKER], cwd=tree, env=env, stdin=subprocess.PIPE,
                                      stdout=subprocess.PIPE, text=True)
 
-    def time(self, model, Sigma, reps):
-        """Wall times of ``reps`` calls of ``steady_state(model, Sigma)`` and the points refined."""
+    def time(self, model, Sigma, reps, call="steady_state"):
+        """Wall times of ``reps`` calls of ``call(model, Sigma)`` and the points refined."""
         job = {"model": [str(model.alpha), model.thresholds.spec(), model.residual.spec()],
-               "Sigma": Sigma if isinstance(Sigma, float) else [float(s) for s in Sigma], "reps": reps}
+               "Sigma": Sigma if isinstance(Sigma, float) else [float(s) for s in Sigma], "reps": reps,
+               "call": call}
         self.proc.stdin.write(json.dumps(job) + "\n")
         self.proc.stdin.flush()
         answer = json.loads(self.proc.stdout.readline())
@@ -110,14 +119,19 @@ class Worker:
         self.proc.wait()
 
 
-def speed(before_rev, reps=200, chunk=20):
+def speed(before_rev, out, reps=200, chunk=20):
     """Before/after timings in one run: two worker processes, each over its own tree, called in
     alternating chunks of ``chunk`` calls (so that the machine's load hits both)."""
     before, after = Worker(before_rev), Worker()
+    try:
+        import numba
+        compiled = f"numba {numba.__version__} installed: the scalar path is compiled"
+    except ImportError:
+        compiled = "numba not installed: the scalar path runs as plain Python (up to 32 points, then vectorised)"
     lines = [f"# Exact solver: before ({before_rev}) and after, measured in the same run", "",
              f"Load average at start {os.getloadavg()[0]:.1f} on a shared {os.cpu_count()}-core machine; the ratio "
              "survives the load, absolute µs do not. Each side runs in its own process over its own tree "
-             "(`git archive` of the before revision), in alternating chunks of calls.", "",
+             f"(`git archive` of the before revision), in alternating chunks of calls. {compiled}.", "",
              "## One point (`steady_state(model, Sigma)`, default tol)", "",
              "| model | Σ | before µs min / median | after µs min / median | speed-up (median) |",
              "|---|---:|---:|---:|---:|"]
@@ -133,6 +147,17 @@ def speed(before_rev, reps=200, chunk=20):
             lines.append(f"| {name} | {s:g} | {1e6 * min(tb):,.0f} / {1e6 * np.median(tb):,.0f} "
                          f"| {1e6 * min(ta):,.0f} / {1e6 * np.median(ta):,.0f} | {np.median(tb) / np.median(ta):.1f}× |")
             print(lines[-1], flush=True)
+    lines += ["", "## One point through the user-facing calls (HL α=0.3, Σ = 1e-3)", "",
+              "`flow_curve(model, Sigma=s)` (exact, default tol) and `auto_flow_curve(model, Sigma=s, rtol=1e-8)`.", "",
+              "| call | before µs min / median | after µs min / median | speed-up (median) |", "|---|---:|---:|---:|"]
+    for call in ("flow_curve", "auto"):
+        tb, ta = [], []
+        for _ in range(max(1, reps // chunk)):
+            tb += before.time(Model("0.3"), 1e-3, chunk, call)[0]
+            ta += after.time(Model("0.3"), 1e-3, chunk, call)[0]
+        lines.append(f"| {call} | {1e6 * min(tb):,.0f} / {1e6 * np.median(tb):,.0f} "
+                     f"| {1e6 * min(ta):,.0f} / {1e6 * np.median(ta):,.0f} | {np.median(tb) / np.median(ta):.1f}× |")
+        print(lines[-1], flush=True)
     lines += ["", "## 1000-point batch, default tol (1e-13)", "",
               "| model | Σ range | before µs/pt min / median | after µs/pt min / median | points re-solved before "
               "→ after (longdouble / mp) | max true error after (vs mp45, 50 pts) |",
@@ -157,9 +182,9 @@ def speed(before_rev, reps=200, chunk=20):
     before.close()
     after.close()
     lines.append(f"\nLoad average at the end {os.getloadavg()[0]:.1f}. Produced by "
-                 f"`python -m benchmarks.exact --speed --before {before_rev}`.")
+                 f"`python -m benchmarks.exact --speed --before {before_rev} --out {out.name}`.")
     text = "\n".join(lines) + "\n"
-    atomic_write(pathlib.Path(__file__).with_name("results") / "exact_speed.md", text)
+    atomic_write(out, text)
     print(text)
 
 
@@ -170,12 +195,15 @@ def _true_error(values, reference):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--points", type=int, default=60)
-    ap.add_argument("--out", default=str(pathlib.Path(__file__).with_name("results") / "exact.md"))
+    ap.add_argument("--out", help="the table's file; a bare name goes to benchmarks/results "
+                                  "(default exact.md, with --speed exact_speed.md)")
     ap.add_argument("--speed", action="store_true", help="before/after timings only")
     ap.add_argument("--before", default="5db1117", help="git revision of the 'before' solver")
     args = ap.parse_args(argv)
+    out = pathlib.Path(args.out or ("exact_speed.md" if args.speed else "exact.md"))
+    out = out if out.parent.name else pathlib.Path(__file__).with_name("results") / out
     if args.speed:
-        speed(args.before)
+        speed(args.before, out)
         return
     S = np.logspace(-14, 3, args.points)
     rows = []
@@ -212,7 +240,7 @@ def main(argv=None):
             "(continuous rho: every 6th point). float64 re-solves the points whose estimate exceeds tol "
             "(default 1e-13) in longdouble, then in mpmath where longdouble is not enough; `tol=inf` is "
             f"pure float64. Load average {os.getloadavg()[0]:.1f} at the end (shared 2-core machine).\n")
-    atomic_write(args.out, table + "\n" + note)
+    atomic_write(out, table + "\n" + note)
     print(table + note)
 
 

@@ -52,7 +52,7 @@ from alys.result import SolverError
 from .base import SteadySolver, SteadyState
 from .exact_kernel import (LONG_EPS, _edge_values, _Float, _Long, _Mp, _to_long, _unit_density,
                            unit_source)
-from .exact_scalar import FIELDS as SCALAR_FIELDS, atoms, max_points, point_solver, solve_points
+from .exact_scalar import _SLOPE_H, FIELDS as SCALAR_FIELDS, atoms, max_points, point_solver, solve_points
 
 __all__ = ["steady_state", "SteadyState", "ExactSolver", "unit_source", "quadrature_error", "rounding",
            "ROUNDING", "ROUNDING_MOMENT"]
@@ -173,37 +173,36 @@ def _root_d(prob, Sigma, dps=None, x0=None, maxiter=200):
     alpha = prob.alpha
     tol = 4 * B.const(B.eps) if dps is None else mpmath.mpf(10) ** (-(dps + 3))
 
+    seen = [] if B is _Float else None     # (points, x, h) of each evaluation: slopes at the root
+
     def h(x, idx=slice(None)):
-        return _closure(prob, Sigma[idx], x)
+        fx = _closure(prob, Sigma[idx], x)
+        if seen is not None:
+            seen.append((np.arange(len(Sigma))[idx], x, fx))
+        return fx
 
     # d <= alpha since <m> >= 1 (unit killing rate); d >= alpha g(d -> 0) if <m> decreases.
     shift = prob.c.max() - prob.y.min()
     g0 = 1 / (1 + shift / np.abs(Sigma))
     top = B.log(alpha + 0 * Sigma)
-    lo, hi = B.log(alpha * g0) - 1, top
-    if x0 is not None:
-        x0 = B.array(x0)
-        step = B.const(1e-7) * (1 + abs(x0))
-        lo = np.where(x0 - step > lo, x0 - step, lo)
-        hi = np.where(x0 + step < hi, x0 + step, hi)
-    f_lo, f_hi = h(lo), h(hi)
-    for _ in range(60):   # widen the bracket where it does not hold the root
-        bad_lo, bad_hi = f_lo > 0, f_hi < 0
-        if not (bad_lo.any() or bad_hi.any()):
-            break
-        lo = np.where(bad_lo, lo - 5, lo)
-        hi = np.where(bad_hi, np.where(hi + 5 < top, hi + 5, top), hi)
-        f_lo = np.where(bad_lo, h(lo), f_lo)
-        f_hi = np.where(bad_hi, h(hi), f_hi)
-    a, b, fa, fb = (np.array(v, dtype=B.dtype) for v in (lo, hi, f_lo, f_hi))
-    if (f_lo > 0).any() or (f_hi < 0).any():
-        raise SolverError("closure root not bracketed", Sigma=_f(Sigma)[(f_lo > 0) | (f_hi < 0)][:3])
-    side = np.zeros(np.shape(Sigma), int)
-    active = np.ones(np.shape(Sigma), bool)
-    ga, gb = fa.copy(), fb.copy()               # unscaled values at the ends
     flat = 4 * B.const(B.eps) if dps is None else mpmath.mpf(10) ** (-(dps + 3))
-    xp, fp, xl, fl = a.copy(), fa.copy(), b.copy(), fb.copy()   # the last two iterates
+    marched = x0 is None
+    if marched:
+        a, fa, b, fb, xp, fp, xl, fl, on_root, evals = _march(h, B.log(alpha * g0), top, flat, B.eps)
+    else:
+        a, fa, b, fb, evals = _widen(h, B.array(x0), B.log(alpha * g0) - 1, top, B)
+        xp, fp, xl, fl = a.copy(), fa.copy(), b.copy(), fb.copy()   # the last two iterates
+        on_root = np.zeros(np.shape(Sigma), bool)
+    unbracketed = ~on_root & ((fa > 0) | (fb < 0))
+    if unbracketed.any():
+        raise SolverError("closure root not bracketed", Sigma=_f(Sigma)[unbracketed][:3])
+    side = np.zeros(np.shape(Sigma), int)
+    active = ~on_root
+    ga, gb = fa.copy(), fb.copy()               # unscaled values at the ends
+    it = -1
     for it in range(maxiter):   # Illinois regula falsi, secant steps where they stay inside
+        if not active.any():
+            break
         i = np.flatnonzero(active)
         ai, bi, fai, fbi = a[i], b[i], fa[i], fb[i]
         x = (ai * fbi - bi * fai) / (fbi - fai)
@@ -211,7 +210,7 @@ def _root_d(prob, Sigma, dps=None, x0=None, maxiter=200):
         sec = xl[i] - fl[i] * (xl[i] - xp[i]) / np.where(den != 0, den, 1)
         # a secant through the last two iterates converges superlinearly where Illinois only
         # halves its step (h is flat, then steep, at small Sigma)
-        use = (den != 0) & (sec > ai) & (sec < bi) & (it > 0)
+        use = (den != 0) & (sec > ai) & (sec < bi) & (marched or it > 0)
         x = np.where(use, sec, x)
         x = np.where((x <= ai) | (x >= bi), (ai + bi) / 2, x)
         fx = h(x, i)
@@ -228,16 +227,94 @@ def _root_d(prob, Sigma, dps=None, x0=None, maxiter=200):
         done = (abs(b[i] - a[i]) <= small) | (abs(fx) <= flat) | (use & (abs(x - xl[i]) <= small))
         xp[i], fp[i], xl[i], fl[i] = xl[i], fl[i], x, fx
         active[i[done]] = False
-        if not active.any():
-            break
-    else:
+    if active.any():
         raise SolverError("closure root did not converge", iterations=maxiter,
                           Sigma=_f(Sigma)[active][:3], worst_width=float(np.max(np.abs(_f(b - a)))))
-    x = np.where(abs(ga) < abs(gb), a, b)
-    x = np.where(abs(fl) <= np.minimum(abs(ga), abs(gb)), xl, x)
-    delta = B.const(1e-6)
-    slope = (h(x + delta) - h(x - delta)) / (2 * delta)
-    return B.exp(x), it + 1, slope
+    x, fx = np.where(abs(ga) < abs(gb), a, b), np.where(abs(ga) < abs(gb), ga, gb)
+    last = abs(fl) <= np.minimum(abs(ga), abs(gb))
+    x, fx = np.where(last, xl, x), np.where(last, fl, fx)
+    slope = _iterate_slope(seen, x, fx) if seen else np.full(np.shape(x), np.nan)
+    far = np.flatnonzero(~np.isfinite(slope))
+    if far.size:                 # no iterate at a usable spacing: a central difference
+        delta = B.const(1e-6)
+        slope[far] = (h(x[far] + delta, far) - h(x[far] - delta, far)) / (2 * delta)
+    return B.exp(x), evals + it + 1, slope
+
+
+def _iterate_slope(seen, x, fx):
+    """The closure's slope at the roots ``x`` from the nearest earlier iterate whose spacing is in
+    :data:`.exact_scalar._SLOPE_H` (relative to ``max(1, |x|)``; no new evaluation, the scalar
+    path's rule); NaN where there is none."""
+    idx = np.concatenate([p for p, _, _ in seen])
+    X, F = np.concatenate([v for _, v, _ in seen]), np.concatenate([f for _, _, f in seen])
+    H = abs(X - x[idx])
+    scale = np.maximum(1.0, abs(x[idx]))
+    ok = np.flatnonzero((H >= _SLOPE_H[0] * scale) & (H <= _SLOPE_H[1] * scale))
+    slope = np.full(np.shape(x), np.nan)
+    if ok.size:
+        order = ok[np.lexsort((H[ok], idx[ok]))]          # by point, nearest first
+        first = order[np.unique(idx[order], return_index=True)[1]]
+        p = idx[first]
+        slope[p] = (F[first] - fx[p]) / (X[first] - x[p])
+    return slope
+
+
+def _march(h, guess, top, flat, eps):
+    """Bracket the closure root in ``x = ln d`` by secant steps from ``guess`` (the scalar
+    path's march, :func:`.exact_scalar._root`, on arrays): the closure's slope is about 1 below
+    alpha_c, and where it flattens (at and above alpha_c) the secant's reach doubles.
+
+    Returns the bracket ``a, fa, b, fb``, the last two iterates ``xp, fp, xl, fl``, the points
+    already on the root (``|h| <= flat``; there every returned x is the root) and the number
+    of evaluations."""
+    xp = np.minimum(guess, top)
+    fp = h(xp)
+    xl = np.where(abs(fp) <= flat, xp, np.minimum(xp - fp, top))
+    fl = h(xl)
+    evals, reach = 2, 1.1
+    for _ in range(60):
+        march = ((fl > 0) == (fp > 0)) & (xl != xp) & (abs(fl) > flat)
+        if not march.any():
+            break
+        i = np.flatnonzero(march)
+        dx = xl[i] - xp[i]
+        slope = (fl[i] - fp[i]) / dx
+        step = np.where(slope > 0, -reach * fl[i] / np.where(slope > 0, slope, 1), 2 * dx)
+        reach = min(2 * reach, 64.0)
+        cap, least = 4 * abs(dx) + 1, 16 * eps * np.maximum(1.0, abs(xl[i]))
+        step = np.copysign(np.minimum(np.maximum(abs(step), least), cap), step)
+        xp[i], fp[i] = xl[i], fl[i]
+        xl[i] = np.minimum(xl[i] + step, top[i])
+        fl[i] = h(xl[i], i)
+        evals += 1
+    on_root = (abs(fl) <= flat) | ((xl == xp) & (abs(fp) <= flat))
+    fl = np.where(xl == xp, fp, fl)           # at d = alpha and still below: no root (not bracketed)
+    swap = xp > xl
+    a, fa = np.where(swap, xl, xp), np.where(swap, fl, fp)
+    b, fb = np.where(swap, xp, xl), np.where(swap, fp, fl)
+    a, fa = np.where(on_root, xl, a), np.where(on_root, fl, fa)
+    b, fb = np.where(on_root, xl, b), np.where(on_root, fl, fb)
+    return a, fa, b, fb, xp, fp, xl, fl, on_root, evals
+
+
+def _widen(h, x0, floor, top, B):
+    """A bracket ``a, fa, b, fb`` of ``+-1e-7 (1 + |x0|)`` around the roots ``x0`` of another
+    precision, widened by 5 in ``ln d`` where it does not hold the root; and the evaluations."""
+    step = B.const(1e-7) * (1 + abs(x0))
+    lo = np.where(x0 - step > floor, x0 - step, floor)
+    hi = np.where(x0 + step < top, x0 + step, top)
+    f_lo, f_hi = h(lo), h(hi)
+    evals = 2
+    for _ in range(60):
+        bad_lo, bad_hi = f_lo > 0, f_hi < 0
+        if not (bad_lo.any() or bad_hi.any()):
+            break
+        lo = np.where(bad_lo, lo - 5, lo)
+        hi = np.where(bad_hi, np.where(hi + 5 < top, hi + 5, top), hi)
+        f_lo = np.where(bad_lo, h(lo), f_lo)
+        f_hi = np.where(bad_hi, h(hi), f_hi)
+        evals += 2
+    return (*(np.array(v, dtype=B.dtype) for v in (lo, f_lo, hi, f_hi)), evals)
 
 
 class ExactSolver(SteadySolver):

@@ -153,6 +153,20 @@ def _direct(kinds, x, B):
     return [value[k]() for k in kinds]
 
 
+def _truncation(x_max, terms):
+    """Series length at arguments ``<= x_max``: the fewest terms whose first neglected one,
+    ``x_max**n / n!``, is no larger than at ``x = 1`` with all ``terms`` (the bound the full
+    length guarantees on the whole range; a narrow Delta or a small Sigma/D needs a few)."""
+    if x_max <= 0:
+        return 1
+    bound = -math.lgamma(terms + 1)
+    log_x = math.log(x_max)
+    for n in range(1, terms):
+        if n * log_x - math.lgamma(n + 1) <= bound:
+            return n
+    return terms
+
+
 def _phis(x, B, *kinds):
     """``phi1 = (1-e^-x)/x``, ``phi2 = (1-phi1)/x``, ``chi1 = phi1-phi2``,
     ``chi2 = (chi1 - e^-x/2)/x`` and ``chi3 = (1/2 - chi1)/x`` for ``x >= 0``,
@@ -160,8 +174,9 @@ def _phis(x, B, *kinds):
     small = np.asarray(x < _SERIES_BELOW)    # a 0-d array for scalar mpf arguments too
     out_small = out_large = None
     if small.any():
-        terms = B.terms
-        coef = _coefficients(kinds, terms, B.dps, B.dtype).reshape((terms, len(kinds)) + (1,) * np.ndim(x))
+        terms = _truncation(float(np.max(np.where(small, x, 0 * x))), B.terms)
+        coef = _coefficients(kinds, B.terms, B.dps, B.dtype)[:terms]
+        coef = coef.reshape((terms, len(kinds)) + (1,) * np.ndim(x))
         xs = -np.where(small, x, 0 * x)
         series = coef[-1] + 0 * xs
         for c in coef[-2::-1]:

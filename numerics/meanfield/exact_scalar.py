@@ -294,20 +294,35 @@ def _edges(c, y, S, d):
 
 def _solve_point(pc, py, pw, c, y, v, alpha, shift, S, eps, r_root, r_moment):
     """One point: ``(status, d, iterations, slope, f_plus, f_minus, g, g_plus, g_minus, sigma_M,
-    abs_sigma, mass, condition, error estimate, mass - 1, closure residual, flux residual)``, status as
-    :func:`_root`; the estimate is ``eps (r_root (1 + cond_root) + r_moment cond_moment)``
-    (:func:`.exact.rounding`), the same operations as the vectorised solver's."""
-    d, it, slope, status = _root(pc, py, pw, alpha, shift, S)
+    abs_sigma, mass, condition, error estimate, mass - 1, closure residual, flux residual)``, all
+    floats (one type, so that a compiled loop can index the row), status as :func:`_root`; the
+    estimate is ``eps (r_root (1 + cond_root) + r_moment cond_moment)`` (:func:`.exact.rounding`),
+    the same operations as the vectorised solver's."""
+    d, iters, slope, status = _root(pc, py, pw, alpha, shift, S)
+    it = float(iters)
     if status:
-        return status, d, it, slope, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        return float(status), d, it, slope, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     T, f_plus, f_minus, mu, mu_abs = _combine(pc, py, pw, S, d, True)
     g = 1 / T
     sigma_M, abs_sigma = g * mu, g * mu_abs
     cond_m = abs_sigma / max(abs(sigma_M), 1e-300)
     cond_d = 1 / max(abs(slope), 1e-300)
     err = eps * (r_root * (1 + cond_d) + r_moment * cond_m)
-    return (0, d, it, slope, f_plus, f_minus, g, g * f_plus, g * f_minus, sigma_M, abs_sigma, T * g,
+    return (0.0, d, it, slope, f_plus, f_minus, g, g * f_plus, g * f_minus, sigma_M, abs_sigma, T * g,
             max(cond_m, cond_d), err, T * g - 1, d / (alpha * g) - 1, _flux(c, y, v, S, d, f_plus, f_minus))
+
+
+def _solve_many(pc, py, pw, c, y, v, alpha, shift, S, eps, r_root, r_moment):
+    """:func:`_solve_point` at every float of the array ``S``: rows of shape ``(len(S), 17)``, up to
+    and including the first that failed (one call for the batch: no per-point argument unboxing)."""
+    out = np.empty((len(S), 17))
+    for n in range(len(S)):
+        row = _solve_point(pc, py, pw, c, y, v, alpha, shift, S[n], eps, r_root, r_moment)
+        for k in range(17):
+            out[n, k] = row[k]
+        if row[0] != 0.0:
+            return out[:n + 1]
+    return out
 
 
 _COMPILED = []
@@ -322,20 +337,25 @@ def max_points():
 def point_solver():
     """:func:`_solve_point`, compiled on first use when numba is installed (imported here,
     not at import time: numba costs half a second to import)."""
+    return _compiled()[0]
+
+
+def _compiled():
+    """``(_solve_point, _solve_many)``, compiled when numba is installed."""
     if not _COMPILED:
         try:
             import numba
         except ImportError:
-            _COMPILED.append(_solve_point_py)
+            _COMPILED.extend((_solve_point_py, _solve_many))
         else:
             jit = numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy")
             names = ("_horner", "_phi", "_source", "_combine", "_closure", "_slope", "_root", "_edges", "_flux",
-                     "_solve_point")
+                     "_solve_point", "_solve_many")
             # every function reaches the others through this module's globals: compile them all
             for name in names:
                 globals()[name] = jit(globals()[name])
-            _COMPILED.append(globals()["_solve_point"])
-    return _COMPILED[0]
+            _COMPILED.extend((globals()["_solve_point"], globals()["_solve_many"]))
+    return _COMPILED
 
 
 _solve_point_py = _solve_point
@@ -353,11 +373,8 @@ def solve_points(model, S, eps, r_root, r_moment):
     """Float64 steady states at the floats ``S`` (one by one), with their round-off estimates
     (``eps``, ``r_root``, ``r_moment``: :func:`.exact.rounding`): an array of shape
     ``(len(FIELDS), len(S))``, rows in the order of :data:`FIELDS`."""
-    args, solve = atoms(model).args(), point_solver()
-    rows = []
-    for s in S:
-        row = solve(*args, float(s), eps, r_root, r_moment)
-        if row[0]:
-            raise SolverError(_FAILURES[row[0]], Sigma=[float(s)], iterations=row[2])
-        rows.append(row[1:])
-    return np.array(rows).T
+    S = np.ascontiguousarray(S, dtype=float)
+    rows = _compiled()[1](*atoms(model).args(), S, eps, r_root, r_moment)
+    if len(rows) and rows[-1, 0]:
+        raise SolverError(_FAILURES[int(rows[-1, 0])], Sigma=[float(S[len(rows) - 1])], iterations=int(rows[-1, 2]))
+    return rows[:, 1:].T
