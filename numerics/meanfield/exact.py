@@ -233,11 +233,15 @@ def _root_d(prob, Sigma, dps=None, x0=None, maxiter=200):
     x, fx = np.where(abs(ga) < abs(gb), a, b), np.where(abs(ga) < abs(gb), ga, gb)
     last = abs(fl) <= np.minimum(abs(ga), abs(gb))
     x, fx = np.where(last, xl, x), np.where(last, fl, fx)
-    slope = _iterate_slope(seen, x, fx) if seen else np.full(np.shape(x), np.nan)
-    far = np.flatnonzero(~np.isfinite(slope))
+    slope = _iterate_slope(seen, x, fx) if seen else None
+    far = np.arange(len(x)) if slope is None else np.flatnonzero(np.isnan(slope))
     if far.size:                 # no iterate at a usable spacing: a central difference
         delta = B.const(1e-6)
-        slope[far] = (h(x[far] + delta, far) - h(x[far] - delta, far)) / (2 * delta)
+        central = (h(x[far] + delta, far) - h(x[far] - delta, far)) / (2 * delta)
+        if slope is None:
+            slope = central
+        else:
+            slope[far] = central
     return B.exp(x), evals + it + 1, slope
 
 
