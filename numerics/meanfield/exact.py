@@ -52,7 +52,8 @@ from alys.result import SolverError
 from .base import SteadySolver, SteadyState
 from .exact_kernel import (LONG_EPS, _edge_values, _Float, _Long, _Mp, _to_long, _unit_density,
                            unit_source)
-from .exact_scalar import _SLOPE_H, FIELDS as SCALAR_FIELDS, atoms, max_points, point_solver, solve_points
+from .exact_scalar import (_SLOPE_H, FIELDS as SCALAR_FIELDS, atoms, flux_points, max_points, point_solver,
+                           solve_points)
 
 __all__ = ["steady_state", "SteadyState", "ExactSolver", "unit_source", "quadrature_error", "rounding",
            "ROUNDING", "ROUNDING_MOMENT"]
@@ -452,16 +453,16 @@ def _sensitivity(prob, S, d, sigma_M, h=1e-6):
 
 
 @lru_cache(maxsize=64)
-def _cached_problem(model, nodes):
-    return _Problem(model, _Float, nodes)
+def _cached_problem(model, nodes, B):
+    return _Problem(model, B, nodes)
 
 
-def _float_problem(model, nodes):
-    """The float64 :class:`_Problem` (memoized: never mutated) of a hashable model."""
+def _float_problem(model, nodes, B=_Float):
+    """The float64 (or longdouble) :class:`_Problem` (memoized: never mutated) of a hashable model."""
     try:
-        return _cached_problem(model, nodes)
+        return _cached_problem(model, nodes, B)
     except TypeError:
-        return _Problem(model, _Float, nodes)
+        return _Problem(model, B, nodes)
 
 
 def _scalar(model, S64):
@@ -492,7 +493,8 @@ def _from_rows(model, prob, S64, rows):
 
 def _solve(model, Sigma, S64, dps, nodes, tol):
     prob = _float_problem(model, nodes)
-    if _scalar(model, S64):
+    scalar = _scalar(model, S64)
+    if scalar:
         # the scalar path's float64 pass, with its estimates (the same operations as below)
         rows = dict(zip(SCALAR_FIELDS, solve_points(model, S64, float(_EPS), ROUNDING, ROUNDING_MOMENT)))
         if dps is None and all(e <= tol for e in rows["error_estimate"].tolist()):   # (NaN: not)
@@ -513,7 +515,7 @@ def _solve(model, Sigma, S64, dps, nodes, tol):
         if refined.any():
             sol, d, err = _refine(model, prob, S64, d, slope, sol, err, refined, cond, cond_d, nodes, tol,
                                   rung)
-            flux = None
+            flux = flux_points(model, S64, _f(d), _f(sol["f_plus"]), _f(sol["f_minus"])) if scalar else None
         Sig, precision = S64, "float64"
     else:
         refined = np.ones(S64.shape, bool)
@@ -570,7 +572,7 @@ def _solve_long(model, S64, d64, slope64, nodes):
     """The longdouble rung at ``S64`` from the float64 roots ``d64`` (closure slopes ``slope64``):
     ``(sol, d, error estimate, ln d, slope)``, the estimate floored at the float64 rounding of
     the result."""
-    prob = _Problem(model, _Long, nodes)
+    prob = _float_problem(model, nodes, _Long)
     S = _Long.array(S64)
     x, slope, last = _polish(prob, S, np.log(d64), slope64)
     # the last step bounds the error left (it enters the estimate); a large one means the polish

@@ -26,7 +26,7 @@ from alys.result import SolverError
 
 from .base import per_model
 
-__all__ = ["SCALAR_MAX", "FIELDS", "max_points", "point_solver", "solve_points", "atoms"]
+__all__ = ["SCALAR_MAX", "FIELDS", "max_points", "point_solver", "solve_points", "flux_points", "atoms"]
 
 #: Most points solved one by one here in plain Python (~100 µs each against ~3 ms + 5 µs per
 #: point vectorised); compiled (:func:`max_points`), every point of a point-mass model.
@@ -378,3 +378,12 @@ def solve_points(model, S, eps, r_root, r_moment):
     if len(rows) and rows[-1, 0]:
         raise SolverError(_FAILURES[int(rows[-1, 0])], Sigma=[float(S[len(rows) - 1])], iterations=int(rows[-1, 2]))
     return rows[:, 1:].T
+
+
+def flux_points(model, S, d, f_plus, f_minus):
+    """The residual of eq. (6) (:func:`_flux`) at the points ``S`` of given roots ``d`` and
+    yield split, as an array: for points re-solved in another precision (float64 rounding)."""
+    _compiled()
+    a, flux = atoms(model), globals()["_flux"]
+    return np.array([flux(a.c, a.y, a.v, float(s), float(dd), float(fp), float(fm))
+                     for s, dd, fp, fm in zip(S, d, f_plus, f_minus)])
