@@ -48,11 +48,11 @@ class Laws:
 
     def G0(self, gammadot):
         g0, psi1 = self._floats[:2]
-        return g0 * np.asarray(gammadot, float) ** psi1
+        return _power_law(g0, gammadot, psi1)
 
     def tau(self, gammadot):
         tau0, psi2 = self._floats[2:4]
-        return tau0 * np.asarray(gammadot, float) ** -psi2
+        return _power_law(tau0, gammadot, -psi2)
 
     def Sigma(self, gammadot):
         """``Sigma(gammadot)``; ``gammadot`` must be > 0."""
@@ -76,6 +76,15 @@ class Laws:
             raise InputError(f"Sigma = {s:g} maps to gammadot = (Sigma/(g0 tau0))**(1/{e:g}) outside the range "
                              f"of doubles (1 + psi1 - psi2 = {e:g}); use a Sigma closer to g0 tau0")
         return gd
+
+
+def _power_law(scale, gammadot, exponent):
+    """``scale gammadot**exponent``; beyond the range of doubles it is inf or 0, without a warning
+    (a tau of 1e400 makes D = D_tau / tau underflow, which is the right double)."""
+    if exponent == 0:
+        return scale * np.ones_like(np.asarray(gammadot, float))
+    with np.errstate(over="ignore", under="ignore"):
+        return scale * np.asarray(gammadot, float) ** exponent
 
 
 def _check_positive(x, name):
