@@ -52,7 +52,7 @@ from alys.result import SolverError
 from .base import SteadySolver, SteadyState
 from .exact_kernel import (LONG_EPS, _edge_values, _Float, _Long, _Mp, _to_long, _unit_density,
                            unit_source)
-from .exact_scalar import (_SLOPE_H, FIELDS as SCALAR_FIELDS, atoms, flux_points, max_points, point_solver,
+from .exact_scalar import (SLOPE_SPACING, FIELDS as SCALAR_FIELDS, atoms, flux_points, max_points, point_solver,
                            solve_points)
 
 __all__ = ["steady_state", "SteadyState", "ExactSolver", "unit_source", "quadrature_error", "rounding",
@@ -248,13 +248,13 @@ def _root_d(prob, Sigma, dps=None, x0=None, maxiter=200):
 
 def _iterate_slope(seen, x, fx):
     """The closure's slope at the roots ``x`` from the nearest earlier iterate whose spacing is in
-    :data:`.exact_scalar._SLOPE_H` (relative to ``max(1, |x|)``; no new evaluation, the scalar
+    :data:`.exact_scalar.SLOPE_SPACING` (relative to ``max(1, |x|)``; no new evaluation, the scalar
     path's rule); NaN where there is none."""
     idx = np.concatenate([p for p, _, _ in seen])
     X, F = np.concatenate([v for _, v, _ in seen]), np.concatenate([f for _, _, f in seen])
     H = abs(X - x[idx])
     scale = np.maximum(1.0, abs(x[idx]))
-    ok = np.flatnonzero((H >= _SLOPE_H[0] * scale) & (H <= _SLOPE_H[1] * scale))
+    ok = np.flatnonzero((H >= SLOPE_SPACING[0] * scale) & (H <= SLOPE_SPACING[1] * scale))
     slope = np.full(np.shape(x), np.nan)
     if ok.size:
         order = ok[np.lexsort((H[ok], idx[ok]))]          # by point, nearest first

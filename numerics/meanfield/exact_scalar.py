@@ -26,7 +26,8 @@ from alys.result import SolverError
 
 from .base import per_model
 
-__all__ = ["SCALAR_MAX", "FIELDS", "max_points", "point_solver", "solve_points", "flux_points", "atoms"]
+__all__ = ["SCALAR_MAX", "FIELDS", "SLOPE_SPACING", "max_points", "point_solver", "solve_points", "flux_points",
+           "atoms"]
 
 #: Most points solved one by one here in plain Python (~100 µs each against ~3 ms + 5 µs per
 #: point vectorised); compiled (:func:`max_points`), every point of a point-mass model.
@@ -240,14 +241,14 @@ def _root(pc, py, pw, alpha, shift, S, maxiter=200):
 
 #: Spacings (relative to max(1, |x|)) at which an iterate gives the slope of the closure as
 #: well as the central difference does: rounding ~eps/h, truncation ~h f''/f'.
-_SLOPE_H = (1e-7, 1e-5)
+SLOPE_SPACING = (1e-7, 1e-5)
 
 
 def _slope(pc, py, pw, alpha, S, x, fx, seen_x, seen_f):
     """``d closure / d ln d`` at the root ``x``: from the nearest earlier iterate when its
-    spacing is in :data:`_SLOPE_H` (no new evaluation), else by a central difference."""
+    spacing is in :data:`SLOPE_SPACING` (no new evaluation), else by a central difference."""
     scale = max(1.0, abs(x))
-    lo, hi = _SLOPE_H[0] * scale, _SLOPE_H[1] * scale
+    lo, hi = SLOPE_SPACING[0] * scale, SLOPE_SPACING[1] * scale
     best, slope = math.inf, 0.0
     for i in range(len(seen_x)):
         h = abs(seen_x[i] - x)
@@ -330,7 +331,7 @@ _COMPILED = []
 
 def max_points():
     """How many points this module solves: :data:`SCALAR_MAX` in plain Python, any number
-    when compiled (~10 µs a point against ~25 µs vectorised)."""
+    when compiled (3-7 µs a point in one call against 10-20 µs vectorised)."""
     return math.inf if point_solver() is not _solve_point_py else SCALAR_MAX
 
 
@@ -383,7 +384,7 @@ def solve_points(model, S, eps, r_root, r_moment):
 def flux_points(model, S, d, f_plus, f_minus):
     """The residual of eq. (6) (:func:`_flux`) at the points ``S`` of given roots ``d`` and
     yield split, as an array: for points re-solved in another precision (float64 rounding)."""
-    _compiled()
+    _compiled()                 # from here on, this module's _flux is the compiled one (with numba)
     a, flux = atoms(model), globals()["_flux"]
     return np.array([flux(a.c, a.y, a.v, float(s), float(dd), float(fp), float(fm))
                      for s, dd, fp, fm in zip(S, d, f_plus, f_minus)])
