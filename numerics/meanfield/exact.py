@@ -340,9 +340,11 @@ class ExactSolver(SteadySolver):
     tol_range = (1e-15, math.inf, False, True)
 
     def solve(self, model, Sigma, **options):
-        one = type(Sigma) is float or type(Sigma) is np.ndarray and Sigma.shape == (1,) and Sigma.dtype == _F64
-        out = self._one_point(model, float(Sigma[0]) if one and type(Sigma) is np.ndarray else Sigma, **options) \
-            if one else None
+        out = None
+        if type(Sigma) is float:
+            out = self._one_point(model, Sigma, **options)
+        elif type(Sigma) is np.ndarray and Sigma.shape == (1,) and Sigma.dtype == _F64:   # from flow_curve
+            out = self._one_point(model, float(Sigma[0]), **options)
         return super().solve(model, Sigma, **options) if out is None else out
 
     def _one_point(self, model, Sigma, dps=None, nodes=32, tol=1e-13, **unknown):
