@@ -7,42 +7,47 @@ the first time it is used, so ``alys.Model`` costs the model description only an
 
 Layers (each imports only the ones above it in this list)::
 
-    alys.model, alys.result, alys.errors, alys.io,    model description and shared infrastructure
-    alys.progress, alys._version
-    asymptotics                                       matched asymptotic expansion (SymPy)
-    numerics                                          solvers, lattice, fitting, verification
-    alys (this face), alys.cli                        the public API and the command line
+    alys.core          model description, results, errors, I/O, progress, limits
+    alys.asymptotics   matched asymptotic expansion (SymPy); the folder asymptotics/
+    alys.numerics      solvers, lattice, fitting, verification; the folder numerics/
+    alys, alys.cli,    the public face, the command line and the testing tools
+    alys.testing
+
+The repository keeps ``asymptotics/`` and ``numerics/`` as top-level folders; the
+installed distribution maps them to ``alys.asymptotics`` and ``alys.numerics``
+(``package-dir`` in ``pyproject.toml``), so ``alys`` is its only global import name. In
+a source checkout the same mapping is made by :class:`_SourceLayout` below.
 
 Public names
 ------------
 Model, Laws, Distribution, Dirac, Discrete, Uniform, Gaussian, Density, parse_spec
-    The model description (:mod:`alys.model`): the closure coefficient alpha, the
+    The model description (:mod:`alys.core.model`): the closure coefficient alpha, the
     threshold and residual-stress distributions, the laws G0(gammadot), tau(gammadot)
     of eq. (3).
 expand, Expansion
     Matched asymptotics of the steady state, eq. (5): regime, alpha_c, exponents and
-    closed-form coefficients (:mod:`asymptotics.expansion`).
+    closed-form coefficients (:mod:`alys.asymptotics.expansion`).
 steady_state, SteadyState, flow_curve, FlowCurve
-    Numerical steady states and flow curves (:mod:`numerics.meanfield`).
+    Numerical steady states and flow curves (:mod:`alys.numerics.meanfield`).
 fit_hb, HBFit, window_scan, WindowScan, fit_model, ModelFit, read_flow_curves
     Herschel-Bulkley fits with window error bars, the model fit, data import
-    (:mod:`numerics.fitting`).
+    (:mod:`alys.numerics.fitting`).
 LatticeModel
-    The 2-D elasto-plastic lattice model, eqs. (9)-(10) (:mod:`numerics.lattice`).
+    The 2-D elasto-plastic lattice model, eqs. (9)-(10) (:mod:`alys.numerics.lattice`).
 startup, creep, relaxation, saos, laos
     Transient dynamics of eq. (1): start-up, creep, relaxation after cessation or a step
-    strain, linear and large-amplitude oscillatory shear (:mod:`numerics.transient`).
+    strain, linear and large-amplitude oscillatory shear (:mod:`alys.numerics.transient`).
 verify
-    Every predicted exponent beside its measured value (:mod:`numerics.verify`).
+    Every predicted exponent beside its measured value (:mod:`alys.numerics.verify`).
 run_scene, load_scene, SceneResult, auto_flow_curve
     Scenes (a TOML study: model, protocol, observables, rtol) and ``method="auto"``
-    (:mod:`numerics.scenes`, :mod:`numerics.meanfield.auto`).
+    (:mod:`alys.numerics.scenes`, :mod:`alys.numerics.meanfield.auto`).
 sweep, SweepResult, ResultsStore, StoredFlowCurve
     Parameter sweeps of a scene on any executor, into a SQLite results store that
-    resumes (:mod:`numerics.sweeps`).
+    resumes (:mod:`alys.numerics.sweeps`).
 Result, InputError, MissingExtra, SolverError
-    The result contract and the errors every function raises (:mod:`alys.result`,
-    :mod:`alys.errors`): ``InputError`` for invalid input, ``MissingExtra`` for an
+    The result contract and the errors every function raises (:mod:`alys.core.result`,
+    :mod:`alys.core.errors`): ``InputError`` for invalid input, ``MissingExtra`` for an
     optional dependency that is not installed, ``SolverError`` when a solver cannot
     meet its promise on valid input.
 __version__
@@ -55,30 +60,57 @@ Examples
 >>> round(float(alys.steady_state(model, 1e-6).sigma_M[0]), 6)
 0.220828
 """
-from importlib import import_module
+import importlib.abc as _abc
+import importlib.util as _util
+import sys as _sys
+from importlib import import_module as _import_module
+from pathlib import Path as _Path
+
+
+class _SourceLayout(_abc.MetaPathFinder):
+    """Finds ``alys.asymptotics`` and ``alys.numerics`` in the top-level folders of a checkout."""
+
+    def __init__(self, root):
+        self.root = root
+
+    def find_spec(self, fullname, path=None, target=None):
+        side = fullname.partition("alys.")[2]
+        if fullname.startswith("alys.") and side in _MAPPED:
+            folder = self.root / side
+            return _util.spec_from_file_location(fullname, folder / "__init__.py",
+                                                 submodule_search_locations=[str(folder)])
+        return None
+
+
+#: The top-level folders of the repository that are subpackages of ``alys``.
+_MAPPED = ("asymptotics", "numerics")
+_root = _Path(__file__).resolve().parent.parent
+if not (_Path(__file__).parent / "numerics").is_dir() and (_root / "numerics" / "__init__.py").is_file():
+    if not any(isinstance(f, _SourceLayout) for f in _sys.meta_path):
+        _sys.meta_path.insert(0, _SourceLayout(_root))
 
 #: Public name -> home module.
 _HOME = {
-    "Model": "alys.model", "Laws": "alys.model", "Distribution": "alys.model",
-    "Dirac": "alys.model", "Discrete": "alys.model", "Uniform": "alys.model",
-    "Gaussian": "alys.model", "Density": "alys.model", "parse_spec": "alys.model",
-    "Result": "alys.result",
-    "InputError": "alys.errors", "MissingExtra": "alys.errors", "SolverError": "alys.errors",
-    "expand": "asymptotics.expansion", "Expansion": "asymptotics.expansion",
-    "steady_state": "numerics.meanfield", "SteadyState": "numerics.meanfield",
-    "flow_curve": "numerics.meanfield", "FlowCurve": "numerics.meanfield",
-    "fit_hb": "numerics.fitting", "window_scan": "numerics.fitting", "HBFit": "numerics.fitting",
-    "WindowScan": "numerics.fitting", "fit_model": "numerics.fitting", "ModelFit": "numerics.fitting",
-    "read_flow_curves": "numerics.fitting",
-    "LatticeModel": "numerics.lattice",
-    "verify": "numerics.verify",
-    "startup": "numerics.transient", "creep": "numerics.transient", "relaxation": "numerics.transient",
-    "saos": "numerics.transient", "laos": "numerics.transient",
-    "run_scene": "numerics.scenes", "SceneResult": "numerics.scenes", "load_scene": "numerics.scenes",
-    "sweep": "numerics.sweeps", "SweepResult": "numerics.sweeps", "ResultsStore": "numerics.sweeps",
-    "StoredFlowCurve": "numerics.sweeps",
-    "auto_flow_curve": "numerics.meanfield.auto",
-    "__version__": "alys._version",
+    "Model": "alys.core.model", "Laws": "alys.core.model", "Distribution": "alys.core.model",
+    "Dirac": "alys.core.model", "Discrete": "alys.core.model", "Uniform": "alys.core.model",
+    "Gaussian": "alys.core.model", "Density": "alys.core.model", "parse_spec": "alys.core.model",
+    "Result": "alys.core.result",
+    "InputError": "alys.core.errors", "MissingExtra": "alys.core.errors", "SolverError": "alys.core.errors",
+    "expand": "alys.asymptotics.expansion", "Expansion": "alys.asymptotics.expansion",
+    "steady_state": "alys.numerics.meanfield", "SteadyState": "alys.numerics.meanfield",
+    "flow_curve": "alys.numerics.meanfield", "FlowCurve": "alys.numerics.meanfield",
+    "fit_hb": "alys.numerics.fitting", "window_scan": "alys.numerics.fitting", "HBFit": "alys.numerics.fitting",
+    "WindowScan": "alys.numerics.fitting", "fit_model": "alys.numerics.fitting", "ModelFit": "alys.numerics.fitting",
+    "read_flow_curves": "alys.numerics.fitting",
+    "LatticeModel": "alys.numerics.lattice",
+    "verify": "alys.numerics.verify",
+    "startup": "alys.numerics.transient", "creep": "alys.numerics.transient", "relaxation": "alys.numerics.transient",
+    "saos": "alys.numerics.transient", "laos": "alys.numerics.transient",
+    "run_scene": "alys.numerics.scenes", "SceneResult": "alys.numerics.scenes", "load_scene": "alys.numerics.scenes",
+    "sweep": "alys.numerics.sweeps", "SweepResult": "alys.numerics.sweeps", "ResultsStore": "alys.numerics.sweeps",
+    "StoredFlowCurve": "alys.numerics.sweeps",
+    "auto_flow_curve": "alys.numerics.meanfield.auto",
+    "__version__": "alys.core._version",
 }
 
 __all__ = sorted(_HOME)
@@ -89,10 +121,10 @@ def __getattr__(name):
         home = _HOME[name]
     except KeyError:
         raise AttributeError(f"module 'alys' has no attribute {name!r}") from None
-    value = getattr(import_module(home), name)
+    value = getattr(_import_module(home), name)
     globals()[name] = value
     return value
 
 
 def __dir__():
-    return sorted(set(globals()) | set(__all__))
+    return list(__all__)

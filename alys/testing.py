@@ -1,8 +1,8 @@
-"""``alys.testing``: the public face of :mod:`numerics.testing` (needs ``pip install 'alys[test]'``).
+"""``alys.testing``: the public face of :mod:`alys.numerics.testing` (needs ``pip install 'alys[test]'``).
 
-See :mod:`numerics.testing` for the strategies and assertions.
+See :mod:`alys.numerics.testing` for the strategies and assertions.
 """
-from numerics.testing import (DEFAULT_MARGIN, REGIME_EXPONENTS, REGIMES, RESIDUAL_KINDS, SIGMAS,
+from alys.numerics.testing import (DEFAULT_MARGIN, REGIME_EXPONENTS, REGIMES, RESIDUAL_KINDS, SIGMAS,
                               THRESHOLD_KINDS, assert_close_to_reference, assert_flow_curve_regime,
                               assert_power_law, budget, critical_alpha, models, rate_laws, residuals, shear_rates,
                               thresholds)

@@ -1,13 +1,13 @@
 """Memory and disk cache of derived expansions, keyed by ``Model.key()``, the order and the version.
 
-:func:`asymptotics.expand` stores the derivation of the model without rate laws; the
+:func:`alys.asymptotics.expand` stores the derivation of the model without rate laws; the
 laws are applied to a copy after loading, so entries do not depend on ``psi1``, ``psi2``.
 
 The disk cache lives in ``$ALYS_CACHE_DIR`` or ``$XDG_CACHE_HOME/alys`` (default
 ``~/.cache/alys``), under ``asymptotics/``. It only ever holds derived results, so it is
 safe to delete at any time. An entry is a JSON file (written atomically) holding the
 key, the payload as plain data (SymPy objects as ``srepr`` text, see
-:mod:`asymptotics.serial`) and a SHA-256 of both. Nothing in it is ever executed: the
+:mod:`alys.asymptotics.serial`) and a SHA-256 of both. Nothing in it is ever executed: the
 text is parsed into an allow-list of SymPy classes. An entry that is truncated,
 tampered with, empty, from another version or for another key is rebuilt, with a
 one-line warning (:class:`CacheWarning`).
@@ -20,8 +20,8 @@ import os
 import warnings
 from pathlib import Path
 
-from alys._version import __version__
-from alys.io import atomic_write
+from alys.core._version import __version__
+from alys.core.io import atomic_write
 
 from .serial import UnsafeData, from_data, to_data
 

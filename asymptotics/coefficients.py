@@ -15,7 +15,7 @@ Newtonian viscosity is ``d sigma_M / d Sigma = G_1(eps_0) / eps_0**2``.
 The inversions are done on placeholder symbols (``F_k^(j)`` for the Taylor coefficients,
 ``u_j`` for the unknowns), so each linear solve involves a few symbols only; the actual
 coefficient functions are substituted at the end, in the coefficient domain of the
-renewal relations (:mod:`asymptotics.domains`).
+renewal relations (:mod:`alys.asymptotics.domains`).
 """
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Coefficient domains of :class:`asymptotics.series.Series`: where the normal form lives.
+"""Coefficient domains of :class:`alys.asymptotics.series.Series`: where the normal form lives.
 
 A domain turns SymPy expressions into coefficients (``from_expr``), normalises what the
 series arithmetic produces (``norm``), differentiates in ``u`` (``ddu``) and gives the
@@ -7,7 +7,7 @@ coefficients back as SymPy expressions (``to_expr``). Two are used:
 :class:`RationalFunctions`
     The field ``QQ(u, Z_1, ..., Z_n)`` (``epsilon`` for ``u`` above alpha_c) of SymPy's
     sparse polynomials. Once the
-    exponentials ``exp(u x)`` are named ``Z_x`` (:class:`asymptotics.renewal.Exponentials`),
+    exponentials ``exp(u x)`` are named ``Z_x`` (:class:`alys.asymptotics.renewal.Exponentials`),
     every coefficient for point-mass distributions is a rational function of these
     symbols. Field elements stay reduced fractions of expanded polynomials through every
     product, so nothing is converted back and forth between expression trees and

@@ -7,7 +7,7 @@ import mpmath
 import numpy as np
 import sympy as sp
 
-from alys.model import to_mpf
+from alys.core.model import to_mpf
 
 from .domains import as_basic
 from .renewal import u

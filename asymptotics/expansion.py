@@ -2,8 +2,8 @@
 
 Examples
 --------
->>> from alys.model import Model
->>> from asymptotics import expand
+>>> from alys.core.model import Model
+>>> from alys.asymptotics import expand
 >>> ex = expand(Model("0.3"))                     # HL, sigma_c = 1, full relaxation
 >>> ex.regime, ex.alpha_c, (ex.l, ex.s)
 ('below', 1/2, (1, 2))
@@ -20,9 +20,9 @@ import mpmath
 import numpy as np
 import sympy as sp
 
-from alys.errors import InputError
-from alys.model import Laws
-from alys.result import Result, make_provenance
+from alys.core.errors import InputError
+from alys.core.model import Laws
+from alys.core.result import Result, make_provenance
 
 from . import cache, latex as _latex
 from .balance import balance_exponents
@@ -81,7 +81,7 @@ class Expansion(Result):
     viscosity, D0
         Above alpha_c: ``sigma_M ~ viscosity Sigma``, ``D tau -> D0``.
     rates : dict
-        The law in ``gammadot`` for the model's ``Laws`` (see :func:`asymptotics.rates.rate_law`).
+        The law in ``gammadot`` for the model's ``Laws`` (see :func:`alys.asymptotics.rates.rate_law`).
     record : Record
         Ordered derivation record (``record.text()`` prints it).
     notes : list of str
@@ -279,10 +279,10 @@ class Expansion(Result):
     def latex(self, document=True, title=None):
         """LaTeX of the derivation: a standalone article, or with ``document=False`` one ``align*``.
 
-        The article (see :func:`asymptotics.latex.document`) walks through the engine's
+        The article (see :func:`alys.asymptotics.latex.document`) walks through the engine's
         record step by step, in the paper's notation; the block lists the closed forms.
         There is no LaTeX -> SymPy round trip: ``sympy.srepr`` of :meth:`closed_forms` is
-        the exact form (:func:`asymptotics.latex.quantities`).
+        the exact form (:func:`alys.asymptotics.latex.quantities`).
         """
         return _latex.document(self, title=title) if document else _latex.block(self)
 
@@ -369,7 +369,7 @@ def _at_alpha(data, alpha):
 def _with_laws(data, model):
     """The derived payload of the law-free model, completed for ``model``'s rate laws.
 
-    Only :func:`asymptotics.rates.rate_law` depends on ``G0(gammadot)`` and
+    Only :func:`alys.asymptotics.rates.rate_law` depends on ``G0(gammadot)`` and
     ``tau(gammadot)``; the cached record is copied, never extended in place.
     """
     rates = rate_law(model.laws, data["exponent"], data.get(AMPLITUDE[data["regime"]]))
@@ -406,7 +406,7 @@ def expand(model, order=2, cache_on_disk=True):
         Highest power ``k`` of ``Sigma^(k/s)`` in ``sigma_M`` (eq. (8); 2: the O(Sigma)
         term below alpha_c), in ``[0, MAX_ORDER]``. C2 needs ``order >= 1``.
     cache_on_disk : bool
-        Also read/write the disk cache (see :mod:`asymptotics.cache`). A model with a
+        Also read/write the disk cache (see :mod:`alys.asymptotics.cache`). A model with a
         distribution that has no spec (a numeric callable) is never cached on disk.
 
     Returns

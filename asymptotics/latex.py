@@ -2,7 +2,7 @@
 
 :func:`document` renders an :class:`~asymptotics.expansion.Expansion` as an ``article``:
 every displayed equation comes from the engine's :class:`~asymptotics.record.Record` (or
-from the model description, :func:`asymptotics.record.model_statement`, and the rate law
+from the model description, :func:`alys.asymptotics.record.model_statement`, and the rate law
 the engine computed); only the connecting prose below is written by hand. :func:`block`
 is the old one-``align*`` list of closed forms and :func:`quantities` the machine-readable
 twin (SymPy ``srepr``, LaTeX and value). There is no LaTeX -> SymPy round trip: the
@@ -71,7 +71,7 @@ def _equation(eq, pr, base):
     return text(str(eq))
 
 
-#: The balance terms of :func:`asymptotics.balance.layer_terms`, in the paper's notation.
+#: The balance terms of :func:`alys.asymptotics.balance.layer_terms`, in the paper's notation.
 TERMS = {
     "layer mass g (and d = alpha g)": r"layer mass $\tau\Gamma$ (and $D\tau = \alpha\tau\Gamma$)",
     "layer diffusion d R''": r"layer diffusion $D\tau\,R''$",

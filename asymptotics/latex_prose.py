@@ -1,4 +1,4 @@
-"""The hand-written connecting prose of the LaTeX export (:mod:`asymptotics.latex`).
+"""The hand-written connecting prose of the LaTeX export (:mod:`alys.asymptotics.latex`).
 
 Nothing here is mathematics of a particular model: the equations come from the engine's
 record; this module only says, in the paper's words, what each step is for. Equation

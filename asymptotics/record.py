@@ -117,7 +117,7 @@ def model_statement(model):
 
 
 def _density(dist, x):
-    """A distribution of :mod:`alys.model` as a SymPy density in ``x`` (DiracDelta for atoms)."""
+    """A distribution of :mod:`alys.core.model` as a SymPy density in ``x`` (DiracDelta for atoms)."""
     if getattr(dist, "atomic", True) and hasattr(dist, "atoms"):
         values, weights = dist.atoms()
         return sp.Add(*(w * sp.DiracDelta(x - v) for v, w in zip(values, weights)), evaluate=False)

@@ -9,7 +9,7 @@ and is killed at rate ``1/tau`` once ``|s| > c``. In units of ``tau`` and with
 * ``psi = d * (mean integral of s)``:   ``psi'' + u psi' = -s``,
 * ``p   = P(killed beyond +c)``:         ``p'' + u p' = 0``,
 
-inside ``|s| < c``, with the Robin conditions of :mod:`asymptotics.layer` at ``+-c``.
+inside ``|s| < c``, with the Robin conditions of :mod:`alys.asymptotics.layer` at ``+-c``.
 Renewal-reward then gives ``g = Gamma tau = d/<phi>``, so the closure ``d = alpha g`` is
 ``alpha = <phi>`` and ``sigma_M = <psi>/<phi>``; the yield-side fractions ``pi_+-`` are the
 stationary vector of the column-stochastic matrix of ``<p>`` (``<.>_+-`` averages over
@@ -34,7 +34,7 @@ import sympy as sp
 
 from .domains import Expressions, RationalFunctions, as_basic, simplest
 from .layer import penetration_depths
-from alys.model import Uniform
+from alys.core.model import Uniform
 from .series import CANCELLED, Series
 
 __all__ = ["Frame", "FUNCTIONALS", "solve_slice", "renewal_relations", "coefficient_domain",

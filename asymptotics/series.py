@@ -2,7 +2,7 @@
 
 The matched expansion only ever needs a handful of Taylor coefficients of small
 pieces (Robin coefficients, 2x2 solves, ratios). Carrying them as truncated series
-and keeping each coefficient in a normal form (:mod:`asymptotics.domains`) keeps every
+and keeping each coefficient in a normal form (:mod:`alys.asymptotics.domains`) keeps every
 expression small, where ``series`` of a closed form would expand a large expression and
 simplify it afterwards.
 """

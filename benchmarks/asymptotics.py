@@ -3,7 +3,7 @@ with the exact solver.
 
 Run ``python -m benchmarks.asymptotics [--agreement]`` from the repository root; the
 table is also written to ``benchmarks/results/asymptotics.md``. Cold timings run in a
-fresh interpreter with an empty cache directory and include ``import asymptotics``;
+fresh interpreter with an empty cache directory and include ``import alys.asymptotics``;
 "disk" runs a fresh interpreter on the filled cache; "memory" repeats the call in the
 same process. Target of issue 3: under 10 s cold for the partial-relaxation and
 disorder cases (HL sigma_Y, A, C1, C2: under 2 s).
@@ -20,7 +20,7 @@ import tempfile
 import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-RESULTS = os.path.join(ROOT, "benchmarks", "results", "asymptotics.md")
+RESULTS = os.path.join(ROOT, "benchmarks", "results", "alys.asymptotics.md")
 
 _TWO = "thresholds=Discrete([1, 2], ['0.5', '0.5'])"
 _MIXED = "thresholds=Discrete([1, '1.5'], ['0.5', '0.5'])"
@@ -51,8 +51,8 @@ CASES = {
 _SNIPPET = """
 import time
 t0 = time.perf_counter()
-from alys.model import Model, Dirac, Discrete, Laws, Uniform
-from asymptotics import expand
+from alys.core.model import Model, Dirac, Discrete, Laws, Uniform
+from alys.asymptotics import expand
 model = {model}
 ex = expand(model, order={order})
 t1 = time.perf_counter()
@@ -101,7 +101,7 @@ def write_results(rows, path=RESULTS):
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     text = ("# Symbolic expansion: derivation time\n\n"
             "`python -m benchmarks.asymptotics`. cold = fresh interpreter, empty cache directory, "
-            "including `import asymptotics`; disk = fresh interpreter on the filled cache; "
+            "including `import alys.asymptotics`; disk = fresh interpreter on the filled cache; "
             "memory = the same call again in the process; other psi = the same model with "
             "`Laws(psi1=0.2, psi2=0.1)` right after (the derivation is cached without the rate "
             "laws, so only the rate law is redone). "
@@ -114,10 +114,10 @@ def write_results(rows, path=RESULTS):
 
 
 def agreement_table(dps=40, points=8):
-    from alys.model import Dirac, Discrete, Model
-    from asymptotics import expand
-    from numerics.verify.agreement import measure
-    from asymptotics.coefficients import critical_alpha
+    from alys.core.model import Dirac, Discrete, Model
+    from alys.asymptotics import expand
+    from alys.numerics.verify.agreement import measure
+    from alys.asymptotics.coefficients import critical_alpha
     models = {
         "HL alpha=0.3": Model("0.3"),
         "partial Dirac(0.3) alpha=0.2": Model("0.2", residual=Dirac("0.3")),
@@ -155,8 +155,8 @@ def evaluation_table(points=100, seed=0):
     import mpmath
     import numpy as np
     import sympy as sp
-    from alys.model import Dirac, Discrete, Model, Uniform
-    from asymptotics import expand
+    from alys.core.model import Dirac, Discrete, Model, Uniform
+    from alys.asymptotics import expand
     families = {
         "HL": Model("0.3"),
         "partial Dirac(0.3)": Model("0.2", residual=Dirac("0.3")),

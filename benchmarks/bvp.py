@@ -14,7 +14,7 @@ Models: HL, partial relaxation ``Delta+ = Dirac(0.3)``, partial relaxation ``Del
 Uniform(-0.2, 0.4)`` and threshold disorder ``rho = Uniform(0.5, 1.5)``, each below and at
 ``alpha_c``. A flow curve of 23 log-spaced points over ``Sigma in [1e-10, 10]`` is solved by
 continuation at each ``tol``. The true error is the relative deviation of ``sigma_M`` from
-``numerics.meanfield.exact.steady_state`` (point masses: its default ``tol = 1e-13``, which
+``alys.numerics.meanfield.exact.steady_state`` (point masses: its default ``tol = 1e-13``, which
 re-solves in longdouble or mpmath where float64 is not enough; continuous ``rho`` or ``Delta``: 64
 Gauss-Legendre nodes), an independent method.
 """
@@ -27,10 +27,10 @@ import time
 
 import numpy as np
 
-from alys.io import atomic_write
-from alys.model import Dirac, Model, Uniform
-from alys.result import SolverError
-from numerics.meanfield import bvp, exact
+from alys.core.io import atomic_write
+from alys.core.model import Dirac, Model, Uniform
+from alys.core.result import SolverError
+from alys.numerics.meanfield import bvp, exact
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 RESULTS = os.path.join(HERE, "results")
@@ -57,7 +57,7 @@ RESOLVED = 1e-12
 
 def load_baseline(path):
     """An earlier ``bvp.py`` as a module of the current package (its relative imports resolve)."""
-    spec = importlib.util.spec_from_file_location("numerics.meanfield._bvp_baseline", path)
+    spec = importlib.util.spec_from_file_location("alys.numerics.meanfield._bvp_baseline", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module

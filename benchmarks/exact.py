@@ -29,9 +29,9 @@ import tempfile
 import mpmath
 import numpy as np
 
-from alys.model import Dirac, Discrete, Model, Uniform
-from numerics.meanfield.exact import steady_state
-from alys.io import atomic_write
+from alys.core.model import Dirac, Discrete, Model, Uniform
+from alys.numerics.meanfield.exact import steady_state
+from alys.core.io import atomic_write
 from benchmarks.timing import best_time, repeat_times
 
 MODELS = {
@@ -65,10 +65,10 @@ def rel_error(values, reference):
 _WORKER = """
 import json, sys, time
 import numpy as np
-from alys.model import Model, parse_spec
-from numerics.meanfield.exact import steady_state
-from numerics.meanfield.flow import flow_curve
-from numerics.meanfield.auto import auto_flow_curve
+from alys.core.model import Model, parse_spec
+from alys.numerics.meanfield.exact import steady_state
+from alys.numerics.meanfield.flow import flow_curve
+from alys.numerics.meanfield.auto import auto_flow_curve
 calls = {"steady_state": lambda m, S: steady_state(m, S), "flow_curve": lambda m, S: flow_curve(m, Sigma=S).steady,
          "auto": lambda m, S: auto_flow_curve(m, Sigma=S, rtol=1e-8)}
 for line in sys.stdin:

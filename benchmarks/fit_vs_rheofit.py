@@ -1,4 +1,4 @@
-"""Benchmark: ``numerics.fitting.hb.fit_hb`` against rheofit's Herschel–Bulkley fit on real flow curves.
+"""Benchmark: ``alys.numerics.fitting.hb.fit_hb`` against rheofit's Herschel–Bulkley fit on real flow curves.
 
 The curves are every yield-stress flow curve shipped by ``rheopy-rheodata`` (installed with
 rheofit; MIT licence): measured rheometer sweeps contributed to rheofit, and curves digitised
@@ -65,10 +65,10 @@ def main(argv=None):
 
     import scipy
 
-    from numerics.fitting.data import read_flow_curves
-    from numerics.fitting.hb import fit_hb
-    from numerics.fitting.window import window_scan
-    from alys.io import atomic_write
+    from alys.numerics.fitting.data import read_flow_curves
+    from alys.numerics.fitting.hb import fit_hb
+    from alys.numerics.fitting.window import window_scan
+    from alys.core.io import atomic_write
 
     if args.from_json:
         import json

@@ -1,7 +1,7 @@
 """Fluidisation exponents and the HB exponent (issue 17): the table of a, b, n and the verdicts.
 
 Run ``python -m benchmarks.fluidisation [--workers N] [--quick] [--from JSON]`` from the
-repository root. It runs :func:`numerics.fluidisation.study.run_study` (start-up and creep
+repository root. It runs :func:`alys.numerics.fluidisation.study.run_study` (start-up and creep
 with the transient solver of eq. (1), per model and initial state), writes the raw result
 to ``benchmarks/results/fluidisation.json`` and the table to
 ``benchmarks/results/fluidisation.md``; with matplotlib, the figures in the style of
@@ -115,7 +115,7 @@ def leading_order(doc):
     """Exponents over the lowest four rates / stresses against a0 = 1 + psi1, b0 = 2 a0 / (1 + psi1 - psi2)."""
     import numpy as np
 
-    from numerics.fluidisation.exponents import fit_power_law
+    from alys.numerics.fluidisation.exponents import fit_power_law
     psi = {"psi1": (0.2, 0.0), "psi2": (0.0, 0.15)}
     lines = ["", "## Leading order: exponents on the lowest four points of the reference definition", "",
              "| case | initial | a (low 4) | a0 = 1 + psi1 | b (low 4) | b0 | overshoot strain ~ gammadot^k |",
@@ -150,7 +150,7 @@ def figures(doc):
         import matplotlib.pyplot as plt
     except ImportError:
         return []
-    from numerics.fluidisation.plots import plot_creep, plot_startup
+    from alys.numerics.fluidisation.plots import plot_creep, plot_startup
     paths = []
     for case in doc["plan"]["cases"]:
         rows = [r for r in doc["rows"] if r["case"] == case]
@@ -188,12 +188,12 @@ def lattice_study(sizes, out=None, path=None, reuse_creep=False):
     """
     import numpy as np
 
-    from alys.io import atomic_write
-    from numerics.stats import PASS_SIGMAS
-    from numerics.fluidisation.lattice import (lattice_creep, lattice_exponents, lattice_startup,
+    from alys.core.io import atomic_write
+    from alys.numerics.stats import PASS_SIGMAS
+    from alys.numerics.fluidisation.lattice import (lattice_creep, lattice_exponents, lattice_startup,
                                                lattice_yield_stress)
-    from numerics.fluidisation.relation import relation_test
-    from numerics.lattice.params import LatticeModel
+    from alys.numerics.fluidisation.relation import relation_test
+    from alys.numerics.lattice.params import LatticeModel
     out = out or {}
     out.update(rates=list(LATTICE_RATES), fractions=list(LATTICE_FRACTIONS), rest=list(LATTICE_REST),
                pass_sigmas=PASS_SIGMAS, sizes=out.get("sizes", {}))
@@ -240,7 +240,7 @@ def _pmx(d, key="exponent"):
 
 def _relation_rows(r, psi1=0.0):
     """a, b, n of one block, scaled to the psi1 'loading' reading (exact map, see LATTICE_PSI1_NOTE)."""
-    from numerics.fluidisation.relation import relation_test
+    from alys.numerics.fluidisation.relation import relation_test
     k = 1 + psi1
     fit = r["flow_curve"]
     out = []
@@ -415,7 +415,7 @@ def lattice_figures(doc):
 
 
 def _numbers(doc):
-    """``doc`` with the strings 'nan', 'inf', '-inf' of :func:`alys.io.to_jsonable` read back as floats."""
+    """``doc`` with the strings 'nan', 'inf', '-inf' of :func:`alys.core.io.to_jsonable` read back as floats."""
     if isinstance(doc, dict):
         return {k: _numbers(v) for k, v in doc.items()}
     if isinstance(doc, list):
@@ -433,21 +433,21 @@ def main(argv=None):
     p.add_argument("--reuse-creep", action="store_true",
                    help="keep the stored lattice creep records of the same plan; re-run the start-ups")
     args = p.parse_args(argv)
-    from alys.io import atomic_write
+    from alys.core.io import atomic_write
     if args.source:
         with open(args.source) as fh:
             doc = json.load(fh)
     else:
         from concurrent.futures import ProcessPoolExecutor
 
-        from numerics.fluidisation.study import DEFAULT, QUICK, run_study
+        from alys.numerics.fluidisation.study import DEFAULT, QUICK, run_study
         t0 = time.time()
         with ProcessPoolExecutor(args.workers) as ex:
             result = run_study(QUICK if args.quick else DEFAULT, map=ex)
         doc = result.to_json(os.path.join(OUT, "fluidisation_quick.json" if args.quick else "fluidisation.json"))
         print(f"study: {time.time() - t0:.0f} s on {platform.node()} ({os.cpu_count()} cpus, "
               f"load {os.getloadavg()[0]:.1f})", file=sys.stderr)
-    from numerics.stats import PASS_SIGMAS
+    from alys.numerics.stats import PASS_SIGMAS
     text = markdown(doc, PASS_SIGMAS)
     lattice_path = os.path.join(OUT, "fluidisation_lattice.json")
     if args.lattice:

@@ -20,12 +20,12 @@ is not used here: :class:`ThetaIMEX` re-implements the *method*, read from its s
   ``D`` carried to the next step is the last one used (not that of the new ``P``);
 * one tridiagonal (banded) solve per pass.
 
-Compared in one run with ``numerics.transient.startup`` (spectral elements, Rosenbrock
+Compared in one run with ``alys.numerics.transient.startup`` (spectral elements, Rosenbrock
 with error control): HL, alpha = 0.3, sigma_c = tau = G0 = 1, from the quench (uniform on
 ``|sigma| < 1``) at Sigma = gammadot = 1e-1 and 1e-3. Errors of ``sigma_M`` at three times
 (strain 0.5, 1.5, 3: output times of ``startup``) against a reference run of ours (rtol 1e-10, degree 12,
 elements <= 1/32 and 1/8 of the thinnest layer), and of the last value against the exact steady state
-(``numerics.meanfield.exact.steady_state``). Cost is CPU time, min over interleaved
+(``alys.numerics.meanfield.exact.steady_state``). Cost is CPU time, min over interleaved
 repetitions. Run ``python -m benchmarks.hlmodel_theta``; writes
 ``benchmarks/results/hlmodel_theta.md``.
 """
@@ -41,12 +41,12 @@ import time
 import numpy as np
 from scipy.linalg import solve_banded
 
-from alys.errors import InputError
-from alys.io import atomic_write
-from alys.model import Model
-from numerics.meanfield import steady_state
-from numerics.transient import startup
-from numerics.transient.grid import tail_length
+from alys.core.errors import InputError
+from alys.core.io import atomic_write
+from alys.core.model import Model
+from alys.numerics.meanfield import steady_state
+from alys.numerics.transient import startup
+from alys.numerics.transient.grid import tail_length
 
 ALPHA = 0.3
 #: Strain at which sigma_M(t) is compared (t = strain / gammadot, each an output time of startup).

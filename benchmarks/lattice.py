@@ -26,11 +26,11 @@ import time
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-from alys.io import atomic_write
+from alys.core.io import atomic_write
 from benchmarks.lattice_figures import all_figures, fig3_inputs, figure3, figure4, log as _log
-from numerics.lattice import LatticeModel, flow_curve, propagator
-from numerics.lattice.analysis import hb_fit
-from numerics.lattice.sweep import FIG4_RATES
+from alys.numerics.lattice import LatticeModel, flow_curve, propagator
+from alys.numerics.lattice.analysis import hb_fit
+from alys.numerics.lattice.sweep import FIG4_RATES
 
 RESULTS = os.path.join(HERE, "results")
 
@@ -105,7 +105,7 @@ VARIANTS = [("numpy engine", "numpy", np.float64, None), ("numba engine", "numba
 
 
 def _available(backend):
-    from numerics.lattice import fft as lattice_fft, kernels as lattice_numba
+    from alys.numerics.lattice import fft as lattice_fft, kernels as lattice_numba
     return {"numpy": True, "numba": lattice_numba.available(), "fftw": lattice_fft.available(),
             "fftw32": lattice_fft.available() and lattice_numba.available()}[backend]
 

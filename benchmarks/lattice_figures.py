@@ -14,10 +14,10 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 
 import numpy as np
 
-from alys.io import atomic_write
-from alys.result import Result
-from numerics.lattice import LatticeFlowCurve, LatticeModel, analyse_fig3, analyse_fig4, flow_curves
-from numerics.lattice.sweep import DEFAULT_RATES, FIG4_RATES, make_curve, sweep_job
+from alys.core.io import atomic_write
+from alys.core.result import Result
+from alys.numerics.lattice import LatticeFlowCurve, LatticeModel, analyse_fig3, analyse_fig4, flow_curves
+from alys.numerics.lattice.sweep import DEFAULT_RATES, FIG4_RATES, make_curve, sweep_job
 
 __all__ = ["figure3", "figure4", "figures", "all_figures", "log", "load_curve", "FIG4_VARIANTS"]
 

@@ -17,10 +17,10 @@ import pathlib
 
 import numpy as np
 
-from numerics.fitting.data import read_flow_curves
-from numerics.fitting.hb import fit_hb
-from numerics.fitting.modelfit import fit_model, model_stress
-from alys.io import atomic_write
+from alys.numerics.fitting.data import read_flow_curves
+from alys.numerics.fitting.hb import fit_hb
+from alys.numerics.fitting.modelfit import fit_model, model_stress
+from alys.core.io import atomic_write
 from benchmarks.timing import best_time
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -103,7 +103,7 @@ def main(argv=None):
     syn = synthetic(args.repeat)
     rl = real(args.repeat)
     text = "\n".join(
-        ["# Mean-field model fit (`numerics.fitting.modelfit.fit_model`)", "",
+        ["# Mean-field model fit (`alys.numerics.fitting.modelfit.fit_model`)", "",
          f"Machine: {os.cpu_count()} cores, load average {load:.1f} at start "
          f"(wall times are best of {args.repeat}; shared runners inflate them).", "",
          "## Synthetic curves from the exact solver", "",

@@ -117,7 +117,7 @@ def run_cli(alys, argv, timeout):
 def api_cases():
     import numpy as np
     import alys
-    from alys.model import Density, Dirac, Discrete, Model, Uniform
+    from alys.core.model import Density, Dirac, Discrete, Model, Uniform
 
     hl = Model(0.3)
     return [
@@ -158,7 +158,7 @@ def api_cases():
 
 def run_api(fn, must_succeed):
     import numpy as np
-    from alys.errors import InputError, SolverError
+    from alys.core.errors import InputError, SolverError
     t0 = time.perf_counter()
     try:
         out = fn()
@@ -215,7 +215,7 @@ def main(argv=None):
     lines += ["", "Cases that are not clean:", "", "| category | case | outcome | message |", "|---|---|---|---|"]
     lines += notes or ["| — | none | — | — |"]
     text = "\n".join(lines) + "\n"
-    from alys.io import atomic_write
+    from alys.core.io import atomic_write
     atomic_write(args.out, text)
     print(text)
     return 0 if not notes else 1

@@ -41,7 +41,7 @@ COMMANDS = {
     "alys flowcurve --alpha 0.3 --Sigma 1e-6": ["flowcurve", "--alpha", "0.3", "--Sigma", "1e-6"],
 }
 #: Modules whose presence tells what a command loaded.
-WATCH = ("sympy", "scipy.optimize", "scipy.integrate", "asymptotics.expansion", "matplotlib",
+WATCH = ("sympy", "scipy.optimize", "scipy.integrate", "alys.asymptotics.expansion", "matplotlib",
          "importlib.metadata")
 #: Top-level imports listed per command.
 TOP = 6
@@ -148,7 +148,7 @@ def main(argv=None):
     times, profiles = measure(args.exes, args.runs)
     text = report(args.exes, names, times, profiles, args.runs)
     sys.path.insert(0, ROOT)
-    from alys.io import atomic_write
+    from alys.core.io import atomic_write
     atomic_write(args.out, text + "\n")
     print(text)
     print(f"\nwrote {args.out}")

@@ -3,7 +3,7 @@
 Measures, in one run:
 
 * **speed-up with 2 workers**: a lattice scene of ``--tasks`` tasks (one downward rate sweep
-  each) through :func:`numerics.sweeps.sweep` in this process and on a warm 2-worker process
+  each) through :func:`alys.numerics.sweeps.sweep` in this process and on a warm 2-worker process
   pool, alternating ``--repeats`` times so that load from other jobs hits both alike
   (min and median wall time of each), and the pool's start-up once;
 * **the store's overhead per task**: a sweep of ``--store-tasks`` tasks whose worker
@@ -25,9 +25,9 @@ import statistics
 import tempfile
 import time
 
-from numerics.sweeps import ResultsStore, sweep, tasks
-import numerics.sweeps.run as sweep_run
-from numerics.sweeps.worker import compute
+from alys.numerics.sweeps import ResultsStore, sweep, tasks
+import alys.numerics.sweeps.run as sweep_run
+from alys.numerics.sweeps.worker import compute
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 OUT = os.path.join(HERE, "results", "sweep.md")

@@ -38,14 +38,14 @@ import mpmath
 import numpy as np
 import sympy as sp
 
-from alys.errors import InputError
-from alys.io import atomic_write
-from alys.model import Dirac, Model, Uniform
-from alys.result import SolverError
+from alys.core.errors import InputError
+from alys.core.io import atomic_write
+from alys.core.model import Dirac, Model, Uniform
+from alys.core.result import SolverError
 from benchmarks.timing import repeat_times
-from numerics.meanfield import flow_curve, steady_state
-from numerics.meanfield.asymptotic import series
-from numerics.meanfield.auto import auto_flow_curve
+from alys.numerics.meanfield import flow_curve, steady_state
+from alys.numerics.meanfield.asymptotic import series
+from alys.numerics.meanfield.auto import auto_flow_curve
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"

@@ -20,8 +20,8 @@ import time
 import numpy as np
 
 import alys
-from alys.model import Model
-from numerics.transient import creep, saos, startup
+from alys.core.model import Model
+from alys.numerics.transient import creep, saos, startup
 
 
 def _timed(f, *a, **k):
@@ -32,12 +32,12 @@ def _timed(f, *a, **k):
 
 def _fixed_step_run(model, h, p=8, h_factor=0.5, ratio=1.6, h_max=0.25):
     """sigma_M(t = 50) of a start-up (Sigma = 1e-2 from the discrete steady state at 0.1), fixed step ``h``."""
-    from numerics.transient.drive import RateDrive
-    from numerics.transient.initial import parse_initial
-    from numerics.transient.integrate import integrate
-    from numerics.transient.operator import discretise
-    from numerics.transient.protocols import rate_scales
-    from numerics.transient.oscillatory import steady_discrete
+    from alys.numerics.transient.drive import RateDrive
+    from alys.numerics.transient.initial import parse_initial
+    from alys.numerics.transient.integrate import integrate
+    from alys.numerics.transient.operator import discretise
+    from alys.numerics.transient.protocols import rate_scales
+    from alys.numerics.transient.oscillatory import steady_discrete
     init = parse_initial("steady:0.1")
     lo, hi, _ = rate_scales(model, 1e-2, init)
     op = discretise(model, lo, hi, p=p, h_factor=h_factor, ratio=ratio, h_max=h_max)
@@ -49,7 +49,7 @@ def _fixed_step_run(model, h, p=8, h_factor=0.5, ratio=1.6, h_max=0.25):
 def _riccati_error(h):
     import scipy.sparse as sp
 
-    from numerics.transient.integrate import integrate
+    from alys.numerics.transient.integrate import integrate
 
     class Riccati:
         M, Mmat, functionals, alpha = np.ones(1), sp.identity(1, format="csc"), np.zeros((3, 1)), 0.0
@@ -217,7 +217,7 @@ def main(argv=None):
         print(f"done: {title}", flush=True)
     text = "\n".join(lines)
     os.makedirs("benchmarks/results", exist_ok=True)
-    from alys.io import atomic_write
+    from alys.core.io import atomic_write
     atomic_write("benchmarks/results/transient.md", text + "\n")
     print(text)
 

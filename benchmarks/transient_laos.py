@@ -3,7 +3,7 @@
 Run ``python -m benchmarks.transient_laos``; writes ``benchmarks/results/transient_laos.md``.
 
 Every case is the orbit at ``omega = 1`` from ``steady:0.01`` with the defaults of
-:func:`numerics.transient.laos` (``rtol = 1e-9``, ``tol = 1e-7``). "Before" is the period
+:func:`alys.numerics.transient.laos` (``rtol = 1e-9``, ``tol = 1e-7``). "Before" is the period
 stepping that was there: the same loop with the acceleration and the resolution guard
 switched off (``PLAIN_PERIODS`` and ``UNDERSHOOT_TOL`` set to infinity), capped at
 ``PERIODS_CAP`` periods. Wall times are single runs on a shared machine: noisy; the
@@ -17,9 +17,9 @@ import time
 from contextlib import contextmanager
 
 import alys
-from alys.model import Dirac, Discrete, Model
-from alys.result import SolverError
-from numerics.transient import oscillatory
+from alys.core.model import Dirac, Discrete, Model
+from alys.core.result import SolverError
+from alys.numerics.transient import oscillatory
 
 PERIODS_CAP = 30
 
@@ -85,7 +85,7 @@ def main(argv=None):
         "rtol 1e-8); the new solver stops at the first unresolved period with a SolverError that says so.",
         "",
     ])
-    from alys.io import atomic_write
+    from alys.core.io import atomic_write
     atomic_write("benchmarks/results/transient_laos.md", text)
     return 0
 

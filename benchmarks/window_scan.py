@@ -1,4 +1,4 @@
-"""Cost and agreement of the bounded window scan (``numerics.fitting.window.window_scan``).
+"""Cost and agreement of the bounded window scan (``alys.numerics.fitting.window.window_scan``).
 
 "Before" is the scan over every window (``max_windows`` unlimited: what ``alys fit`` did
 for every curve, a cost growing like ``N**3``); "after" is the default, every window up
@@ -19,9 +19,9 @@ import pathlib
 
 import numpy as np
 
-from alys.io import atomic_write
+from alys.core.io import atomic_write
 from benchmarks.timing import best_time
-from numerics.fitting.window import MAX_WINDOWS, window_scan
+from alys.numerics.fitting.window import MAX_WINDOWS, window_scan
 
 EXHAUSTIVE_UP_TO = 100          # every-window reference only where it takes seconds
 

@@ -5,7 +5,7 @@ Run from the repository root::
     python derivations/make.py            # rewrites derivations/*.tex and derivations/hl.txt
     python derivations/make.py --out DIR  # writes them to DIR instead (the staleness test)
 
-Each document is ``asymptotics.latex.document(expand(model, order=2))`` for one model of
+Each document is ``alys.asymptotics.latex.document(expand(model, order=2))`` for one model of
 :data:`DOCUMENTS`; ``alys derive [model options] --latex FILE.tex`` writes the same text for
 any model. hl.txt is the plain-text record of the HL model in its three regimes
 (:func:`make_hl.hl_text`). Compile with ``pdflatex -halt-on-error FILE.tex`` (.ci/run does).
@@ -14,10 +14,10 @@ import argparse
 import os
 import sys
 
-from alys.io import atomic_write
-from alys.model import Dirac, Discrete, Laws, Model, Uniform
-from asymptotics import expand
-from asymptotics.latex import document
+from alys.core.io import atomic_write
+from alys.core.model import Dirac, Discrete, Laws, Model, Uniform
+from alys.asymptotics import expand
+from alys.asymptotics.latex import document
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)

@@ -7,9 +7,9 @@ of sigma_M.
 """
 import os
 
-from alys.io import atomic_write
-from alys.model import Model
-from asymptotics import expand
+from alys.core.io import atomic_write
+from alys.core.model import Model
+from alys.asymptotics import expand
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 

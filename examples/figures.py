@@ -11,7 +11,7 @@ Fig. 3: (a) sigma_M(gammadot) for three gamma_c; (b) the collapse Delta sigma / 
 against G0 gammadot tau, with the slope 1/2 of eq. (2); inset tau(gamma_c). Fig. 4: (a) the
 psi1 series, (b) the psi2 series, (c) Delta sigma / sigma_y against gammadot with the
 predicted slopes (1 + psi1 - psi2)/2 of eq. (4). The fits are those of
-:mod:`numerics.lattice.analysis` (``calibrate``, ``collapse``, ``hb_fit``,
+:mod:`alys.numerics.lattice.analysis` (``calibrate``, ``collapse``, ``hb_fit``,
 ``calibrated_test``); the tables are printed (and written as JSON with ``--out``) whether
 or not matplotlib is installed, the panels are drawn when it is.
 """
@@ -23,9 +23,9 @@ import pathlib
 
 import numpy as np
 
-from alys.io import atomic_write, to_jsonable
-from numerics.lattice.analysis import calibrate, calibrated_test, collapse, hb_fit
-from numerics.sweeps import ResultsStore, tasks
+from alys.core.io import atomic_write, to_jsonable
+from alys.numerics.lattice.analysis import calibrate, calibrated_test, collapse, hb_fit
+from alys.numerics.sweeps import ResultsStore, tasks
 
 HERE = pathlib.Path(__file__).resolve().parent
 SCENES = {"fig3": HERE / "fig3_lattice.toml", "psi1": HERE / "fig4_psi1.toml", "psi2": HERE / "fig4_psi2.toml"}

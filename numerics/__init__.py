@@ -5,6 +5,6 @@ lattice     the 2-D elasto-plastic lattice model of section 5, eqs. (9)-(10)
 fitting     Herschel-Bulkley and model fits, rheometer data import
 verify      every predicted exponent beside its measured value
 """
-from alys._version import __version__
+from alys.core._version import __version__
 
 __all__ = ["__version__"]

@@ -53,13 +53,13 @@ def stand_in_check_class():
     """The base of the stand-in ``alys verify`` checks: no solver, predicts 1/2 over ``(1e-3, 1e-2)``.
 
     A subclass (a frozen dataclass) adds its fields, which are its ``parameters()``, and
-    says how to ``measure``. Built at the first call, since ``numerics.verify`` loads the
+    says how to ``measure``. Built at the first call, since ``alys.numerics.verify`` loads the
     symbolic engine; a subprocess gets it with ``from conftest import stand_in_check_class``
     (this folder on its path).
     """
     from dataclasses import dataclass, fields
 
-    from numerics.verify import Check
+    from alys.numerics.verify import Check
 
     @dataclass(frozen=True)
     class StandInCheck(Check):

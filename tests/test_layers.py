@@ -1,11 +1,14 @@
 """The package layers: what each import loads, and an import graph that never runs back up.
 
-Layers (a module imports only modules of its own layer or below)::
+Layers (a module imports only modules of its own layer or below), read from the folders::
 
-    L0  alys.model*, alys.result, alys.errors, alys.io, alys.progress, alys._version
-    L1  asymptotics.*                 (the symbolic engine; asymptotics.model re-exports alys.model)
-    L2  numerics.*
-    L3  alys (the lazy face), alys.testing, alys.cli*, alys.__main__
+    L0  alys/core/          alys.core.*         (model, results, errors, I/O, progress, limits)
+    L1  asymptotics/        alys.asymptotics.*  (the symbolic engine)
+    L2  numerics/           alys.numerics.*
+    L3  the rest of alys/   alys, alys.cli.*, alys.testing, alys.__main__ (the face and the CLI)
+
+The only arrows that run down to up are none: the CLI sits on top and reads its ranges
+and defaults from ``alys.core`` (light modules, no numpy), so it need not import upwards.
 
 The import graph is read from the source (AST), imports inside functions included,
 and must be acyclic. An import inside a function is allowed only to defer an optional
@@ -26,7 +29,10 @@ import sys
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-PACKAGES = ("alys", "asymptotics", "numerics")
+#: Folder -> import name of the package it holds.
+FOLDERS = {"alys": "alys", "asymptotics": "alys.asymptotics", "numerics": "alys.numerics"}
+#: Folder (relative to the repository) -> layer.
+LAYER_FOLDERS = {"alys/core": 0, "asymptotics": 1, "numerics": 2, "alys": 3}
 
 #: Third-party (or slow standard-library) modules that may be imported inside a function.
 DEFERRABLE = {"matplotlib", "numba", "tqdm", "dask", "pyfftw", "scipy", "sympy", "importlib.metadata"}
@@ -35,28 +41,22 @@ OPTIONAL = {"matplotlib", "numba", "tqdm", "dask", "pyfftw"}
 
 
 def layer(name):
-    """Layer number of one of our modules."""
-    if name in ("alys", "alys.__main__", "alys.testing") or name == "alys.cli" or name.startswith("alys.cli."):
-        return 3
-    if name.split(".")[0] == "numerics":
-        return 2
-    if name.split(".")[0] == "asymptotics":
-        return 1
-    assert name.startswith("alys."), name
-    return 0
+    """Layer number of one of our modules: the first folder of :data:`LAYER_FOLDERS` that holds it."""
+    rel = MODULES[name].relative_to(ROOT).as_posix()
+    return next(n for folder, n in LAYER_FOLDERS.items() if rel.startswith(folder + "/"))
 
 
 def _module_name(path):
     parts = list(path.relative_to(ROOT).with_suffix("").parts)
     if parts[-1] == "__init__":
         parts.pop()
-    return ".".join(parts)
+    return ".".join([FOLDERS[parts[0]], *parts[1:]])
 
 
 def _modules():
     out = {}
-    for pkg in PACKAGES:
-        for path in sorted((ROOT / pkg).rglob("*.py")):
+    for folder in FOLDERS:
+        for path in sorted((ROOT / folder).rglob("*.py")):
             out[_module_name(path)] = path
     return out
 
@@ -107,7 +107,7 @@ IMPORTS = {name: _imports(name) for name in MODULES}
 def _ours(target):
     """The module of ours that ``target`` names (the nearest existing parent), or None."""
     while target and target not in MODULES:
-        if target.split(".")[0] not in PACKAGES:
+        if target.split(".")[0] != "alys":
             return None
         target = target.rpartition(".")[0]
     return target or None
@@ -137,20 +137,25 @@ def _top(target):
     return target.split(".")[0]
 
 
+def _side(name):
+    """``core``, ``asymptotics``, ``numerics`` or the top, for one of our modules."""
+    return {0: "core", 1: "asymptotics", 2: "numerics", 3: "top"}[layer(name)]
+
+
 def _deferral_allowed(importer, target):
     if importer.startswith("alys.cli."):
         return True  # a command imports what it needs when it runs, not at parse time
     ours = _ours(target)
     if ours is None:  # third-party or standard library
         return _top(target) in DEFERRABLE or target in DEFERRABLE
-    if ours.split(".")[0] == "asymptotics" and importer.split(".")[0] == "numerics":
+    if _side(ours) == "asymptotics" and _side(importer) == "numerics":
         return True  # the symbolic engine, for the few numerics paths that need it
     loads = {_top(m) for m in _top_level_closure(ours)}
     return bool(loads & (OPTIONAL | {"sympy", "scipy"}))
 
 
 def test_every_module_is_assigned_a_layer():
-    assert {"alys", "alys.cli", "alys.errors", "asymptotics", "numerics"} <= set(MODULES)
+    assert {"alys", "alys.cli", "alys.core.errors", "alys.asymptotics", "alys.numerics"} <= set(MODULES)
     assert {layer(name) for name in MODULES} == {0, 1, 2, 3}
 
 
@@ -238,36 +243,37 @@ def _under(modules, *prefixes):
     return sorted(m for m in modules if any(m == p or m.startswith(p + ".") for p in prefixes))
 
 
-ENGINE = "asymptotics"
+ENGINE = "alys.asymptotics"
 
 
-@pytest.mark.parametrize("statement", ["import alys.model", "import asymptotics.model"])
+@pytest.mark.parametrize("statement", ["import alys.core.model", "import alys.asymptotics.model"])
 def test_model_loads_no_solver_and_no_symbolic_engine(statement):
     loaded = _loaded_after(statement)
-    assert _under(loaded, "numerics") == []
-    engine = [m for m in _under(loaded, ENGINE) if m not in ("asymptotics", "asymptotics.model")]
+    assert _under(loaded, "alys.numerics") == []
+    engine = [m for m in _under(loaded, ENGINE) if m not in ("alys.asymptotics", "alys.asymptotics.model")]
     assert engine == []
 
 
 def test_import_alys_is_cheap():
     loaded = _loaded_after("import alys")
-    assert _under(loaded, "numerics", "asymptotics", "numpy", "scipy", "sympy", "mpmath") == []
+    assert _under(loaded, "alys.numerics", "alys.asymptotics", "numpy", "scipy", "sympy", "mpmath") == []
     assert _under(loaded, "alys") == ["alys"]
+    assert {m.split(".")[0] for m in loaded} & {"numerics", "asymptotics"} == set()
 
 
 def test_cli_parsing_loads_no_library():
     loaded = _loaded_after("import alys.cli; alys.cli.build_parser().parse_args(['fit', 'x.csv'])")
-    assert _under(loaded, "numerics", "asymptotics", "numpy", "scipy", "sympy", "mpmath",
-                  "alys.model", "importlib.metadata") == []
+    assert _under(loaded, "alys.numerics", "alys.asymptotics", "numpy", "scipy", "sympy", "mpmath",
+                  "alys.core.model", "importlib.metadata") == []
 
 
 @pytest.mark.parametrize("statement", [
-    "import numerics.fitting.data, numerics.fitting.hb",                    # alys fit
-    "import alys.model, numerics.meanfield.flow",                           # alys flowcurve
-    "import numerics.lattice.engine",                                       # alys lattice
+    "import alys.numerics.fitting.data, alys.numerics.fitting.hb",                    # alys fit
+    "import alys.core.model, alys.numerics.meanfield.flow",                           # alys flowcurve
+    "import alys.numerics.lattice.engine",                                       # alys lattice
 ])
 def test_commands_without_symbolic_work_load_no_engine(statement):
-    assert _under(_loaded_after(statement), ENGINE) in ([], ["asymptotics", "asymptotics.model"])
+    assert _under(_loaded_after(statement), ENGINE) in ([], ["alys.asymptotics", "alys.asymptotics.model"])
 
 
 def test_public_names_resolve():
@@ -286,9 +292,9 @@ def test_public_names_resolve():
 
 @pytest.mark.parametrize("statement, unneeded", [
     # alys fit: a Herschel-Bulkley fit needs no symbolic algebra (the model fit, --model, does)
-    ("import numerics.fitting.data, numerics.fitting.hb", ["sympy", "scipy.integrate"]),
+    ("import alys.numerics.fitting.data, alys.numerics.fitting.hb", ["sympy", "scipy.integrate"]),
     # alys flowcurve (exact method): the BVP solver's scipy.integrate only when it is asked for
-    ("import alys.model, numerics.meanfield.flow", ["scipy.integrate", "scipy.optimize"]),
+    ("import alys.core.model, alys.numerics.meanfield.flow", ["scipy.integrate", "scipy.optimize"]),
 ])
 def test_start_up_loads_only_what_the_command_needs(statement, unneeded):
     loaded = _loaded_after(statement)

@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("alys", "asymptotics", "numerics")
+PACKAGES = ("alys", "asymptotics", "numerics")  # folders
 
 BANNED_MODULES = {"pickle", "cPickle", "_pickle", "dill", "cloudpickle", "marshal", "shelve", "joblib"}
 BANNED_BUILTINS = {"eval", "exec", "compile", "__import__"}

@@ -1,4 +1,4 @@
-"""alys.progress: the stderr bar (tqdm optional) and ``get_map`` over injected pools."""
+"""alys.core.progress: the stderr bar (tqdm optional) and ``get_map`` over injected pools."""
 from __future__ import annotations
 
 import io
@@ -7,7 +7,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 
-from alys.progress import _Bar, get_map, progress
+from alys.core.progress import _Bar, get_map, progress
 
 
 def _square(x):

@@ -46,9 +46,9 @@ import time
 import traceback
 import warnings
 
-import alys._version as _version
-from alys.errors import InputError, SolverError
-from alys.io import atomic_write
+import alys.core._version as _version
+from alys.core.errors import InputError, SolverError
+from alys.core.io import atomic_write
 
 from . import coefficients, derive, fit, flowcurve, lattice, run, sweep, transient, verify
 

@@ -22,7 +22,7 @@ def add(sub):
 
 def run(args):
     import sympy as sp
-    from asymptotics import expand
+    from alys.asymptotics import expand
     model = build_model(args)
     try:
         ex = expand(model, order=args.order)

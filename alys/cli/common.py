@@ -13,8 +13,8 @@ import json
 import math
 import re
 
-from alys.errors import InputError
-from alys.io import to_jsonable
+from alys.core.errors import InputError
+from alys.core.io import to_jsonable
 
 __all__ = ["UsageError", "model_args", "build_model", "parse_real", "parse_integer", "real", "integer",
            "floats", "format_table", "emit"]
@@ -45,8 +45,8 @@ def model_args(p, alpha_required=True):
 
 
 def build_model(args):
-    """The :class:`alys.model.Model` described by the options of :func:`model_args`."""
-    from alys.model import Laws, Model, parse_spec
+    """The :class:`alys.core.model.Model` described by the options of :func:`model_args`."""
+    from alys.core.model import Laws, Model, parse_spec
     laws = Laws(g0=args.g0, psi1=args.psi1, tau0=args.tau0, psi2=args.psi2)
     return Model(args.alpha, thresholds=parse_spec(args.thresholds, "--thresholds"),
                  residual=parse_spec(args.residual, "--residual"), laws=laws)
@@ -147,7 +147,7 @@ def emit(args, payload, text, provenance=None):
     args : argparse.Namespace
         The parsed options; ``args.json`` selects JSON.
     payload : dict or list
-        The JSON form, converted by :func:`alys.io.to_jsonable` (non-finite numbers
+        The JSON form, converted by :func:`alys.core.io.to_jsonable` (non-finite numbers
         become strings, so the output is strict JSON).
     text : str
         The human-readable form.

@@ -22,9 +22,9 @@ def add(sub):
 
 
 def run(args):
-    from alys.io import atomic_write
-    from asymptotics import expand
-    from asymptotics.latex import quantities
+    from alys.core.io import atomic_write
+    from alys.asymptotics import expand
+    from alys.asymptotics.latex import quantities
     if not args.latex and not args.json:
         raise UsageError("derive: give --latex FILE.tex, --json, or both")
     model = build_model(args)

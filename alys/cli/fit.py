@@ -34,9 +34,9 @@ def add(sub):
 
 
 def run(args):
-    from numerics.fitting.data import read_flow_curves
-    from numerics.fitting.hb import fit_hb
-    from numerics.fitting.window import window_scan
+    from alys.numerics.fitting.data import read_flow_curves
+    from alys.numerics.fitting.hb import fit_hb
+    from alys.numerics.fitting.window import window_scan
     table = read_flow_curves(args.file, x_col=args.x_col, y_col=args.y_col,
                              group_col=args.group_col, err_col=args.err_col, branches=args.branches)
     for w in table.warnings:
@@ -64,7 +64,7 @@ def run(args):
             row.update(n_err_window=None, n_err_total=None, n_range=None, windows=[])
         model = None
         if args.model or args.partial:
-            from numerics.fitting.modelfit import fit_model   # loads SymPy and the exact solver
+            from alys.numerics.fitting.modelfit import fit_model   # loads SymPy and the exact solver
             model = fit_model(s.gammadot, s.sigma_M, s.sigma_M_err, partial=args.partial,
                               residuals=args.residuals,
                               source=f"{args.file}:{s.sample}")

@@ -1,7 +1,7 @@
 """``alys flowcurve``: the steady-state flow curve (eq. (5)) of a mean-field model.
 
 ``--json`` prints ``{"points": [...], "provenance": {...}}``: one object per point with
-the keys of :meth:`numerics.meanfield.FlowCurve.records` (``gammadot``, ``Sigma``,
+the keys of :meth:`alys.numerics.meanfield.FlowCurve.records` (``gammadot``, ``Sigma``,
 ``sigma_M``, ``sigma_M_err``, ``sigma_err``, ``D``, ``Gamma``, ``Gamma_plus``,
 ``Gamma_minus``, ``error_estimate``, ``method``, and ``nodes`` for bvp), and the
 provenance record of the curve. ``--method auto --rtol R`` picks per point the cheapest
@@ -52,7 +52,7 @@ def add(sub):
 
 
 def run(args):
-    from numerics.meanfield import flow_curve
+    from alys.numerics.meanfield import flow_curve
     model = build_model(args)
     if args.Sigma is None and args.gammadot is None:
         args.Sigma = ["1e-8", "1e-6", "1e-4", "1e-2", "1"]
@@ -77,7 +77,7 @@ def run(args):
 
 
 def _run_auto(args, model, kw):
-    from numerics.meanfield.auto import auto_flow_curve
+    from alys.numerics.meanfield.auto import auto_flow_curve
     if args.precision is not None or args.tol is not None:
         raise UsageError("--method auto chooses precision and tolerance itself: give --rtol, "
                          "not --precision or --tol")

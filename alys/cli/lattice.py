@@ -71,7 +71,7 @@ def add(sub):
 def run(args):
     """Run the model; exit 0 on success, 3 (one line on stderr) when the run has too few steady samples."""
     import numpy as np
-    from numerics.lattice import LatticeModel
+    from alys.numerics.lattice import LatticeModel
     model = LatticeModel(args.L, args.gamma_c, g0=args.g0, psi1=args.psi1, psi2=args.psi2, g0_in=args.g0_in,
                          dt=args.dt, preset=args.preset, dtype=np.float32 if args.float32 else np.float64,
                          backend=args.backend)
@@ -96,8 +96,8 @@ def run(args):
 
 def _transient(args, model):
     """Start-up or creep averaged over ``--seeds`` members."""
-    from alys.errors import InputError
-    from numerics.lattice.protocols import creep, rest_states, startup
+    from alys.core.errors import InputError
+    from alys.numerics.lattice.protocols import creep, rest_states, startup
     states = None
     if args.initial == "flow":
         states = rest_states(model, args.prep_gammadot, args.prep_strain, args.seed, args.seeds, rest=args.rest,

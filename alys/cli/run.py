@@ -52,7 +52,7 @@ def transient_text(scene, result):
 
 
 def run(args):
-    from numerics.scenes import load_scene, run_scene
+    from alys.numerics.scenes import load_scene, run_scene
     scene = load_scene(args.scene)
     result = run_scene(scene)
     payload = result.to_json()

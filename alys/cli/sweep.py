@@ -67,7 +67,7 @@ def connect(address):
     try:
         from dask.distributed import Client
     except ImportError:
-        from alys.errors import MissingExtra
+        from alys.core.errors import MissingExtra
         raise MissingExtra("distributed", "dask", "--scheduler") from None
     try:
         return Client(address, timeout=CONNECT_S)
@@ -76,8 +76,8 @@ def connect(address):
 
 
 def run(args):
-    from numerics.scenes import load_scene
-    from numerics.sweeps import sweep
+    from alys.numerics.scenes import load_scene
+    from alys.numerics.sweeps import sweep
     scene = load_scene(args.scene)
     with executor(args) as ex:
         result = sweep(scene, args.store, map=ex, retry_failed=args.retry_failed,

@@ -1,4 +1,4 @@
-"""``alys transient``: time-dependent eq. (1) of a mean-field model (numerics.transient).
+"""``alys transient``: time-dependent eq. (1) of a mean-field model (alys.numerics.transient).
 
 Protocols: ``startup`` (imposed ``--Sigma`` or ``--gammadot`` for ``--t-end``), ``creep``
 (imposed ``--sigma``), ``relaxation`` (after cessation, or after ``--strain``), ``saos``
@@ -57,7 +57,7 @@ def _need(args, *names):
 
 
 def run(args):
-    import numerics.transient as tr
+    import alys.numerics.transient as tr
     model = build_model(args)
     grid = {} if args.degree is None else {"p": args.degree}
     common = {"nodes": args.nodes, "grid": grid}

@@ -53,7 +53,7 @@ def _on_sigterm(signum, frame):
 
 def run(args):
     # the library (SymPy, numerics) is loaded only when the command runs, not for `alys --help`
-    from numerics.verify import ResumeStore, verify, worker_pool, write_outputs
+    from alys.numerics.verify import ResumeStore, verify, worker_pool, write_outputs
     out = output_folder(args.out)
     store = ResumeStore(out)
     if len(store) and not args.json:

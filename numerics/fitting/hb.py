@@ -18,8 +18,8 @@ fit_hb
 hb, hb_normalised
     The law in its two forms.
 
-The window scan is in :mod:`numerics.fitting.window`, the plots in
-:mod:`numerics.fitting.plots`.
+The window scan is in :mod:`alys.numerics.fitting.window`, the plots in
+:mod:`alys.numerics.fitting.plots`.
 """
 from __future__ import annotations
 
@@ -28,9 +28,9 @@ import time
 
 import numpy as np
 
-from alys.errors import InputError
-from alys.result import Result, make_provenance
-from numerics.stats import covariance, propagate, residual_bootstrap
+from alys.core.errors import InputError
+from alys.core.result import Result, make_provenance
+from alys.numerics.stats import covariance, propagate, residual_bootstrap
 from .least_squares import (bootstrap_result, check_count, check_flow_curve, chi_square,
                             correlation, format_report, seed_record, unpack_curve, weights)
 from .plots import plot_fit
@@ -299,7 +299,7 @@ class HBFit(Result):
                              correl=(self.param_names, correlation(self.covar)))
 
     def plot(self, ax=None, **kw):
-        """Same as :func:`numerics.fitting.plots.plot_fit`."""
+        """Same as :func:`alys.numerics.fitting.plots.plot_fit`."""
         return plot_fit(self, ax=ax, **kw)
 
     def summary(self):
@@ -398,7 +398,7 @@ def fit_hb(gammadot, sigma=None, sigma_err=None, *, n=None, residuals="relative"
 
     Raises
     ------
-    alys.errors.InputError
+    alys.core.errors.InputError
         NaN or inf values, non-positive rates (or stresses, for relative residuals),
         mismatched lengths, fewer points than parameters, or a bad option (``n``,
         ``n_bounds``, ``residuals``, ``form``, ``bootstrap``, ``grid``).
@@ -412,7 +412,7 @@ def fit_hb(gammadot, sigma=None, sigma_err=None, *, n=None, residuals="relative"
     parameters then polishes the optimum. The covariance is ``(J^T J)^-1`` at the optimum
     (times the reduced chi-square when ``scale_covar``), mapped to each parametrisation
     by the delta method; a direction the data do not determine has an infinite variance
-    (:func:`numerics.stats.covariance`) and the fit is then not a success.
+    (:func:`alys.numerics.stats.covariance`) and the fit is then not a success.
     """
     t0 = time.perf_counter()
     if form not in ("additive", "normalised"):

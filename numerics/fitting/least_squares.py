@@ -1,7 +1,7 @@
 """What the Herschel–Bulkley and the model fits share: input checks, residual weights,
 option checks, bootstrap summaries and the ``fit_report`` text.
 
-Every input failure is an :class:`alys.errors.InputError` naming the parameter.
+Every input failure is an :class:`alys.core.errors.InputError` naming the parameter.
 """
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ import numbers
 
 import numpy as np
 
-from alys.errors import InputError
-from alys.result import Result
+from alys.core.errors import InputError
+from alys.core.result import Result
 
 __all__ = ["RESIDUALS", "as_1d", "unpack_curve", "stress_errors", "check_flow_curve",
            "check_count", "check_residuals", "weights", "chi_square", "bootstrap_result",

@@ -5,7 +5,7 @@ threshold ``sigma_c``, closure ``D = alpha Gamma``, ``Sigma = G0 tau gammadot`` 
 constant ``G0 tau``, and a residual stress ``Delta+ = delta(sigma - x0)`` after a yield
 (``x0 = 0``: full relaxation, the default; ``partial=True`` frees ``x0``).
 
-By the scaling symmetry of the steady state (see :mod:`numerics.fitting.scaled_curve`),
+By the scaling symmetry of the steady state (see :mod:`alys.numerics.fitting.scaled_curve`),
 ``sigma_M(gammadot) = sigma_c * F(a, xi; u)`` with ``a = alpha / sigma_c**2``,
 ``xi = x0 / sigma_c`` and ``u = (G0 tau / sigma_c) gammadot``. The optimiser works on ``p = (ln sigma_c, ln s, a[, xi])`` with
 ``s = G0 tau / sigma_c``: ``sigma_c`` is a pure amplitude (``d sigma_M / d ln sigma_c =
@@ -29,9 +29,9 @@ import time
 
 import numpy as np
 
-from alys.errors import InputError
-from alys.result import Result, SolverError, make_provenance
-from numerics.stats import covariance, propagate, residual_bootstrap
+from alys.core.errors import InputError
+from alys.core.result import Result, SolverError, make_provenance
+from alys.numerics.stats import covariance, propagate, residual_bootstrap
 from .least_squares import (as_1d, bootstrap_result, check_count, check_flow_curve, chi_square,
                             correlation, format_report, seed_record, unpack_curve, weights)
 from .plots import plot_curve_fit
@@ -311,7 +311,7 @@ def fit_model(gammadot, sigma=None, sigma_err=None, *, partial=False, residuals=
         Free the residual stress ``x0`` (partial relaxation); default ``x0 = 0``.
     residuals : {'relative', 'absolute'}
         Without ``sigma_err``: minimise ``(model - data)/data`` (default) or
-        ``model - data``, as in :func:`numerics.fitting.hb.fit_hb`.
+        ``model - data``, as in :func:`alys.numerics.fitting.hb.fit_hb`.
     a_max : float
         Upper bound of ``a = alpha / sigma_c**2`` (default 1, twice ``alpha_c`` of
         full relaxation, so data on the Newtonian branch are fitted there, not clipped).
@@ -341,7 +341,7 @@ def fit_model(gammadot, sigma=None, sigma_err=None, *, partial=False, residuals=
 
     Raises
     ------
-    alys.errors.InputError
+    alys.core.errors.InputError
         NaN or inf values, non-positive rates or stresses, mismatched lengths, fewer
         points (or distinct rates) than parameters, a bad ``p0`` or option
         (``a_max``, ``xi_max``, ``solver_tol``, ``max_nfev``, ``bootstrap``, ``residuals``).
@@ -520,7 +520,7 @@ def _physical(prob, p):
 
 
 def _bootstrap(prob, p, lo, hi, max_nfev, nboot, seed):
-    """Residual bootstrap (:func:`numerics.stats.residual_bootstrap`), each refit from ``p``.
+    """Residual bootstrap (:func:`alys.numerics.stats.residual_bootstrap`), each refit from ``p``.
 
     The covariance is linear in the parameters; with partial relaxation ``(sigma_c, alpha,
     x0)`` lie along a curved, nearly degenerate valley where it can understate the spread.

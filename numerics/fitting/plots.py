@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from alys.errors import MissingExtra
+from alys.core.errors import MissingExtra
 
 __all__ = ["plot_fit", "plot_windows", "plot_curve_fit", "plot_flow_curve"]
 

@@ -24,9 +24,9 @@ from functools import lru_cache
 
 import numpy as np
 
-from alys.errors import InputError
-from alys.model import Dirac, Model
-from numerics.meanfield.exact import steady_state
+from alys.core.errors import InputError
+from alys.core.model import Dirac, Model
+from alys.numerics.meanfield.exact import steady_state
 from .least_squares import as_1d
 
 __all__ = ["model_stress", "ScaledCurve", "alpha_c", "U_RANGE"]
@@ -40,7 +40,7 @@ _H_LNU, _H_A, _H_XI = 1e-4, 1e-5, 1e-5
 @lru_cache(maxsize=256)
 def alpha_c(xi):
     """Dimensionless alpha_c of ``Model(., Dirac(1), Dirac(xi))`` from the asymptotics engine."""
-    from asymptotics.coefficients import critical_alpha     # the symbolic engine: heavy
+    from alys.asymptotics.coefficients import critical_alpha     # the symbolic engine: heavy
     return float(critical_alpha(Model(1, residual=Dirac(float(xi)))))
 
 
@@ -99,7 +99,7 @@ def model_stress(gammadot, sigma_c, alpha, G0tau, x0=0.0, tol=1e-10):
     x0 : float
         Residual stress after a yield, ``|x0| < sigma_c`` (0: full relaxation).
     tol : float
-        Relative tolerance passed to :func:`numerics.meanfield.exact.steady_state`.
+        Relative tolerance passed to :func:`alys.numerics.meanfield.exact.steady_state`.
 
     Returns
     -------

@@ -17,9 +17,9 @@ import time
 
 import numpy as np
 
-from alys.errors import InputError
-from alys.progress import progress
-from alys.result import Result, make_provenance
+from alys.core.errors import InputError
+from alys.core.progress import progress
+from alys.core.result import Result, make_provenance
 from .hb import HBFit, N_BOUNDS, check_hb_data, check_n_bounds, fit_hb
 from .least_squares import check_count
 from .plots import plot_windows
@@ -58,7 +58,7 @@ class WindowScan(Result):
                 for i in range(len(w["n"]))]
 
     def plot(self, ax=None, **kw):
-        """Same as :func:`numerics.fitting.plots.plot_windows`."""
+        """Same as :func:`alys.numerics.fitting.plots.plot_windows`."""
         return plot_windows(self, ax=ax, **kw)
 
 
@@ -109,7 +109,7 @@ def window_scan(gammadot, sigma=None, sigma_err=None, *, min_points=5, residuals
     Parameters
     ----------
     gammadot, sigma, sigma_err, residuals, n_bounds
-        As in :func:`numerics.fitting.hb.fit_hb`.
+        As in :func:`alys.numerics.fitting.hb.fit_hb`.
     min_points : int
         Smallest window, default 5 (>= 4 so every window has a degree of freedom).
     max_span : float, optional
@@ -140,7 +140,7 @@ def window_scan(gammadot, sigma=None, sigma_err=None, *, min_points=5, residuals
 
     Raises
     ------
-    alys.errors.InputError
+    alys.core.errors.InputError
         Bad data (as in ``fit_hb``), ``min_points`` < 4 or above the number of points,
         a bad ``max_span``, ``reference``, ``grid`` or ``max_windows``.
 

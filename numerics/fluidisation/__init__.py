@@ -3,8 +3,8 @@
 times      operational definitions of ``tau_f`` from one time series, each with its source
 exponents  ``fit_power_law``, ``fit_exponent`` (window and definition errors), ``creep_exponent``
 relation   ``relation_test``: ``n =? a/b`` with error propagation and a PASS/FAIL/INCONCLUSIVE verdict
-study      the mean-field runs (``numerics.transient``) per model and initial state, ``run_study``
-lattice    the same exponents from the lattice protocols (``numerics.lattice.protocols``)
+study      the mean-field runs (``alys.numerics.transient``) per model and initial state, ``run_study``
+lattice    the same exponents from the lattice protocols (``alys.numerics.lattice.protocols``)
 plots      ``tau_f`` against ``gammadot`` and ``sigma - sigma_Y``, log-log with the fits
 """
 from .exponents import ExponentFit, PowerLawFit, creep_exponent, fit_exponent, fit_power_law

@@ -4,7 +4,7 @@ fit_power_law
     ``ln tau = ln C - a ln x`` by least squares on every contiguous window of at least
     ``min_points`` points; the error of ``a`` is the covariance error of the fit over all
     points combined with the drift over windows, by the error model of
-    :func:`numerics.fitting.window_scan` (the random-effects spread of the window
+    :func:`alys.numerics.fitting.window_scan` (the random-effects spread of the window
     exponents beyond what their own errors explain, the same function, not a copy).
 fit_exponent
     ``fit_power_law`` for each operational definition of ``tau_f``
@@ -21,10 +21,10 @@ import math
 
 import numpy as np
 
-from alys.errors import InputError
-from alys.result import Result, make_provenance
-from numerics.fitting.window import excess_scatter
-from numerics.stats import covariance
+from alys.core.errors import InputError
+from alys.core.result import Result, make_provenance
+from alys.numerics.fitting.window import excess_scatter
+from alys.numerics.stats import covariance
 
 __all__ = ["PowerLawFit", "ExponentFit", "fit_power_law", "fit_exponent", "creep_exponent"]
 

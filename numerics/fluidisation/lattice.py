@@ -17,7 +17,7 @@ wide enough for the lattice's noise:
 
 A creep member that ends all elastic has arrested for good (no drive under stress
 control: nothing changes any more), and its arrest time is recorded. Errors are
-jackknife errors over members (:func:`numerics.lattice.protocols.jackknife`).
+jackknife errors over members (:func:`alys.numerics.lattice.protocols.jackknife`).
 
 ``sigma_y`` and the size's own ``n`` come from HB fits of the stored flow curve at
 ``gammadot <= 5e-2`` (:func:`lattice_yield_stress`): the curve's top point leaves the
@@ -29,10 +29,10 @@ import math
 
 import numpy as np
 
-from alys.errors import InputError
-from numerics.fitting import fit_hb, window_scan
-from numerics.lattice._checks import seed_sequence
-from numerics.lattice.protocols import jackknife, rest_states
+from alys.core.errors import InputError
+from alys.numerics.fitting import fit_hb, window_scan
+from alys.numerics.lattice._checks import seed_sequence
+from alys.numerics.lattice.protocols import jackknife, rest_states
 
 from .exponents import fit_exponent
 from .times import time_within
@@ -61,7 +61,7 @@ def lattice_yield_stress(gammadot, sigma, sigma_err, gmax=YIELD_WINDOW, min_poin
     dict
         ``sigma_y``, ``sigma_y_err`` (fit error and the spread of ``sigma_y`` over every
         window of at least ``min_points`` points, in quadrature), ``n``, ``n_err``
-        (:func:`numerics.fitting.window_scan`'s total error), ``A``, ``gmax``.
+        (:func:`alys.numerics.fitting.window_scan`'s total error), ``A``, ``gmax``.
     """
     g, s, e = (np.asarray(v, float) for v in (gammadot, sigma, sigma_err))
     keep = g <= gmax
@@ -193,7 +193,7 @@ def lattice_creep(model, stresses, duration, seed, n_seeds=4, *, prep=None, samp
     seed : int or SeedSequence
         Spawned into ``len(stresses) * n_seeds`` members (stress-major).
     prep : (gammadot, strain, rest), optional
-        Start every member from :func:`numerics.lattice.protocols.rest_states` (flow at
+        Start every member from :func:`alys.numerics.lattice.protocols.rest_states` (flow at
         ``gammadot`` for ``strain``, then ``rest`` time at fixed strain) prepared from
         its own seed; default the quench at the imposed stress.
 

@@ -1,7 +1,7 @@
 """Figures in the style of Divoux et al. (Soft Matter 2011): ``tau_f`` against ``gammadot`` and
 against ``sigma - sigma_Y``, log-log, with the fitted power laws.
 
-Each function takes one row of a study (:func:`numerics.fluidisation.study.measure_case`,
+Each function takes one row of a study (:func:`alys.numerics.fluidisation.study.measure_case`,
 or the same dict read back from JSON) and draws every definition of ``tau_f`` as
 points, the reference one with its fit; matplotlib is imported on first use and
 ``ax=None`` makes a new figure. Each returns its Axes.

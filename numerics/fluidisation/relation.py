@@ -8,16 +8,16 @@ It holds exactly if ``tau_f`` is one function of the distance to the yield stres
 through the steady flow curve: ``tau_f ~ gammadot**(-a) = ((sigma - sigma_Y)**(1/n))**(-a)``.
 
 :func:`relation_test` compares the measured ratio with the measured (or predicted) ``n``
-by the verdict rules of :mod:`numerics.verify.table`: PASS when ``|a/b - n| <= 3 err``
+by the verdict rules of :mod:`alys.numerics.verify.table`: PASS when ``|a/b - n| <= 3 err``
 and ``|a/b - alternative| > 3 err``; INCONCLUSIVE when both agree; FAIL otherwise.
 """
 from __future__ import annotations
 
 import math
 
-from alys.errors import InputError
-from alys.result import Result, make_provenance
-from numerics.stats import PASS_SIGMAS, verdict
+from alys.core.errors import InputError
+from alys.core.result import Result, make_provenance
+from alys.numerics.stats import PASS_SIGMAS, verdict
 
 __all__ = ["ratio", "relation_test", "RelationTest"]
 

@@ -4,7 +4,7 @@ fits and the test of ``n = a/b`` (:mod:`.relation`).
 A :class:`Case` is a model; a study runs, for each case and each initial state, one
 start-up per shear rate (``tau_f`` against ``gammadot``: exponent ``a``) and one creep
 per stress above ``sigma_Y`` (``tau_f`` against ``sigma - sigma_Y``: exponent ``b``),
-from the transient solver (:mod:`numerics.transient.protocols`). ``sigma_Y`` is the
+from the transient solver (:mod:`alys.numerics.transient.protocols`). ``sigma_Y`` is the
 dynamical yield stress of the expansion; the static one of each initial state is
 bracketed by creep runs at ``sigma_Y -+ delta`` (:func:`yield_bracket`), since Liu,
 Martens and Barrat (PRL 120, 028004, 2018) report an age-dependent static yield stress.
@@ -21,12 +21,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from alys.errors import InputError
-from alys.io import atomic_write, to_jsonable
-from alys.model import Dirac, Discrete, Laws, Model
-from alys.result import Result, SolverError, make_provenance
-from asymptotics import expand
-from numerics.transient.protocols import creep, startup, steady_rate
+from alys.core.errors import InputError
+from alys.core.io import atomic_write, to_jsonable
+from alys.core.model import Dirac, Discrete, Laws, Model
+from alys.core.result import Result, SolverError, make_provenance
+from alys.asymptotics import expand
+from alys.numerics.transient.protocols import creep, startup, steady_rate
 
 from .exponents import creep_exponent, fit_exponent, fit_power_law
 from .relation import relation_test

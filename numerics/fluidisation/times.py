@@ -37,7 +37,7 @@ import math
 
 import numpy as np
 
-from alys.errors import InputError
+from alys.core.errors import InputError
 
 __all__ = ["time_within", "time_of_peak", "time_of_minimum", "time_of_inflection", "startup_times",
            "creep_times", "RATE_DEFINITIONS", "STRESS_DEFINITIONS", "LEVELS"]

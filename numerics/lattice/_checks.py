@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from alys.errors import InputError
+from alys.core.errors import InputError
 
 
 def finite(name, value):

@@ -1,6 +1,6 @@
 """Analysis of lattice flow curves: calibration, collapse and the Fig. 3 / Fig. 4 data.
 
-The Herschel-Bulkley fits go through :func:`numerics.fitting.fit_hb` with the
+The Herschel-Bulkley fits go through :func:`alys.numerics.fitting.fit_hb` with the
 block errors taken as absolute; as the lattice analysis always has, the
 parameter covariance is then scaled by ``max(1, redchi)`` (``redchi`` over
 ``max(N - p, 1)`` degrees of freedom), so a fit worse than its error bars widens
@@ -12,10 +12,10 @@ import math
 
 import numpy as np
 
-from alys.errors import InputError
-from alys.io import atomic_write
-from alys.result import Result
-from numerics.fitting import fit_hb
+from alys.core.errors import InputError
+from alys.core.io import atomic_write
+from alys.core.result import Result
+from alys.numerics.fitting import fit_hb
 
 __all__ = ["calibrate", "collapse", "calibrated_test", "analyse_fig3", "analyse_fig4", "hb_fit", "WINDOWS"]
 

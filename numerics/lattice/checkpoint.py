@@ -16,8 +16,8 @@ import zipfile
 
 import numpy as np
 
-from alys.errors import InputError
-from alys.io import atomic_write
+from alys.core.errors import InputError
+from alys.core.io import atomic_write
 
 __all__ = ["check_writable", "save", "load", "ARRAYS"]
 

@@ -26,11 +26,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from alys._version import __version__
-from alys.errors import InputError
-from alys.progress import progress as _progress
-from alys.result import make_provenance
-from numerics.stats import blocking_error
+from alys.core._version import __version__
+from alys.core.errors import InputError
+from alys.core.progress import progress as _progress
+from alys.core.result import make_provenance
+from alys.numerics.stats import blocking_error
 from . import checkpoint as _ck
 from . import kernels as _nb
 from ._checks import finite, positive, seed_record, seed_sequence

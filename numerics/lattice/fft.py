@@ -28,8 +28,8 @@ import json
 
 import numpy as np
 
-from alys.errors import InputError
-from alys.io import atomic_write
+from alys.core.errors import InputError
+from alys.core.io import atomic_write
 
 __all__ = ["available", "Pair", "export_wisdom", "import_wisdom", "FLAGS"]
 

@@ -71,7 +71,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from alys.errors import InputError, MissingExtra
+from alys.core.errors import InputError, MissingExtra
 from . import engine as _engine
 from . import fft as _fftw
 from . import kernels as _nb

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.fft as sfft
 
-from alys.errors import InputError
+from alys.core.errors import InputError
 from ._checks import check_L
 
 __all__ = ["propagator", "real_space_propagator", "stability_bound", "wavevectors", "CONTROLS", "WAVEVECTORS"]

@@ -27,8 +27,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from alys.errors import InputError
-from alys.result import Result, make_provenance
+from alys.core.errors import InputError
+from alys.core.result import Result, make_provenance
 from . import engine as _engine
 from ._checks import positive, seed_record, seed_sequence
 

@@ -1,7 +1,7 @@
 """Result objects of the lattice model: a member's configuration and a run."""
 from __future__ import annotations
 
-from alys.result import Result
+from alys.core.result import Result
 
 __all__ = ["LatticeState", "LatticeRun"]
 

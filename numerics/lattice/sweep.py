@@ -13,11 +13,11 @@ import time
 
 import numpy as np
 
-from alys._version import __version__
-from alys.io import atomic_write, to_jsonable
-from alys.progress import get_map
-from alys.result import Result, make_provenance
-from numerics.fitting.plots import plot_flow_curve
+from alys.core._version import __version__
+from alys.core.io import atomic_write, to_jsonable
+from alys.core.progress import get_map
+from alys.core.result import Result, make_provenance
+from alys.numerics.fitting.plots import plot_flow_curve
 from ._checks import seed_record, seed_sequence
 from .engine import run_members
 

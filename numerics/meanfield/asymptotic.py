@@ -1,7 +1,7 @@
 """The small-``Sigma`` series of ``sigma_M`` (eq. (8)) as a flow-curve method, with a remainder bound.
 
 Below alpha_c, ``sigma_M = sigma_Y + A Sigma^(1/2) + B Sigma + C Sigma^(3/2) + ...`` (the
-``sigma_M_terms`` of :func:`asymptotics.expand` at ``order=3``). The method sums the three
+``sigma_M_terms`` of :func:`alys.asymptotics.expand` at ``order=3``). The method sums the three
 leading terms and bounds the remainder by the next one, ``|C| Sigma^(3/2)``, summed as a
 geometric series of ratio ``2 r`` with ``r = rho Sigma^(1/2)``::
 
@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from alys.errors import InputError
+from alys.core.errors import InputError
 
 from .base import per_model
 
@@ -95,7 +95,7 @@ def series(model):
 def _series(model):
     """The :class:`Series` of ``model``, or the text of its refusal (memoized per model: the
     derivation costs 0.4-1 s once, then ~50 ms from the disk cache)."""
-    from asymptotics import expand        # the symbolic engine, loaded only when the series is asked for
+    from alys.asymptotics import expand        # the symbolic engine, loaded only when the series is asked for
     exp = expand(model, order=ORDER)
     if exp.regime != "below":
         return (f"the asymptotic series with a remainder bound exists below alpha_c only; "

@@ -21,10 +21,10 @@ import math
 
 import numpy as np
 
-from alys.errors import InputError, SolverError
-from alys.io import to_jsonable
-from alys.model.distributions import _PointMasses
-from alys.result import make_provenance
+from alys.core.errors import InputError, SolverError
+from alys.core.io import to_jsonable
+from alys.core.model.distributions import _PointMasses
+from alys.core.result import make_provenance
 
 from .asymptotic import series
 from .base import MAX_DPS, check_sigma, model_dict
@@ -163,9 +163,9 @@ def auto_flow_curve(model, gammadot=None, Sigma=None, rtol=1e-8, observables=("s
 
     Parameters
     ----------
-    model : alys.model.Model
+    model : alys.core.model.Model
     gammadot, Sigma : array_like, shape (N,)
-        Exactly one, as in :func:`numerics.meanfield.flow_curve`.
+        Exactly one, as in :func:`alys.numerics.meanfield.flow_curve`.
     rtol : float
         Relative error asked of ``sigma_M``, in ``RTOL_RANGE``.
     observables : sequence of str

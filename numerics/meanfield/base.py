@@ -1,10 +1,10 @@
 """The steady-state solver protocol of eq. (5), its result and the input checks every method shares.
 
 A method is a subclass of :class:`SteadySolver` registered by name in
-``numerics.meanfield.registry.METHODS`` (like ``scipy.integrate.solve_ivp``'s
+``alys.numerics.meanfield.registry.METHODS`` (like ``scipy.integrate.solve_ivp``'s
 ``METHODS``). Every method validates its input with the same functions
 (:func:`check_sigma`, :func:`check_tol`, :func:`check_dps`, :func:`check_nodes`), so
-one wrong ``Sigma`` gets the same :class:`~alys.errors.InputError` whatever the
+one wrong ``Sigma`` gets the same :class:`~alys.core.errors.InputError` whatever the
 ``method=``.
 """
 from __future__ import annotations
@@ -16,8 +16,8 @@ import time
 
 import numpy as np
 
-from alys.errors import InputError
-from alys.result import Result, make_provenance
+from alys.core.errors import InputError
+from alys.core.result import Result, make_provenance
 
 __all__ = ["SteadySolver", "SteadyState", "check_sigma", "check_tol", "check_dps", "check_nodes",
            "MIN_DPS", "MAX_DPS", "model_dict", "per_model"]
@@ -236,7 +236,7 @@ class SteadySolver:
     ``S`` (shape (N,), N >= 1) and every option, validated and with defaults filled in.
     ``_solve`` returns a :class:`SteadyState` with at least the keys of
     ``SteadyState``'s docstring, ``success=True`` and a private ``_density``; it never
-    returns an unconverged number (it raises :class:`~alys.errors.SolverError` with
+    returns an unconverged number (it raises :class:`~alys.core.errors.SolverError` with
     diagnostics instead), never mutates ``model`` or its inputs, and may extend
     :meth:`validate` (calling ``super()``) for its own options.
 

@@ -68,8 +68,8 @@ import time
 
 import numpy as np
 
-from alys.errors import InputError
-from alys.result import SolverError
+from alys.core.errors import InputError
+from alys.core.result import SolverError
 
 from .base import SteadySolver, SteadyState
 from .bvp_problem import Geometry
@@ -257,7 +257,7 @@ def steady_state(model, Sigma, tol=1e-8, guess=None, *, nodes=RHO_NODES, estimat
 
     Parameters
     ----------
-    model : alys.model.Model
+    model : alys.core.model.Model
         Any threshold density ``rho`` (atomic or continuous) and any residual-stress
         density ``Delta+`` (atomic or continuous) supported inside ``|sigma| < sigma_c``.
     Sigma : float or array_like, shape (N,)
@@ -310,7 +310,7 @@ def steady_state(model, Sigma, tol=1e-8, guess=None, *, nodes=RHO_NODES, estimat
 
     Examples
     --------
-    >>> from alys.model import Model
+    >>> from alys.core.model import Model
     >>> ss = steady_state(Model(0.3), [1e-6, 1e-2])
     >>> ss.sigma_M.round(6)
     array([0.220828, 0.263606])

@@ -1,6 +1,6 @@
 """The BVP of eq. (5) on one threshold slice: geometry (slices, pieces, sources) and the ODE system.
 
-See :mod:`numerics.meanfield.bvp` for the formulation. :class:`Geometry` holds what does
+See :mod:`alys.numerics.meanfield.bvp` for the formulation. :class:`Geometry` holds what does
 not depend on ``Sigma`` (slices, pieces split at the atoms and support edges of
 ``|Delta+|``, sources); :class:`System` is the right-hand side, the boundary conditions
 (both linear in the unknowns at fixed ``p = (ln d, eps)``), their Jacobians and the
@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from alys.errors import InputError
+from alys.core.errors import InputError
 
 __all__ = ["Geometry", "System", "SLICED_ABOVE"]
 

@@ -13,8 +13,8 @@ import warnings
 
 import numpy as np
 
-from alys.errors import InputError
-from alys.result import SolverError
+from alys.core.errors import InputError
+from alys.core.result import SolverError
 
 from .bvp_problem import System
 

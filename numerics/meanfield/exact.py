@@ -46,8 +46,8 @@ from functools import lru_cache
 import mpmath
 import numpy as np
 
-from alys.model import to_mpf
-from alys.result import SolverError
+from alys.core.model import to_mpf
+from alys.core.result import SolverError
 
 from .base import SteadySolver, SteadyState
 from .exact_kernel import (LONG_EPS, _edge_values, _Float, _Long, _Mp, _to_long, _unit_density,
@@ -404,7 +404,7 @@ def steady_state(model, Sigma, dps=None, nodes=32, tol=1e-13):
 
     Parameters
     ----------
-    model : alys.model.Model
+    model : alys.core.model.Model
         Any thresholds; point-mass or continuous residual stress.
     Sigma : float, str, mpmath.mpf or array_like of them, shape (N,)
         Effective shear rate ``G0 gammadot tau``; nonzero, either sign (a negative
@@ -436,7 +436,7 @@ def steady_state(model, Sigma, dps=None, nodes=32, tol=1e-13):
 
     Examples
     --------
-    >>> from alys.model import Model
+    >>> from alys.core.model import Model
     >>> ss = steady_state(Model(0.3), [1e-6, 1e-2])
     >>> ss.sigma_M.round(6)
     array([0.220828, 0.263606])

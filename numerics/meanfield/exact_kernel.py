@@ -14,7 +14,7 @@ from functools import lru_cache
 import mpmath
 import numpy as np
 
-from alys.model import to_mpf
+from alys.core.model import to_mpf
 
 __all__ = ["unit_source", "LONG_EPS"]
 

@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from alys.result import SolverError
+from alys.core.result import SolverError
 
 from .base import per_model
 

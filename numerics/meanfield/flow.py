@@ -12,9 +12,9 @@ import json
 
 import numpy as np
 
-from alys.errors import InputError
-from alys.io import atomic_write, to_jsonable
-from alys.result import Result
+from alys.core.errors import InputError
+from alys.core.io import atomic_write, to_jsonable
+from alys.core.result import Result
 
 from .base import check_sigma
 from .registry import solver
@@ -89,13 +89,13 @@ def flow_curve(model, gammadot=None, Sigma=None, method="exact", **options):
 
     Parameters
     ----------
-    model : alys.model.Model
+    model : alys.core.model.Model
     gammadot, Sigma : array_like, shape (N,)
         Exactly one: shear rates in ``(0, inf)``, or effective rates ``Sigma`` in
         ``(0, inf)``, from which ``gammadot`` is recovered by inverting the laws
         (eq. (3)). An empty array gives an empty curve (every field of shape (0,)).
     method : {"exact", "bvp"}
-        A key of ``numerics.meanfield.METHODS``.
+        A key of ``alys.numerics.meanfield.METHODS``.
     **options
         Passed to the solver (``dps``, ``nodes``, ``tol``, ...); checked by it.
 

@@ -5,7 +5,7 @@ one entry here.
 """
 from __future__ import annotations
 
-from alys.errors import InputError
+from alys.core.errors import InputError
 
 from .bvp import BVPSolver
 from .exact import ExactSolver
@@ -35,7 +35,7 @@ def steady_state(model, Sigma, method="exact", **options):
 
     Parameters
     ----------
-    model : alys.model.Model
+    model : alys.core.model.Model
     Sigma : float or array_like, shape (N,)
         Effective shear rate ``G0 gammadot tau``; ``(0, inf)`` for every method
         (``exact`` also takes ``Sigma < 0``, reversed shear). Empty gives an empty result.

@@ -4,12 +4,12 @@
 options, ``[protocol]`` with ``kind``, the grid, ``observables``, ``rtol``, optional
 ``method``; a ``[lattice]`` table for the lattice, :mod:`.lattice`) and runs it (:mod:`.run`);
 without ``method`` each point comes from the cheapest method whose error estimate meets
-``rtol`` (:mod:`numerics.meanfield.auto`), or from the lattice when an observable needs
+``rtol`` (:mod:`alys.numerics.meanfield.auto`), or from the lattice when an observable needs
 space or fluctuations. The transient kinds (``startup``, ``creep``, ``relaxation``,
-``saos``, ``laos``) run one protocol of eq. (1) with :mod:`numerics.transient`, its
+``saos``, ``laos``) run one protocol of eq. (1) with :mod:`alys.numerics.transient`, its
 arguments as protocol keys, keeping the arrays asked for in ``observables``
 (:func:`.run.transient_record`). List-valued keys make a grid of tasks
-(:meth:`Scene.expand`), which :func:`numerics.sweeps.sweep` runs on workers through a
+(:meth:`Scene.expand`), which :func:`alys.numerics.sweeps.sweep` runs on workers through a
 results store.
 """
 from .run import SceneResult, TransientRun, run_scene, run_task, transient_record

@@ -2,7 +2,7 @@
 
 A lattice scene (``method = "lattice"``, or ``auto`` asking for an observable that needs
 space or fluctuations) runs the elasto-plastic lattice model of the paper's eqs. (9), (10)
-(:mod:`numerics.lattice`) over the protocol's ``gammadot``, swept downward: each rate starts
+(:mod:`alys.numerics.lattice`) over the protocol's ``gammadot``, swept downward: each rate starts
 from the configuration and generator state the previous rate left, so one sweep is one
 task whatever the scheduler. The table::
 
@@ -15,8 +15,8 @@ task whatever the scheduler. The table::
 
 plus ``g0``, ``psi1``, ``psi2``, ``g0_in``, ``dt``, ``preset``, ``E_mean``, ``E_min``, ``G_thr``,
 ``tau_f``, ``wavevector``, ``precision`` (``"float64"`` or ``"float32"``), ``backend``,
-``first_strain``, ``first_discard`` and ``sample`` as in :class:`numerics.lattice.LatticeModel`
-and :func:`numerics.lattice.flow_curve`.
+``first_strain``, ``first_discard`` and ``sample`` as in :class:`alys.numerics.lattice.LatticeModel`
+and :func:`alys.numerics.lattice.flow_curve`.
 
 The stream of a task is ``SeedSequence(seed, spawn_key=...)`` keyed by a hash of its other
 parameters but ``backend`` and ``precision`` (:func:`task_seed`): tasks that differ in a
@@ -32,7 +32,7 @@ import math
 
 import numpy as np
 
-from alys.errors import InputError
+from alys.core.errors import InputError
 
 __all__ = ["LATTICE_KEYS", "LATTICE_GIVES", "NEEDS_LATTICE", "check_lattice", "task_seed", "run_lattice"]
 
@@ -75,8 +75,8 @@ def _model_kwargs(spec):
 
 
 def lattice_model(spec):
-    """The :class:`numerics.lattice.LatticeModel` of a checked table."""
-    from numerics.lattice import LatticeModel       # pulls in numba at import time
+    """The :class:`alys.numerics.lattice.LatticeModel` of a checked table."""
+    from alys.numerics.lattice import LatticeModel       # pulls in numba at import time
     return LatticeModel(spec["L"], spec["gamma_c"], **_model_kwargs(spec))
 
 
@@ -117,7 +117,7 @@ def check_lattice(data, where):
     data : dict
         The table as read.
     where : object
-        Names a key with its line (:class:`numerics.scenes.spec._Where`).
+        Names a key with its line (:class:`alys.numerics.scenes.spec._Where`).
 
     Returns
     -------
@@ -248,7 +248,7 @@ def run_lattice(spec, gammadot, observables, seed, reason_of):
         stress autocorrelation ``C(r)`` of the rate's final configuration.
     curve : numerics.lattice.LatticeFlowCurve
     """
-    from numerics.lattice.sweep import make_curve, sweep
+    from alys.numerics.lattice.sweep import make_curve, sweep
     model = lattice_model(spec)
     gds = tuple(sorted((float(g) for g in gammadot), reverse=True))
     runs = sweep([model], gds, spec["strain"], spec["discard"], [seed], first_strain=spec["first_strain"],

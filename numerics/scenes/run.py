@@ -1,11 +1,11 @@
 """Running a scene: the protocol's points, each from the method its ``rtol`` allows.
 
 A transient kind (startup, creep, relaxation, saos, laos) is one call of its
-:mod:`numerics.transient` function with the scene's arguments; its output keeps the
+:mod:`alys.numerics.transient` function with the scene's arguments; its output keeps the
 keys of ``alys transient --json`` but the arrays not asked for in ``observables``.
 
 A scene with swept (list-valued) keys runs its tasks one after the other here; to run
-them on workers with a results store, see :func:`numerics.sweeps.sweep`.
+them on workers with a results store, see :func:`alys.numerics.sweeps.sweep`.
 """
 from __future__ import annotations
 
@@ -15,12 +15,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from alys.errors import InputError
-from alys.io import atomic_write, to_jsonable
-from alys.result import Result, make_provenance
+from alys.core.errors import InputError
+from alys.core.io import atomic_write, to_jsonable
+from alys.core.result import Result, make_provenance
 
-from numerics.meanfield import flow_curve, steady_state
-from numerics.meanfield.auto import auto_flow_curve
+from alys.numerics.meanfield import flow_curve, steady_state
+from alys.numerics.meanfield.auto import auto_flow_curve
 
 from .lattice import NEEDS_LATTICE, run_lattice, task_seed
 from .spec import TRANSIENT_KINDS, TRANSIENT_OBSERVABLES, Scene, load_scene
@@ -41,7 +41,7 @@ class SceneResult(Result):
         One per grid point (of every task): the keys of a ``flowcurve`` point (``gammadot``,
         ``Sigma``, ``sigma_M``, ``sigma_M_err``, ``D``, ..., ``error_estimate``, ``method``) and
         ``reason``; lattice points have ``gammadot``, ``seed``, ``sigma_M``, ``sigma_M_err``,
-        ``error_estimate``, ``plastic_fraction``, ... (:func:`numerics.scenes.lattice.run_lattice`).
+        ``error_estimate``, ``plastic_fraction``, ... (:func:`alys.numerics.scenes.lattice.run_lattice`).
         With swept keys each point also carries its task's values (``alpha``, ``seed``, ...).
     observables : list of str
     rtol : float
@@ -135,7 +135,7 @@ def _density(scene):
 
 
 def _exponent(model):
-    from asymptotics import expand        # the symbolic engine, only when the exponent is asked for
+    from alys.asymptotics import expand        # the symbolic engine, only when the exponent is asked for
     try:
         return float(expand(model).exponent)
     except NotImplementedError as err:     # a model outside the engine's families
@@ -148,8 +148,8 @@ class TransientRun:
 
     Attributes
     ----------
-    model : alys.model.Model
-    result : numerics.transient.TimeSeries or numerics.transient.Spectrum
+    model : alys.core.model.Model
+    result : alys.numerics.transient.TimeSeries or alys.numerics.transient.Spectrum
         Everything the protocol computed, whatever the scene's ``observables``.
     """
 
@@ -162,7 +162,7 @@ def transient_record(result, scene):
 
     Parameters
     ----------
-    result : numerics.transient.TimeSeries or numerics.transient.Spectrum
+    result : alys.numerics.transient.TimeSeries or alys.numerics.transient.Spectrum
     scene : Scene
         A transient kind.
 
@@ -179,7 +179,7 @@ def transient_record(result, scene):
 
 def _transient_task(scene):
     """``(points, extras, TransientRun)`` of a transient task (rows of its arrays, its summary)."""
-    import numerics.transient as transient
+    import alys.numerics.transient as transient
     result = getattr(transient, scene.kind)(scene.model, **scene.transient)
     record = transient_record(result, scene)
     axis = "omega" if scene.kind == "saos" else "t"
@@ -199,7 +199,7 @@ def run_task(scene, seed=None):
     scene : Scene
         A scene whose ``axes`` are empty (an item of :meth:`Scene.expand`).
     seed : numpy.random.SeedSequence, optional
-        The lattice stream; default :func:`numerics.scenes.lattice.task_seed` of the task.
+        The lattice stream; default :func:`alys.numerics.scenes.lattice.task_seed` of the task.
 
     Returns
     -------
@@ -243,9 +243,9 @@ def run_scene(path_or_dict):
     Parameters
     ----------
     path_or_dict : str, pathlib.Path, dict or Scene
-        See :mod:`numerics.scenes.spec` for the format. Without ``method``, a scene
+        See :mod:`alys.numerics.scenes.spec` for the format. Without ``method``, a scene
         means ``method = "auto"``: each point from the cheapest method whose error
-        estimate meets ``rtol`` (:func:`numerics.meanfield.auto.auto_flow_curve`), or the
+        estimate meets ``rtol`` (:func:`alys.numerics.meanfield.auto.auto_flow_curve`), or the
         lattice when an observable needs space or fluctuations. Swept (list-valued) keys
         run one task per combination, in this process.
 

@@ -23,7 +23,7 @@ fluctuations that mean field cannot give (``spatial_correlations``, ``fluctuatio
 (``Sigma``/``gammadot`` are the points of one curve, not a swept key).
 
 **Transients.** ``kind`` = ``startup``, ``creep``, ``relaxation``, ``saos`` or ``laos`` runs
-that protocol of eq. (1) with the transient solver (:mod:`numerics.transient`), the keys
+that protocol of eq. (1) with the transient solver (:mod:`alys.numerics.transient`), the keys
 being the library's arguments::
 
     [protocol]
@@ -39,9 +39,9 @@ with ``nodes`` and ``degree`` (the grid's polynomial degree) for every kind. ``m
 ``initial = ["quench", "rest:0.01"]``) is swept like a ``[model]`` key: one run per value.
 
 ``observables``, ``rtol`` and ``method`` may also stand at the top, before any table.
-Every error is an :class:`~alys.errors.InputError` naming the key and, for a file, its
+Every error is an :class:`~alys.core.errors.InputError` naming the key and, for a file, its
 line (``scene.toml:7: protocol.rtol must be ...``). Nothing in the file is executed:
-distribution specs go through :func:`alys.model.parse_spec`.
+distribution specs go through :func:`alys.core.model.parse_spec`.
 """
 from __future__ import annotations
 
@@ -53,8 +53,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from alys.errors import InputError, MissingExtra
-from alys.model import Laws, Model, parse_spec
+from alys.core.errors import InputError, MissingExtra
+from alys.core.model import Laws, Model, parse_spec
 
 from .lattice import LATTICE_GIVES, NEEDS_LATTICE, check_lattice, task_parameters
 
@@ -71,7 +71,7 @@ __all__ = ["Scene", "load_scene", "KINDS", "TRANSIENT_KINDS", "OBSERVABLES", "TR
 
 #: Steady protocols (mean field or lattice).
 STEADY_KINDS = ("flow_curve", "steady_state")
-#: Transient protocols of eq. (1) (:mod:`numerics.transient`).
+#: Transient protocols of eq. (1) (:mod:`alys.numerics.transient`).
 TRANSIENT_KINDS = ("startup", "creep", "relaxation", "saos", "laos")
 #: Protocols a scene runs.
 KINDS = STEADY_KINDS + TRANSIENT_KINDS
@@ -101,7 +101,7 @@ class Scene:
 
     Attributes
     ----------
-    model : alys.model.Model or None
+    model : alys.core.model.Model or None
         At the first value of each swept key; None for a lattice scene without ``[model]``.
     kind : str
         One of :data:`KINDS`.
@@ -123,7 +123,7 @@ class Scene:
     axes : tuple of (str, str, tuple)
         ``(table, key, values)`` of each swept (list-valued) key; ``seeds`` is ``("lattice", "seed", ...)``.
     transient : dict or None
-        A transient kind: the keyword arguments of its :mod:`numerics.transient` function
+        A transient kind: the keyword arguments of its :mod:`alys.numerics.transient` function
         (JSON-ready; ``rtol`` included but for saos, whose ``rtol`` is nan: no time steps).
         ``grid_name`` and ``grid`` are then ``"omega"`` and the frequencies for saos, else None.
     """
@@ -473,7 +473,7 @@ _ZERO_RATE = ("relaxation", "laos")
 def _transient_value(key, v, where):
     """One value of a transient protocol key, checked (an InputError names key and line)."""
     if key in ("initial", "around"):
-        from numerics.transient import parse_initial       # the solver's own reading of the spec
+        from alys.numerics.transient import parse_initial       # the solver's own reading of the spec
         if not isinstance(v, str):
             raise where.error("protocol", key, f"must be a string steady:S, rest:S or quench, got {v!r}")
         try:
@@ -531,7 +531,7 @@ def _transient_protocol(kind, proto, where):
 
 
 def _library_arguments(kind, values, rtol):
-    """The keyword arguments of the :mod:`numerics.transient` function, defaults as the library's."""
+    """The keyword arguments of the :mod:`alys.numerics.transient` function, defaults as the library's."""
     grid = {"p": values["degree"]} if "degree" in values else {}
     common = {"nodes": values.get("nodes"), "grid": grid}
     initial = values.get("initial", _INITIAL[kind])

@@ -21,7 +21,7 @@ import concurrent.futures as cf
 import os
 import time
 
-from alys.errors import InputError
+from alys.core.errors import InputError
 
 from .worker import failed
 

@@ -1,6 +1,6 @@
 """The tasks of a sweep: one per combination of a scene's swept keys, keyed by a parameter hash.
 
-A task is one :class:`numerics.scenes.Scene` without swept keys (an item of
+A task is one :class:`alys.numerics.scenes.Scene` without swept keys (an item of
 :meth:`Scene.expand`): it computes the protocol's whole grid (a mean-field flow curve, or
 one downward lattice rate sweep). Its key is the SHA-256 of its full parameters
 (:meth:`Scene.task_parameters`: model or lattice table, grid, observables, method, rtol)
@@ -13,10 +13,10 @@ import hashlib
 import json
 from dataclasses import dataclass
 
-from alys._version import __version__
-from alys.io import to_jsonable
+from alys.core._version import __version__
+from alys.core.io import to_jsonable
 
-from numerics.scenes import Scene, load_scene
+from alys.numerics.scenes import Scene, load_scene
 
 __all__ = ["Task", "tasks", "task_key", "canonical"]
 

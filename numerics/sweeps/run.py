@@ -12,11 +12,11 @@ from __future__ import annotations
 import sys
 import time
 
-from alys.errors import InputError
-from alys.io import to_jsonable
-from alys.result import Result, make_provenance
+from alys.core.errors import InputError
+from alys.core.io import to_jsonable
+from alys.core.result import Result, make_provenance
 
-from numerics.scenes import Scene, load_scene
+from alys.numerics.scenes import Scene, load_scene
 
 from .executors import runner
 from .grid import tasks as make_tasks
@@ -187,15 +187,15 @@ def sweep(scene, store, map=None, *, retry_failed=False, reuse_any_version=False
     ----------
     scene : str, pathlib.Path, dict or Scene
         Its list-valued ``[model]`` and ``[lattice]`` keys are swept (one task per
-        combination; :mod:`numerics.scenes.spec`).
+        combination; :mod:`alys.numerics.scenes.spec`).
     store : str, os.PathLike or ResultsStore
         The SQLite file of the study (created when missing).
     map : None, callable, or executor
-        Where tasks run (:func:`numerics.sweeps.executors.runner`): None for the built-in map
+        Where tasks run (:func:`alys.numerics.sweeps.executors.runner`): None for the built-in map
         in this process; a ``concurrent.futures`` executor; any object with ``.submit`` or
         ``.map`` (dask's ``client.get_executor()``, ``mpi4py.futures.MPIPoolExecutor``); a
         map-like callable. Results never depend on it: each task's stream is keyed by the
-        task (:func:`numerics.scenes.lattice.task_seed`).
+        task (:func:`alys.numerics.scenes.lattice.task_seed`).
     retry_failed : bool
         Rerun tasks that failed before (default: report them as failed).
     reuse_any_version : bool

@@ -30,9 +30,9 @@ import threading
 import time
 import uuid
 
-from alys._version import __version__
-from alys.errors import InputError
-from alys.io import to_jsonable
+from alys.core._version import __version__
+from alys.core.errors import InputError
+from alys.core.io import to_jsonable
 
 from . import views
 from .worker import now as _now
@@ -311,7 +311,7 @@ class ResultsStore:
             return "claimed"
 
     def finish(self, task, token, outcome):
-        """Write ``task``'s outcome (from :func:`numerics.sweeps.worker.compute`) in one transaction.
+        """Write ``task``'s outcome (from :func:`alys.numerics.sweeps.worker.compute`) in one transaction.
 
         Returns
         -------

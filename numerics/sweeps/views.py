@@ -13,10 +13,10 @@ import pathlib
 
 import numpy as np
 
-from alys.errors import InputError
-from alys.io import atomic_write, to_jsonable
-from alys.result import Result, make_provenance
-from numerics.fitting.plots import plot_flow_curve
+from alys.core.errors import InputError
+from alys.core.io import atomic_write, to_jsonable
+from alys.core.result import Result, make_provenance
+from alys.numerics.fitting.plots import plot_flow_curve
 
 __all__ = ["StoredFlowCurve", "git_commit", "rows", "to_csv", "to_json", "flow_curve"]
 
@@ -143,7 +143,7 @@ class StoredFlowCurve(Result):
         The store keys of the tasks behind it (several when averaged).
     params : dict
         The parameters of the (first) task, its ``model`` or ``lattice`` table merged in
-        (``params["gamma_c"]``), so :func:`numerics.lattice.calibrate` takes the curve.
+        (``params["gamma_c"]``), so :func:`alys.numerics.lattice.calibrate` takes the curve.
     seeds : list
         The seeds of the tasks (lattice).
     """

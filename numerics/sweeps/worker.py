@@ -11,9 +11,9 @@ import socket
 import time
 import warnings
 
-from alys.io import to_jsonable
+from alys.core.io import to_jsonable
 
-import numerics.scenes as scenes
+import alys.numerics.scenes as scenes
 
 __all__ = ["compute", "failed"]
 
@@ -36,7 +36,7 @@ def compute(payload):
     Parameters
     ----------
     payload : dict
-        :meth:`numerics.sweeps.grid.Task.payload`: ``scene`` (the task's tables), ``source``, ``key``.
+        :meth:`alys.numerics.sweeps.grid.Task.payload`: ``scene`` (the task's tables), ``source``, ``key``.
 
     Returns
     -------

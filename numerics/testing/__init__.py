@@ -1,7 +1,7 @@
 """Tools for property-based tests of scaling claims, for this model and for your own.
 
 Needs hypothesis (``pip install 'alys[test]'``); importing without it raises
-``alys.errors.MissingExtra`` (an ``ImportError``). Also available as ``alys.testing``.
+``alys.core.errors.MissingExtra`` (an ``ImportError``). Also available as ``alys.testing``.
 
 Modules
 -------
@@ -11,7 +11,7 @@ assertions  assert_power_law, assert_flow_curve_regime, assert_close_to_referenc
 Examples
 --------
 >>> from hypothesis import given, settings
->>> from numerics.testing import models, assert_flow_curve_regime
+>>> from alys.numerics.testing import models, assert_flow_curve_regime
 >>> @settings(max_examples=5)
 ... @given(models(regime="below", residual="full", thresholds="dirac"))
 ... def test_half_law(model):
@@ -20,8 +20,8 @@ Examples
 try:
     from hypothesis import strategies as _strategies     # the optional dependency, checked once here
 except ImportError:
-    from alys.errors import MissingExtra
-    raise MissingExtra("hypothesis", "test", "numerics.testing") from None
+    from alys.core.errors import MissingExtra
+    raise MissingExtra("hypothesis", "test", "alys.numerics.testing") from None
 del _strategies
 
 from .assertions import (DEFAULT_MARGIN, REGIME_EXPONENTS, SIGMAS, assert_close_to_reference,

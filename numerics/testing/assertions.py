@@ -6,7 +6,7 @@ them needs hypothesis.
 
 assert_power_law
     ``y = c x**n`` (or ``y0 + c x**n``) with the error bar of
-    :func:`numerics.fitting.window_scan`: fit covariance combined with the drift of ``n``
+    :func:`alys.numerics.fitting.window_scan`: fit covariance combined with the drift of ``n``
     over sub-windows. Fails when ``n`` is incompatible with the claim, and also when the
     data cannot tell the claim from an alternative.
 assert_flow_curve_regime
@@ -20,9 +20,9 @@ import math
 
 import numpy as np
 
-from alys.errors import InputError
-from numerics.fitting import window_scan
-from numerics.meanfield import flow_curve
+from alys.core.errors import InputError
+from alys.numerics.fitting import window_scan
+from alys.numerics.meanfield import flow_curve
 
 __all__ = ["assert_power_law", "assert_flow_curve_regime", "assert_close_to_reference", "SIGMAS",
            "DEFAULT_MARGIN", "REGIME_EXPONENTS"]
@@ -54,7 +54,7 @@ def assert_power_law(x, y, exponent, *, offset=False, rtol=None, window=None, ag
                      min_points=5):
     """Assert ``y = c x**n`` (``y = y0 + c x**n`` with ``offset``) with ``n`` = ``exponent``.
 
-    The fit and its error bar are those of :func:`numerics.fitting.window_scan`: the
+    The fit and its error bar are those of :func:`alys.numerics.fitting.window_scan`: the
     Herschel-Bulkley form ``y0 + c x**n`` (``y0 >= 0``) over all points, the error
     ``hypot(covariance, drift over every sub-window of >= min_points points)``. With
     ``offset=False`` the data are pure power laws, so ``y0`` comes out 0 and only widens
@@ -137,7 +137,7 @@ def _regime_name(regime):
 def assert_flow_curve_regime(model, regime, *, points=13, method="exact"):
     """Assert the regime of ``model`` and the low-rate law of its flow curve.
 
-    Checks that ``asymptotics.expand(model).regime`` is ``regime``, then measures the
+    Checks that ``alys.asymptotics.expand(model).regime`` is ``regime``, then measures the
     exponent of ``sigma_M(gammadot)`` on ``points`` rates where ``Sigma`` spans
     ``[1e-10, 1e-6]`` (``[1e-14, 1e-10]`` at alpha_c) and asserts it with
     :func:`assert_power_law` against the other regimes' exponents: ``p (1 + psi1 - psi2)``
@@ -147,7 +147,7 @@ def assert_flow_curve_regime(model, regime, *, points=13, method="exact"):
     -------
     numerics.fitting.WindowScan
     """
-    from asymptotics import expand       # the symbolic engine, only when asked for
+    from alys.asymptotics import expand       # the symbolic engine, only when asked for
 
     name = _regime_name(regime)
     ex = expand(model)

@@ -22,8 +22,8 @@ from fractions import Fraction
 from hypothesis import settings
 from hypothesis import strategies as st
 
-from alys.errors import InputError
-from alys.model import Dirac, Discrete, Laws, Model, Uniform
+from alys.core.errors import InputError
+from alys.core.model import Dirac, Discrete, Laws, Model, Uniform
 
 __all__ = ["budget", "thresholds", "residuals", "rate_laws", "shear_rates", "models", "critical_alpha",
            "THRESHOLD_KINDS", "RESIDUAL_KINDS", "REGIMES"]

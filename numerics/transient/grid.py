@@ -17,7 +17,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from alys.errors import InputError
+from alys.core.errors import InputError
 
 __all__ = ["gll", "SliceMesh", "graded", "slice_mesh", "tail_length"]
 

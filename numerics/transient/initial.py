@@ -20,8 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from alys.errors import InputError
-from numerics.meanfield import steady_state
+from alys.core.errors import InputError
+from alys.numerics.meanfield import steady_state
 
 from .drive import RateDrive
 from .grid import tail_length

@@ -26,10 +26,10 @@ import numpy as np
 import scipy.linalg as la
 import scipy.sparse.linalg as spla
 
-from alys.errors import InputError
-from alys.io import atomic_write
-from alys.progress import progress
-from alys.result import SolverError
+from alys.core.errors import InputError
+from alys.core.io import atomic_write
+from alys.core.progress import progress
+from alys.core.result import SolverError
 
 __all__ = ["integrate", "Integration"]
 
@@ -153,7 +153,7 @@ def integrate(system, P0, s_end, *, z0=None, rtol=1e-8, atol=1e-12, h0=None, h_m
     max_steps : int
         Raise SolverError beyond this many steps.
     show_progress : bool
-        Draw a progress bar (``alys.progress``) over ``s``.
+        Draw a progress bar (``alys.core.progress``) over ``s``.
 
     Returns
     -------

@@ -183,7 +183,7 @@ def discretise(model, ell_min, ell_max, nodes=None, extra=(), p=None, h_factor=N
 
     Parameters
     ----------
-    model : alys.model.Model
+    model : alys.core.model.Model
     ell_min, ell_max : float
         Thinnest and widest layer or tail the run will meet (:func:`.grid.tail_length`).
     nodes : int, optional

@@ -27,8 +27,8 @@ import numpy as np
 import scipy.linalg as la
 import scipy.sparse.linalg as spla
 
-from alys.errors import InputError
-from alys.result import SolverError, make_provenance
+from alys.core.errors import InputError
+from alys.core.result import SolverError, make_provenance
 
 from .drive import RateDrive
 from .grid import tail_length
@@ -75,7 +75,7 @@ def saos(model, omega, around_Sigma=None, around="rest:0.01", nodes=None, grid=N
 
     Parameters
     ----------
-    model : alys.model.Model
+    model : alys.core.model.Model
     omega : array_like
         Angular frequencies (> 0), physical units.
     around_Sigma : float, optional

@@ -17,9 +17,9 @@ import time as _time
 import numpy as np
 from scipy.optimize import brentq
 
-from alys.errors import InputError
-from alys.result import SolverError, make_provenance
-from numerics.meanfield import steady_state
+from alys.core.errors import InputError
+from alys.core.result import SolverError, make_provenance
+from alys.numerics.meanfield import steady_state
 
 from .drive import RateDrive, StressControl
 from .grid import tail_length
@@ -147,7 +147,7 @@ def startup(model, gammadot=None, Sigma=None, t_end=None, initial="quench", rtol
 
     Parameters
     ----------
-    model : alys.model.Model
+    model : alys.core.model.Model
     gammadot, Sigma : float
         Exactly one: the shear rate, or ``Sigma = G0 gammadot tau`` (reduced units: equal).
     t_end : float
@@ -249,7 +249,7 @@ def relaxation(model, t_end, initial="steady:0.01", strain=None, rtol=1e-8, node
 
     Parameters
     ----------
-    model : alys.model.Model
+    model : alys.core.model.Model
         With ``psi1 = psi2 = 0`` (``tau(0)`` is otherwise 0 or infinite).
     t_end : float
         Duration (units of ``tau0``).
@@ -321,7 +321,7 @@ def creep(model, sigma, t_end, initial="quench", rtol=1e-8, nodes=None, grid=Non
 
     Parameters
     ----------
-    model : alys.model.Model
+    model : alys.core.model.Model
     sigma : float
         Imposed stress (> 0).
     t_end : float

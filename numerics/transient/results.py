@@ -1,6 +1,6 @@
 """Result objects of the transient protocols: time series and spectra, with plots and atomic files.
 
-Each result is an :class:`alys.result.Result` whose array keys (``COLUMNS``) share one
+Each result is an :class:`alys.core.result.Result` whose array keys (``COLUMNS``) share one
 length; the scalars and small dicts (``final``, ``overshoot``, ``error_estimate``, ...)
 sit beside them. ``to_csv`` writes the columns under a ``#`` provenance line,
 ``to_json`` the whole result with its provenance; both atomically.
@@ -12,8 +12,8 @@ import json
 
 import numpy as np
 
-from alys.io import atomic_write, to_jsonable
-from alys.result import Result
+from alys.core.io import atomic_write, to_jsonable
+from alys.core.result import Result
 
 __all__ = ["TimeSeries", "Spectrum"]
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import mpmath
 
-from numerics.meanfield import steady_state
+from alys.numerics.meanfield import steady_state
 
 __all__ = ["extrapolate", "measure", "agreement"]
 

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from alys.model import Dirac, Discrete, Laws, Model, Uniform
+from alys.core.model import Dirac, Discrete, Laws, Model, Uniform
 
 from .checks import LATTICE, LATTICE_QUICK, CalibratedCheck, CollapseCheck, Grid, LatticeCheck, MeanFieldCheck
 from .fluidisation import FLUIDISATION

@@ -1,6 +1,6 @@
 """The kinds of check of ``alys verify``, as typed, frozen objects.
 
-A check is a prediction of the asymptotic engine (``asymptotics.expand``) and how to
+A check is a prediction of the asymptotic engine (``alys.asymptotics.expand``) and how to
 measure it. Every kind shares :class:`Check`: ``prediction`` (the label: ``1/2``, ``1/5``
 or ``(1+psi1-psi2)/2``), ``case``, ``method``, ``window`` (rates), ``quick`` (part of
 the ``--quick`` set), :meth:`~Check.predicted`, :meth:`~Check.alternatives` (the laws the
@@ -16,7 +16,7 @@ row must reject), :meth:`~Check.measure` (returns a typed
 
 Lattice checks name the curves they need (:meth:`Check.curves`); the driver sweeps each
 distinct curve once and hands them to :meth:`Check.measure`. The list of checks of a
-run is declared in :mod:`numerics.verify.catalog`.
+run is declared in :mod:`alys.numerics.verify.catalog`.
 """
 from __future__ import annotations
 
@@ -27,12 +27,12 @@ from typing import ClassVar
 
 import numpy as np
 
-from alys.errors import InputError
-from alys.model import Laws, Model
-from alys.result import make_provenance
-from asymptotics import expand
-from numerics.fitting import window_scan
-from numerics.meanfield import flow_curve
+from alys.core.errors import InputError
+from alys.core.model import Laws, Model
+from alys.core.result import make_provenance
+from alys.asymptotics import expand
+from alys.numerics.fitting import window_scan
+from alys.numerics.meanfield import flow_curve
 
 from .lattice import CurveKey, LatticeSettings, calibrated_fit, collapse_fit, curve_info, free_fit
 from .table import PASS_SIGMAS, CalibratedRow, CollapseRow, LatticeRow, MeanFieldRow
@@ -162,7 +162,7 @@ class Check:
                 "alternatives": list(self.alternatives()), "note": self.note}
 
     def provenance(self, seed=None):
-        """Provenance record of the row (see ``alys.result.make_provenance``)."""
+        """Provenance record of the row (see ``alys.core.result.make_provenance``)."""
         return make_provenance(self.parameters(), self.method, tol=PASS_SIGMAS, seed=seed,
                                alternatives=list(self.alternatives()),
                                tol_meaning="PASS when |measured - predicted| <= tol * error and "
@@ -195,11 +195,11 @@ class MeanFieldCheck(Check):
     ----------
     prediction, label, quick
         As in :class:`Check`.
-    model : alys.model.Model
+    model : alys.core.model.Model
     grid : Grid
         Shear rates of the flow curve.
     method : {"exact", "bvp"}
-        Solver of ``numerics.meanfield.flow_curve``.
+        Solver of ``alys.numerics.meanfield.flow_curve``.
     """
 
     model: Model

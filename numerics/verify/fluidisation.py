@@ -7,7 +7,7 @@ mean-field model both transients are controlled by strain (the start-up settles 
 a strain of order one, the creep after a strain of order one at the steady rate), so
 ``a = 1 + psi1`` and ``b = 2 (1 + psi1) / (1 + psi1 - psi2)`` at leading order and the
 relation holds with the ``n`` of eq. (4) (derivations/notes/fluidisation.tex). The row
-measures ``a/b`` with the transient solver (:mod:`numerics.fluidisation.study`) and
+measures ``a/b`` with the transient solver (:mod:`alys.numerics.fluidisation.study`) and
 tests it against the predicted ``n``, rejecting the stated alternative ``a/b = 1``
 (``a = b``: a fluidisation time that ignores the flow curve).
 
@@ -20,8 +20,8 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field, replace
 
-from alys.model import Model
-from numerics.fluidisation.study import QUICK, Case, measure_case, run_task, tasks
+from alys.core.model import Model
+from alys.numerics.fluidisation.study import QUICK, Case, measure_case, run_task, tasks
 
 from .checks import Check, predicted_exponent
 from .table import MeanFieldRow
@@ -38,14 +38,14 @@ class FluidisationCheck(Check):
     prediction, label, quick, note
         As in :class:`~numerics.verify.checks.Check`; ``prediction`` is the JSON name,
         ``"fluidisation"`` (the predicted value is the ``n`` of eq. (4)).
-    model : alys.model.Model
+    model : alys.core.model.Model
     initial : str
         Initial state of both protocols (``quench``, ``rest:S``, ``steady:S``).
     alternative : float
         The ratio the row must reject.
     rates, distances : tuple of float
         Shear rates of the start-ups and stresses ``sigma - sigma_Y`` of the creeps
-        (default: :data:`numerics.fluidisation.study.QUICK`, about 20 s).
+        (default: :data:`alys.numerics.fluidisation.study.QUICK`, about 20 s).
     """
 
     model: Model = field(default_factory=lambda: Model(0.3))
@@ -108,6 +108,6 @@ def _quad(row, *keys):
     return r * ((ea / a["exponent"]) ** 2 + (eb / b["exponent"]) ** 2) ** 0.5
 
 
-#: The check of ``numerics.verify.catalog.CHECKS``.
+#: The check of ``alys.numerics.verify.catalog.CHECKS``.
 FLUIDISATION = FluidisationCheck("fluidisation", "HL alpha=0.3 from a quench: n = a/b (start-up a, creep b)",
                                  model=Model(0.3), initial="quench", alternative=1.0)

@@ -11,7 +11,7 @@ fresh run or in a resumed one, and no two curves of a run share one.
 From the curves, in the parent process:
 
 * :func:`free_fit`: free Herschel-Bulkley exponent of ``sigma_M(gammadot)``, eq. (4),
-  with the window error bar of :func:`numerics.fitting.window_scan`;
+  with the window error bar of :func:`alys.numerics.fitting.window_scan`;
 * :func:`collapse_fit`: slope of ``(sigma_M - sigma_y)/sigma_y`` against
   ``G0 gammadot tau`` with ``sigma_y`` and ``tau(gamma_c)`` calibrated per curve
   (the paper's Fig. 3b);
@@ -30,8 +30,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from numerics.fitting import window_scan
-from numerics.lattice import LatticeModel, calibrate, calibrated_test, collapse, flow_curves
+from alys.numerics.fitting import window_scan
+from alys.numerics.lattice import LatticeModel, calibrate, calibrated_test, collapse, flow_curves
 
 __all__ = ["LatticeSettings", "CurveKey", "curve_seeds", "sweep", "free_fit", "collapse_fit",
            "calibrated_fit", "calibration_error", "curve_info"]
@@ -94,7 +94,7 @@ class CurveKey:
     g0_in: str = "full"
 
     def model(self):
-        """The :class:`numerics.lattice.LatticeModel` of this curve."""
+        """The :class:`alys.numerics.lattice.LatticeModel` of this curve."""
         return LatticeModel(self.settings.L, self.gamma_c, psi1=self.psi1, psi2=self.psi2, g0_in=self.g0_in)
 
 
@@ -103,7 +103,7 @@ def curve_seeds(keys):
 
     The ``i``-th distinct curve of a seed gets child ``i`` of ``SeedSequence(seed)``,
     whatever its settings; a seed of one curve gives the root itself (as
-    ``numerics.lattice.flow_curves`` does).
+    ``alys.numerics.lattice.flow_curves`` does).
     """
     groups = {}
     for key in dict.fromkeys(keys):

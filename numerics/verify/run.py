@@ -21,9 +21,9 @@ import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from contextlib import contextmanager
 
-from alys.io import atomic_write
-from alys.progress import get_map
-from alys.result import make_provenance
+from alys.core.io import atomic_write
+from alys.core.progress import get_map
+from alys.core.result import make_provenance
 
 from .catalog import select
 from .figures import figures
@@ -49,14 +49,14 @@ def verify(quick=False, lattice=True, pool=None, progress=None, out=None, checks
     pool : Executor or map-like, optional
         Runs the tasks in parallel: a ``concurrent.futures.Executor`` (tasks are
         collected as they finish), or any map-like callable or object with ``.map``
-        (see ``alys.progress.get_map``). Default: in this process.
+        (see ``alys.core.progress.get_map``). Default: in this process.
     progress : callable, optional
         Called with each finished row (reused rows included), in the order they finish.
     out : str or ResumeStore, optional
         Resume store (or its file or folder): rows found there for the same check
         definition and package version are reused, and every new row is filed there.
     checks : sequence of Check, optional
-        The checks to select from (default ``numerics.verify.catalog.CHECKS``).
+        The checks to select from (default ``alys.numerics.verify.catalog.CHECKS``).
 
     Returns
     -------

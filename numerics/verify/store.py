@@ -7,7 +7,7 @@ random streams of its lattice curves, and the package version. A rerun reuses a 
 only when that hash matches, so other parameters or another version recompute it.
 
 The file is read as JSON data only; rows are rebuilt by their type name from
-``numerics.verify.table.ROW_TYPES``. A file that is not a store is ignored (and
+``alys.numerics.verify.table.ROW_TYPES``. A file that is not a store is ignored (and
 replaced at the first finished row).
 """
 from __future__ import annotations
@@ -16,8 +16,8 @@ import hashlib
 import json
 import os
 
-from alys import _version
-from alys.io import atomic_write, to_jsonable
+from alys.core import _version
+from alys.core.io import atomic_write, to_jsonable
 
 from .table import Row
 

@@ -2,7 +2,7 @@
 
 A row pairs the exponent predicted by the asymptotic engine with the one measured on a
 flow curve. Its error bar is the fit covariance combined with the drift of the exponent
-over every sub-window (``numerics.fitting.window_scan``): with precise mean-field numerics
+over every sub-window (``alys.numerics.fitting.window_scan``): with precise mean-field numerics
 the covariance alone is tiny, and the next-order correction is not.
 
 Every row also names the law it must tell apart from the prediction, its ``alternative``
@@ -26,9 +26,9 @@ import io
 import json
 import math
 
-from alys.io import atomic_write, to_jsonable
-from alys.result import Result
-from numerics.stats import PASS_SIGMAS, VERDICTS, nearest, passes, verdict
+from alys.core.io import atomic_write, to_jsonable
+from alys.core.result import Result
+from alys.numerics.stats import PASS_SIGMAS, VERDICTS, nearest, passes, verdict
 
 __all__ = ["PASS_SIGMAS", "VERDICTS", "passes", "verdict", "nearest", "Row", "MeanFieldRow", "LatticeRow",
            "CollapseRow", "CalibratedRow", "ROW_TYPES", "VerifyResult"]
@@ -42,7 +42,7 @@ _NUMBERS = ("predicted", "measured", "error", "error_fit", "error_window", "wall
 
 
 class Row(Result):
-    """One row of :func:`numerics.verify.verify`.
+    """One row of :func:`alys.numerics.verify.verify`.
 
     Keys: ``prediction`` (label such as ``1/2``), ``case``, ``predicted``, ``measured``,
     ``error`` (``hypot(error_fit, error_window)``; a calibrated row adds its
@@ -145,7 +145,7 @@ def _case(row):
 
 
 class VerifyResult(Result):
-    """Rows of :func:`numerics.verify.verify`.
+    """Rows of :func:`alys.numerics.verify.verify`.
 
     Keys: ``rows`` (list of :class:`Row`), ``ok`` (every mean-field row PASSes: a FAIL or
     INCONCLUSIVE one does not), ``strict_ok`` (every row PASSes), ``wall_s``, ``reused`` (rows taken from an

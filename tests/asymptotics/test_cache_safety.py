@@ -8,9 +8,9 @@ import warnings
 import pytest
 import sympy as sp
 
-from alys.model import Model
-from asymptotics import cache, expand
-from asymptotics.serial import UnsafeData, expr_from_data, expr_to_data, from_data, to_data
+from alys.core.model import Model
+from alys.asymptotics import cache, expand
+from alys.asymptotics.serial import UnsafeData, expr_from_data, expr_to_data, from_data, to_data
 
 
 @pytest.fixture

@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from alys.model import Dirac, Discrete, Laws, Model, Uniform
-from asymptotics import expand, cache
-from asymptotics.balance import balance_exponents
-from asymptotics.coefficients import critical_alpha
-from asymptotics.layer import RHO_MINUS, RHO_PLUS, penetration_depths
-from asymptotics.rates import rate_law
-from asymptotics.series import Series
+from alys.core.model import Dirac, Discrete, Laws, Model, Uniform
+from alys.asymptotics import expand, cache
+from alys.asymptotics.balance import balance_exponents
+from alys.asymptotics.coefficients import critical_alpha
+from alys.asymptotics.layer import RHO_MINUS, RHO_PLUS, penetration_depths
+from alys.asymptotics.rates import rate_law
+from alys.asymptotics.series import Series
 
 from hypothesis import given, strategies as st
 
@@ -147,7 +147,7 @@ def test_coefficients_stay_exact_as_alpha_approaches_alpha_c(name, closeness):
 
 @pytest.mark.parametrize("name", NEAR_CRITICAL)
 def test_float64_evaluators_meet_their_tolerance_at_every_u(name):
-    from asymptotics.expansion import FLOAT64_RTOL
+    from alys.asymptotics.expansion import FLOAT64_RTOL
     ex = expand(FAMILIES[name])
     uu = np.logspace(-7, 2.5, 23)
     for key in ("sigma_Y", "A", "C1", "C2", "_sigma_2"):
@@ -248,7 +248,7 @@ def test_uniform_thresholds_leave_quadrature_integrals():
 
 
 def test_other_continuous_densities_are_refused():
-    from alys.model import Gaussian
+    from alys.core.model import Gaussian
     with pytest.raises(NotImplementedError, match="Uniform"):
         expand(Model("0.3", residual=Gaussian(0, "0.2", "-0.5", "0.5")), order=0)
 
@@ -290,8 +290,8 @@ def test_normal_form_reproduces_the_cancelled_closed_forms(name):
 
 def test_field_derivative_follows_the_exponentials():
     """d/du in the field (dZ_x/du = x Z_x) equals d/du of the restored exponentials."""
-    from asymptotics.domains import RationalFunctions
-    from asymptotics.renewal import Exponentials, u
+    from alys.asymptotics.domains import RationalFunctions
+    from alys.asymptotics.renewal import Exponentials, u
     exps = Exponentials([1, sp.Rational(3, 2), sp.Rational(1, 5)])
     Z, W = exps.monomial(sp.Rational(1, 2)), exps.monomial(sp.Rational(1, 5))
     field = RationalFunctions((u,), exps)
@@ -337,8 +337,8 @@ def test_every_alpha_below_alpha_c_reuses_one_derivation(tmp_path, monkeypatch):
 
 @pytest.mark.parametrize("order", [1.5, 2.0, True, False, -1, 5, "2", None])
 def test_order_must_be_a_whole_number_in_range(order):
-    from alys.errors import InputError
-    from asymptotics.expansion import MAX_ORDER
+    from alys.core.errors import InputError
+    from alys.asymptotics.expansion import MAX_ORDER
     with pytest.raises(InputError, match=rf"order must be .*\[0, {MAX_ORDER}\]"):
         expand(Model("0.3"), order=order)
 
@@ -349,7 +349,7 @@ def test_numpy_integer_orders_are_accepted():
 
 @pytest.mark.parametrize("alpha", ["0.3", "0.5", "0.7"])
 def test_provenance_and_private_state(alpha):
-    from alys.result import PROVENANCE_KEYS
+    from alys.core.result import PROVENANCE_KEYS
     ex = expand(Model(alpha, laws=Laws(psi1="0.1")), order=1)
     prov = ex.provenance()
     assert tuple(prov)[:len(PROVENANCE_KEYS)] == PROVENANCE_KEYS
@@ -372,7 +372,7 @@ def test_evaluating_does_not_change_the_expansion():
 
 
 def test_evaluator_of_an_unknown_form_is_an_input_error():
-    from alys.errors import InputError
+    from alys.core.errors import InputError
     with pytest.raises(InputError, match="no closed form 'nope'"):
         expand(Model("0.3"), order=0).evaluator("nope")
     with pytest.raises(InputError, match="no closed form"):
@@ -387,9 +387,9 @@ def test_record_numbers_the_paper_equations():
 def test_exact_numbers_stay_rational():
     # nsimplify maps 3211/20000 to a product of fractional powers 4.8e-19 below it (SymPy 1.14)
     import sympy as sp
-    from asymptotics.domains import simplest
+    from alys.asymptotics.domains import simplest
     assert simplest(sp.Rational(3211, 20000)) == sp.Rational(3211, 20000)
     assert simplest(sp.Float(0.25)) == sp.Rational(1, 4)
-    from alys.model import Dirac, Model
-    from asymptotics import expand
+    from alys.core.model import Dirac, Model
+    from alys.asymptotics import expand
     assert expand(Model("0.1", thresholds=Dirac("13/10"), residual=Dirac("117/100"))).alpha_c == sp.Rational(3211, 20000)

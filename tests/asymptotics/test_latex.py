@@ -10,10 +10,10 @@ import sys
 import pytest
 import sympy as sp
 
-from alys.model import Dirac, Laws, Model, Uniform
-from asymptotics import expand
-from asymptotics.latex import block, document, quantities
-from asymptotics.latex_render import LIMIT, Printer, display, text, width
+from alys.core.model import Dirac, Laws, Model, Uniform
+from alys.asymptotics import expand
+from alys.asymptotics.latex import block, document, quantities
+from alys.asymptotics.latex_render import LIMIT, Printer, display, text, width
 
 pytestmark = pytest.mark.usefixtures("private_cache")
 
@@ -96,7 +96,7 @@ def test_quantities_are_exact_and_valued():
 
 
 def test_latex_import_does_not_load_numerics():
-    code = "import sys, asymptotics.latex; print(any(m.startswith('numerics') for m in sys.modules))"
+    code = "import sys, alys.asymptotics.latex; print(any(m.startswith('alys.numerics') for m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
 

@@ -67,5 +67,5 @@ def test_cli_bad_input_is_one_line_exit_2(capsys, argv, needle):
 
 def test_cli_order_cap_matches_the_engine():
     from alys.cli.coefficients import MAX_ORDER
-    from asymptotics.expansion import MAX_ORDER as ENGINE
+    from alys.asymptotics.expansion import MAX_ORDER as ENGINE
     assert MAX_ORDER == ENGINE

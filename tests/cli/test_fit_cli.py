@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from alys.cli import main
-from numerics.fitting.hb import hb
-from numerics.fitting.modelfit import model_stress
+from alys.numerics.fitting.hb import hb
+from alys.numerics.fitting.modelfit import model_stress
 
 SIGMA_C, G0TAU = 30.0, 3.0
 

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from alys.cli import main
-from alys.io import to_jsonable
-from alys.model import Dirac, Laws, Model
-from numerics.meanfield import bvp, flow_curve
+from alys.core.io import to_jsonable
+from alys.core.model import Dirac, Laws, Model
+from alys.numerics.meanfield import bvp, flow_curve
 
 
 def run(capsys, *argv):

@@ -306,12 +306,12 @@ def no_verify_run(monkeypatch, tmp_path):
 
     Also works in a temporary folder, where a default ``--out`` would land.
     """
-    import numerics.verify
+    import alys.numerics.verify
 
     def tripwire(*args, **kwargs):
         raise _WouldRun
-    monkeypatch.setattr(numerics.verify, "verify", tripwire)
-    monkeypatch.setattr(numerics.verify, "worker_pool", tripwire)
+    monkeypatch.setattr(alys.numerics.verify, "verify", tripwire)
+    monkeypatch.setattr(alys.numerics.verify, "worker_pool", tripwire)
     monkeypatch.chdir(tmp_path)
 
 

@@ -19,7 +19,7 @@ def test_cli_json(capsys):
 
 
 def test_cli_missing_extra_is_a_clear_error(monkeypatch, capsys):
-    import numerics.lattice.kernels as nb
+    import alys.numerics.lattice.kernels as nb
     from alys.cli import main
     monkeypatch.setattr(nb, "available", lambda: False)
     assert main(["lattice", "--L", "8", "--strain", "0.2", "--backend", "numba"]) == 2
@@ -38,7 +38,7 @@ def test_cli_strict_numbers_exit_2(flag, value, capsys):
 
 
 def test_cli_unwritable_checkpoint_refused_before_the_run(tmp_path, capsys, monkeypatch):
-    import numerics.lattice.engine as engine
+    import alys.numerics.lattice.engine as engine
     from alys.cli import main
 
     def boom(*a, **k):

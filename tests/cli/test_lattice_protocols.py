@@ -4,8 +4,8 @@ import json
 import numpy as np
 import pytest
 
-from numerics.lattice import LatticeModel
-from numerics.lattice.protocols import creep, startup
+from alys.numerics.lattice import LatticeModel
+from alys.numerics.lattice.protocols import creep, startup
 
 
 def test_startup_json_equals_the_library(capsys):
@@ -43,7 +43,7 @@ def test_bad_protocol_options_exit_2(argv, word, capsys):
 
 
 def test_fftw_backend_without_pyfftw_exits_2(monkeypatch, capsys):
-    import numerics.lattice.fft as lfft
+    import alys.numerics.lattice.fft as lfft
     from alys.cli import main
     monkeypatch.setattr(lfft, "available", lambda: False)
     assert main(["lattice", "--L", "8", "--strain", "0.2", "--backend", "fftw"]) == 2

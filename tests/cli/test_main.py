@@ -11,7 +11,7 @@ import pytest
 
 import alys.cli as cli
 from alys.cli.common import UsageError, format_table, parse_integer, parse_real
-from alys.errors import InputError, MissingExtra, SolverError
+from alys.core.errors import InputError, MissingExtra, SolverError
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 

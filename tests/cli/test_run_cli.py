@@ -8,10 +8,10 @@ import pathlib
 import pytest
 
 from alys.cli import main
-from alys.io import to_jsonable
-from alys.model import Model
-from numerics.meanfield.auto import auto_flow_curve
-from numerics.scenes import run_scene
+from alys.core.io import to_jsonable
+from alys.core.model import Model
+from alys.numerics.meanfield.auto import auto_flow_curve
+from alys.numerics.scenes import run_scene
 
 #: The issue's scene, as shipped in examples/ (rtol on its line 11).
 SCENE = (pathlib.Path(__file__).parents[2] / "examples" / "flow_curve_auto.toml").read_text()

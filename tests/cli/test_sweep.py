@@ -8,9 +8,9 @@ import sqlite3
 
 import pytest
 
-import numerics.scenes
+import alys.numerics.scenes
 from alys.cli import main
-from numerics.sweeps import sweep
+from alys.numerics.sweeps import sweep
 
 SCENE = (pathlib.Path(__file__).parents[2] / "examples" / "lattice_two_seeds.toml").read_text().replace("L = 16", "L = 8")
 MEAN_FIELD = """\
@@ -74,24 +74,24 @@ def test_workers_and_text(capsys, tmp_path):
 
 def test_failures_exit_3_and_retry(capsys, tmp_path, monkeypatch):
     scene, store = write(tmp_path, MEAN_FIELD), tmp_path / "s.sqlite"
-    real = numerics.scenes.run_task
+    real = alys.numerics.scenes.run_task
 
     def flaky(sc, seed=None):
         if str(sc.model.residual.key()) != "dirac:0":
             raise RuntimeError("boom")
         return real(sc, seed)
-    monkeypatch.setattr(numerics.scenes, "run_task", flaky)
+    monkeypatch.setattr(alys.numerics.scenes, "run_task", flaky)
     status, doc, err = run_json(capsys, scene, "--store", store)
     assert status == 3 and doc["failed"] == 2 and len(doc["results"]) == 4
     assert "2 of 4 tasks failed" in err and "RuntimeError: boom" in err and "--retry-failed" in err
-    monkeypatch.setattr(numerics.scenes, "run_task", real)
+    monkeypatch.setattr(alys.numerics.scenes, "run_task", real)
     assert run_json(capsys, scene, "--store", store)[0] == 3                      # still failed
     status, doc, _ = run_json(capsys, scene, "--store", store, "--retry-failed")
     assert status == 0 and (doc["computed"], doc["reused"]) == (2, 2)
 
 
 def test_reuse_any_version(capsys, tmp_path, monkeypatch):
-    import numerics.sweeps.grid as grid
+    import alys.numerics.sweeps.grid as grid
     scene, store = write(tmp_path, MEAN_FIELD), tmp_path / "s.sqlite"
     assert run_json(capsys, scene, "--store", store)[0] == 0
     monkeypatch.setattr(grid, "__version__", "99.0")

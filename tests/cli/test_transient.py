@@ -7,8 +7,8 @@ import json
 import pytest
 
 from alys.cli import main
-from alys.model import Model
-from numerics.transient import saos
+from alys.core.model import Model
+from alys.numerics.transient import saos
 
 
 def run(capsys, *argv):

@@ -10,8 +10,8 @@ import time
 import pytest
 
 from alys import cli
-from numerics import verify as V
-from numerics.verify import checks
+from alys.numerics import verify as V
+from alys.numerics.verify import checks
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
@@ -114,7 +114,7 @@ class SlowCheck(stand_in_check_class()):
 
 RUNNER = '''
 import sys
-from numerics.verify import catalog
+from alys.numerics.verify import catalog
 from slowcheck import SlowCheck
 catalog.CHECKS[:] = [SlowCheck("1/2", "slow %d" % i, marker=sys.argv[1], quick=True) for i in range(2)]
 from alys.cli import main

@@ -9,8 +9,8 @@ import pytest
 import sympy as sp
 from hypothesis import given, strategies as st
 
-from alys.errors import InputError
-from alys.model import (Density, Dirac, Discrete, Distribution, Gaussian, Model, Uniform, parse_expression,
+from alys.core.errors import InputError
+from alys.core.model import (Density, Dirac, Discrete, Distribution, Gaussian, Model, Uniform, parse_expression,
                         parse_spec)
 
 x = sp.Symbol("x")
@@ -183,7 +183,7 @@ def test_density_text_is_never_run(tmp_path, monkeypatch):
 
 
 def test_import_alys_model_is_light():
-    code = ("import sys, alys.model; bad = sorted(m for m in sys.modules "
-            "if m.split('.')[0] in ('asymptotics', 'numerics')); print(bad); assert not bad")
+    code = ("import sys, alys.core.model; bad = sorted(m for m in sys.modules "
+            "if m.startswith(('alys.asymptotics', 'alys.numerics'))); print(bad); assert not bad")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert out.returncode == 0, out.stdout + out.stderr

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from alys.model import Dirac, Discrete, Laws, Model, Uniform, exact, parse_spec
+from alys.core.model import Dirac, Discrete, Laws, Model, Uniform, exact, parse_spec
 
 
 def test_decimals_become_rationals():

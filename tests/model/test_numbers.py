@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from alys.errors import InputError
-from alys.model import Dirac, Laws, Model, exact, parse_spec, to_mpf
+from alys.core.errors import InputError
+from alys.core.model import Dirac, Laws, Model, exact, parse_spec, to_mpf
 
 
 @pytest.mark.parametrize("value, expected", [

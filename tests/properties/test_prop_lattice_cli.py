@@ -12,13 +12,13 @@ from hypothesis import HealthCheck, given
 from hypothesis import strategies as st
 
 from alys.cli import main
-from alys.errors import InputError
-from alys.io import to_jsonable
-from alys.model import Model, parse_spec
-from numerics.fitting import read_flow_curves
-from numerics.lattice import LatticeModel, real_space_propagator
-from numerics.meanfield import flow_curve, steady_state
-from numerics.testing import budget, models, residuals, shear_rates
+from alys.core.errors import InputError
+from alys.core.io import to_jsonable
+from alys.core.model import Model, parse_spec
+from alys.numerics.fitting import read_flow_curves
+from alys.numerics.lattice import LatticeModel, real_space_propagator
+from alys.numerics.meanfield import flow_curve, steady_state
+from alys.numerics.testing import budget, models, residuals, shear_rates
 
 pytestmark = pytest.mark.usefixtures("private_cache")     # derivations in a fresh cache, not the user's
 
@@ -90,7 +90,7 @@ def test_cli_flowcurve_json_equals_the_library(alpha10, x10, Sigma):
     status, out, err = _cli(["flowcurve", "--alpha", alpha, "--residual", f"dirac:{x}", "--Sigma",
                              *[repr(s) for s in Sigma], "--json"])
     assert status == 0, err
-    from alys.model import Dirac
+    from alys.core.model import Dirac
     curve = flow_curve(Model(alpha, residual=Dirac(x)), Sigma=Sigma)
     assert json.loads(out)["points"] == to_jsonable(curve.records())
 
@@ -100,7 +100,7 @@ def test_residual_outside_the_thresholds_is_an_input_error(data):
     model = data.draw(models())
     smin = model.sigma_c_min
     k = data.draw(st.integers(10, 30))
-    from alys.model import Dirac
+    from alys.core.model import Dirac
     with pytest.raises(InputError, match="residual support"):
         Model(model.alpha, model.thresholds, Dirac(smin * k / 10 * data.draw(st.sampled_from([-1, 1]))))
 

@@ -6,10 +6,10 @@ import pytest
 from hypothesis import assume, example, given
 from hypothesis import strategies as st
 
-from alys.errors import InputError
-from alys.model import Dirac, Discrete, Laws, Model, Uniform
-from numerics.meanfield import flow_curve, steady_state
-from numerics.testing import (assert_close_to_reference, assert_flow_curve_regime, budget, models, rate_laws,
+from alys.core.errors import InputError
+from alys.core.model import Dirac, Discrete, Laws, Model, Uniform
+from alys.numerics.meanfield import flow_curve, steady_state
+from alys.numerics.testing import (assert_close_to_reference, assert_flow_curve_regime, budget, models, rate_laws,
                               shear_rates)
 
 pytestmark = pytest.mark.usefixtures("private_cache")     # derivations in a fresh cache, not the user's
@@ -90,7 +90,7 @@ def test_stress_scaling(model, lam, Sigma):
 @given(models(regime="below", **POINT_MASS), shear_rates(1e-10, 1e-8))
 def test_below_alpha_c_sigma_Y_and_A(model, Sigma):
     """sigma_M = sigma_Y + A Sigma^(1/2) + C Sigma + O(Sigma^(3/2)), eq. (8)."""
-    from asymptotics import expand
+    from alys.asymptotics import expand
     v = expand(model).evaluate()
     s = steady_state(model, [Sigma])
     rest = (s.sigma_M[0] - v["sigma_Y"] - v["A"] * Sigma ** 0.5) / Sigma
@@ -100,7 +100,7 @@ def test_below_alpha_c_sigma_Y_and_A(model, Sigma):
 @budget(10)
 @given(models(regime="at", **POINT_MASS), shear_rates(1e-14, 1e-12))
 def test_at_alpha_c_the_one_fifth_prefactor(model, Sigma):
-    from asymptotics import expand
+    from alys.asymptotics import expand
     v = expand(model).evaluate()
     s = steady_state(model, [Sigma])
     assert v["sigma_M_terms"][0] == 0
@@ -110,7 +110,7 @@ def test_at_alpha_c_the_one_fifth_prefactor(model, Sigma):
 @budget(10)
 @given(models(regime="above", **POINT_MASS), shear_rates(1e-12, 1e-9))
 def test_above_alpha_c_the_viscosity(model, Sigma):
-    from asymptotics import expand
+    from alys.asymptotics import expand
     v = expand(model).evaluate()
     s = steady_state(model, [Sigma])
     assert s.sigma_M[0] / Sigma == pytest.approx(v["viscosity"], rel=1e-6)
@@ -119,7 +119,7 @@ def test_above_alpha_c_the_viscosity(model, Sigma):
 @budget(5)
 @given(models(regime=("below", "at", "above"), **POINT_MASS))
 def test_flow_curve_regime(model):
-    from asymptotics import expand
+    from alys.asymptotics import expand
     assert_flow_curve_regime(model, expand(model).regime)
 
 
@@ -128,7 +128,7 @@ def test_flow_curve_regime(model):
 @example(Laws(g0="1/5", psi1="1/100", tau0="33/10", psi2=1), "0.4")     # thorough profile: gammadot underflows
 def test_rate_law_exponent_and_amplitude(laws, alpha):
     """sigma_M - sigma_Y = A (g0 tau0)^(1/2) gammadot^n, n = (1 + psi1 - psi2)/2, for random valid psi."""
-    from asymptotics import expand
+    from alys.asymptotics import expand
     model = Model(alpha, laws=laws)
     v = expand(model).evaluate()
     e = float(1 + laws.psi1 - laws.psi2)

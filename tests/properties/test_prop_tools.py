@@ -1,4 +1,4 @@
-"""``numerics.testing`` itself: the strategies make valid models, the assertions can fail."""
+"""``alys.numerics.testing`` itself: the strategies make valid models, the assertions can fail."""
 from __future__ import annotations
 
 import subprocess
@@ -9,11 +9,11 @@ import pytest
 from hypothesis import example, given
 from hypothesis import strategies as st
 
-from alys.errors import InputError
-from alys.model import Dirac, Laws, Model
-from numerics.testing import (REGIMES, assert_close_to_reference, assert_power_law, budget, critical_alpha,
+from alys.core.errors import InputError
+from alys.core.model import Dirac, Laws, Model
+from alys.numerics.testing import (REGIMES, assert_close_to_reference, assert_power_law, budget, critical_alpha,
                               models, rate_laws)
-from numerics.verify.checks import predicted_exponent
+from alys.numerics.verify.checks import predicted_exponent
 
 pytestmark = pytest.mark.usefixtures("private_cache")     # derivations in a fresh cache, not the user's
 
@@ -46,7 +46,7 @@ def test_regime_restriction_places_alpha(regime, data):
 # 4.8e-19 below it (SymPy 1.14 maps some Rationals so); fixed by asymptotics.domains.simplest
 @example(Model("28899/200000", thresholds=Dirac("13/10"), residual=Dirac("117/100")))
 def test_critical_alpha_is_the_engines(model):
-    from asymptotics import expand
+    from alys.asymptotics import expand
     ex = expand(model)
     assert ex.alpha_c == critical_alpha(model.thresholds, model.residual)
     assert ex.regime == ("below" if model.alpha < ex.alpha_c else "critical" if model.alpha == ex.alpha_c
@@ -111,7 +111,7 @@ def test_close_to_reference_fails_when_the_estimate_understates(value, err, fact
 
 @given(rate_laws(valid=False))
 def test_invalid_rate_laws_are_flagged(laws):
-    from asymptotics import expand
+    from alys.asymptotics import expand
     model = Model("0.3", laws=laws)
     assert 1 + laws.psi1 - laws.psi2 <= 0
     assert not expand(model).rates["valid"]
@@ -140,8 +140,8 @@ def test_models_accepts_fixed_laws(model):
 
 def test_without_hypothesis_the_import_names_the_test_extra():
     code = ("import sys; sys.modules['hypothesis'] = None\n"
-            "try:\n    import numerics.testing\nexcept ImportError as err:\n"
-            "    from alys.errors import MissingExtra\n"
+            "try:\n    import alys.numerics.testing\nexcept ImportError as err:\n"
+            "    from alys.core.errors import MissingExtra\n"
             "    assert isinstance(err, MissingExtra), type(err)\n    print(err)\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert "alys[test]" in out and "hypothesis" in out

@@ -15,7 +15,7 @@ lines, names, dates, lines with a few numbers), ``#`` comments, and footers.
 A sweep that goes up and comes back down is split into ``<sample>/up`` and
 ``<sample>/down`` (or flagged, or one branch kept; see ``branches``).
 
-Every problem is a one-line :class:`alys.errors.InputError` naming the file, the line
+Every problem is a one-line :class:`alys.core.errors.InputError` naming the file, the line
 and the cause. Nothing read is executed: all parsing is by the explicit rules of
 :mod:`.decode` (encodings), :mod:`.table` (layout) and :mod:`.columns` (names and units).
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import re
 import unicodedata
 
-from alys.errors import InputError
+from alys.core.errors import InputError
 
 __all__ = ["RATE_UNITS", "STRESS_UNITS", "split_unit", "unit_kind", "units_row",
            "assign_columns", "quote"]

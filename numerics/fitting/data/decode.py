@@ -14,7 +14,7 @@ import hashlib
 import os
 import stat
 
-from alys.errors import InputError
+from alys.core.errors import InputError
 
 __all__ = ["MAX_FILE_BYTES", "read_text", "decode"]
 

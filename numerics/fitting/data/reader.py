@@ -5,8 +5,8 @@ import os
 
 import numpy as np
 
-from alys.errors import InputError
-from alys.result import Result, make_provenance
+from alys.core.errors import InputError
+from alys.core.result import Result, make_provenance
 
 from .columns import assign_columns, column_units, quote, unit_factor
 from .decode import MAX_FILE_BYTES, read_text
@@ -28,7 +28,7 @@ def read_flow_curves(path, *, x_col=None, y_col=None, group_col=None, err_col=No
     ----------
     path : str or path-like
         The file. UTF-8 (with or without BOM), UTF-16 (Anton Paar's default) and
-        cp1252/latin-1 are recognised; see :mod:`numerics.fitting.data`.
+        cp1252/latin-1 are recognised; see :mod:`alys.numerics.fitting.data`.
     x_col, y_col, group_col, err_col : str or int, optional
         Header name or 1-based position of the shear-rate, stress, sample and stress-error
         columns; default: detected from header names and units. ``err_col='none'``

@@ -25,7 +25,7 @@ import re
 
 import numpy as np
 
-from alys.errors import InputError
+from alys.core.errors import InputError
 
 from .columns import quote, units_row
 

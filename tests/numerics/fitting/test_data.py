@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 from hypothesis import given, strategies as st
 
-from alys.errors import InputError
-from numerics.fitting import fit_hb
-from numerics.fitting.data import (MAX_FILE_BYTES, RATE_UNITS, STRESS_UNITS, parse_flow_curves,
+from alys.core.errors import InputError
+from alys.numerics.fitting import fit_hb
+from alys.numerics.fitting.data import (MAX_FILE_BYTES, RATE_UNITS, STRESS_UNITS, parse_flow_curves,
                                    read_flow_curves)
 
 DATA = os.path.join(os.path.dirname(__file__), "..", "..", "data")
@@ -459,7 +459,7 @@ def _big_table(n, sep=";", comma=True):
 @pytest.mark.parametrize("chunk", [None, 997])
 def test_large_table_and_a_bad_row_deep_inside(monkeypatch, chunk):
     if chunk:                                # rows are parsed in chunks: cross their seams
-        monkeypatch.setattr("numerics.fitting.data.reader._CHUNK", chunk)
+        monkeypatch.setattr("alys.numerics.fitting.data.reader._CHUNK", chunk)
     x, y, text = _big_table(20_000)
     s = parse_flow_curves(text.replace("\n1", "\n\n# c\n1", 1)).samples[0]
     np.testing.assert_allclose(s.gammadot, x, rtol=1e-9)

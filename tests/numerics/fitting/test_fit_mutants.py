@@ -4,7 +4,7 @@ and the fitted covariance, and a Monte-Carlo draw from that covariance."""
 import numpy as np
 import pytest
 
-from numerics.fitting.hb import fit_hb, hb
+from alys.numerics.fitting.hb import fit_hb, hb
 
 X = np.logspace(-3, 1, 30)
 

@@ -5,11 +5,11 @@ import math
 import numpy as np
 import pytest
 
-from numerics.fitting.hb import HBFit, fit_hb, hb, hb_normalised
-from numerics.fitting.plots import plot_fit, plot_windows
-from numerics.fitting.window import local_slope, window_scan
-from alys.result import Result
-from alys.io import to_jsonable
+from alys.numerics.fitting.hb import HBFit, fit_hb, hb, hb_normalised
+from alys.numerics.fitting.plots import plot_fit, plot_windows
+from alys.numerics.fitting.window import local_slope, window_scan
+from alys.core.result import Result
+from alys.core.io import to_jsonable
 
 X = np.geomspace(1e-3, 1e2, 30)
 
@@ -395,7 +395,7 @@ def test_extreme_stresses_never_succeed_with_bad_errors(scale):
     (dict(grid=1), "grid"),
 ])
 def test_bad_options_raise_input_error_naming_them(kwargs, match):
-    from alys.errors import InputError
+    from alys.core.errors import InputError
     with pytest.raises(InputError, match=match):
         fit_hb(X, hb(X, 1, 1, 0.5), **kwargs)
 
@@ -405,7 +405,7 @@ def test_bad_options_raise_input_error_naming_them(kwargs, match):
     ([1, -2, 3, 4, 5], [1, 2, 3, 4, 5], "shear rates must be > 0"),
 ])
 def test_window_scan_bad_data_raise_input_error(x, y, match):
-    from alys.errors import InputError
+    from alys.core.errors import InputError
     with pytest.raises(InputError, match=match):
         window_scan(x, y, min_points=4)
     with pytest.raises(InputError, match="min_points"):
@@ -485,7 +485,7 @@ class _StubAxes:
 
 
 def test_plots_draw_on_a_given_axes_without_matplotlib():
-    from numerics.fitting.plots import plot_curve_fit
+    from alys.numerics.fitting.plots import plot_curve_fit
     err = 0.01 * hb(X, 10, 3, 0.5)
     f = fit_hb(X, hb(X, 10, 3, 0.5) * (1 + 0.01 * np.sin(X)), err)
     ax = _StubAxes()

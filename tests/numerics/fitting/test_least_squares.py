@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from alys.errors import InputError
-from numerics.fitting.least_squares import check_count, correlation, format_report
-from numerics.stats import covariance, propagate, residual_bootstrap
+from alys.core.errors import InputError
+from alys.numerics.fitting.least_squares import check_count, correlation, format_report
+from alys.numerics.stats import covariance, propagate, residual_bootstrap
 
 
 def test_covariance_of_a_full_rank_jacobian_is_the_inverse():

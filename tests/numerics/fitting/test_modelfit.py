@@ -8,12 +8,12 @@ import time
 import numpy as np
 import pytest
 
-from alys.model import Dirac, Model
-from numerics.fitting.data import read_flow_curves
-from numerics.meanfield.exact import steady_state
-from numerics.fitting.hb import fit_hb
-from numerics.fitting.modelfit import ModelFit, fit_model, model_stress
-from alys.result import Result, SolverError
+from alys.core.model import Dirac, Model
+from alys.numerics.fitting.data import read_flow_curves
+from alys.numerics.meanfield.exact import steady_state
+from alys.numerics.fitting.hb import fit_hb
+from alys.numerics.fitting.modelfit import ModelFit, fit_model, model_stress
+from alys.core.result import Result, SolverError
 
 DATA = pathlib.Path(__file__).parents[2] / "data"
 X = np.geomspace(1e-3, 1e2, 16)
@@ -296,7 +296,7 @@ def test_result_carries_sigma_M_and_keeps_internal_state_off_the_dict(noisy_fit)
 
 
 def test_bootstrap_count_must_be_a_whole_number():
-    from alys.errors import InputError
+    from alys.core.errors import InputError
     y = model_stress(X, **truth(0.3))
     for bad in (-1, True, 2.5):
         with pytest.raises(InputError, match="bootstrap must be >= 0"):

@@ -4,9 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from alys.errors import InputError
-from numerics.fluidisation.exponents import creep_exponent, fit_exponent, fit_power_law
-from numerics.fluidisation.relation import ratio, relation_test
+from alys.core.errors import InputError
+from alys.numerics.fluidisation.exponents import creep_exponent, fit_exponent, fit_power_law
+from alys.numerics.fluidisation.relation import ratio, relation_test
 
 
 def test_pure_power_law_exact():

@@ -5,9 +5,9 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from numerics.fluidisation.lattice import (creep_rates, creep_settling, lattice_creep, lattice_exponents,
+from alys.numerics.fluidisation.lattice import (creep_rates, creep_settling, lattice_creep, lattice_exponents,
                                            lattice_startup, lattice_yield_stress, startup_settling)
-from numerics.lattice.params import LatticeModel
+from alys.numerics.lattice.params import LatticeModel
 
 
 def _creep_run(t, strain, flowing=True, pf=None):

@@ -6,9 +6,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from alys.model import Model
-from numerics.fluidisation.study import CASES, QUICK, Case, Plan, run_study, run_task, tasks
-from numerics.verify.fluidisation import FLUIDISATION, FluidisationCheck
+from alys.core.model import Model
+from alys.numerics.fluidisation.study import CASES, QUICK, Case, Plan, run_study, run_task, tasks
+from alys.numerics.verify.fluidisation import FLUIDISATION, FluidisationCheck
 
 SMALL = Plan(rates=tuple(np.logspace(-2, -1, 4)), distances=tuple(np.logspace(-1.5, -0.5, 4)),
              initial=("quench",), rtol=1e-4, delta=None, min_points=3, cases=CASES[:1])
@@ -61,7 +61,7 @@ def test_verify_check_definition_and_alternative():
 def test_plots_return_axes_with_points_and_fit(study):
     mpl = pytest.importorskip("matplotlib")
     mpl.use("Agg")
-    from numerics.fluidisation.plots import plot_creep, plot_startup
+    from alys.numerics.fluidisation.plots import plot_creep, plot_startup
     row = study[0].rows[0]
     ax = plot_startup(row)
     assert ax.get_xscale() == "log" and len(ax.lines) >= 2
@@ -71,7 +71,7 @@ def test_plots_return_axes_with_points_and_fit(study):
 
 @pytest.mark.slow
 def test_verify_row_passes_and_round_trips():
-    from numerics.verify.table import Row
+    from alys.numerics.verify.table import Row
     row = FLUIDISATION.measure()
     assert row.verdict == "PASS" and row.prediction == "fluidisation"
     assert abs(row.measured - 0.5) < 3 * row.error and row.error < 0.05

@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from alys.errors import InputError
-from numerics.fluidisation.times import (creep_times, startup_times, time_of_inflection, time_of_minimum,
+from alys.core.errors import InputError
+from alys.numerics.fluidisation.times import (creep_times, startup_times, time_of_inflection, time_of_minimum,
                                          time_of_peak, time_within)
 
 

@@ -4,9 +4,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from alys.errors import InputError
-from numerics.lattice import LatticeModel, LatticeRun
-from numerics.lattice import backends, engine
+from alys.core.errors import InputError
+from alys.numerics.lattice import LatticeModel, LatticeRun
+from alys.numerics.lattice import backends, engine
 
 
 # ----------------------------------------------------------------------------- stress control
@@ -69,7 +69,7 @@ def test_stress_control_equals_the_rules_written_out():
 
 
 def test_stress_control_numba_kernels_equal_numpy(monkeypatch):
-    import numerics.lattice.kernels as nb
+    import alys.numerics.lattice.kernels as nb
     monkeypatch.setattr(nb, "available", lambda: True)
     a = LatticeModel(8, control="stress", backend="numpy").run_stress(0.1, 1.0, 2, sample=0.05)
     b = LatticeModel(8, control="stress", backend="numba").run_stress(0.1, 1.0, 2, sample=0.05)
@@ -159,7 +159,7 @@ def test_run_provenance_follows_the_result_contract():
 
 
 def test_flow_curve_contract_names_and_provenance():
-    from numerics.lattice import LatticeFlowCurve, flow_curve
+    from alys.numerics.lattice import LatticeFlowCurve, flow_curve
     c = flow_curve(LatticeModel(8), [0.05, 0.02], strain=0.2, discard=0.1, seed=3, progress=False)
     assert "sigma_M" in c and "sigma_M_err" in c and "sigma" not in c and "final_state" not in c
     assert c.final_state.sigma.shape == (8, 8)                    # kept as an attribute, off the dict
@@ -191,7 +191,7 @@ def test_foreign_npz_checkpoint_is_an_input_error(tmp_path):
 @pytest.mark.parametrize("dtype", [np.float64, np.float32])
 def test_fused_lockstep_step_runs_and_equals_the_numpy_engine(monkeypatch, dtype):
     # the lock-step stretch fuses a step with the next transitions (numba-based backends)
-    import numerics.lattice.kernels as nb
+    import alys.numerics.lattice.kernels as nb
     if not nb.available():
         monkeypatch.setattr(nb, "available", lambda: True)
     calls = []
@@ -214,7 +214,7 @@ def test_fused_lockstep_step_runs_and_equals_the_numpy_engine(monkeypatch, dtype
 def test_elastic_sites_pinned_by_an_infinite_threshold_stay_elastic(monkeypatch):
     # the fused lock-step loop reads "plastic" from an infinite threshold; a state that pins an
     # elastic site with threshold +inf must still run as the numpy engine runs it
-    import numerics.lattice.kernels as nb
+    import alys.numerics.lattice.kernels as nb
     if not nb.available():
         monkeypatch.setattr(nb, "available", lambda: True)
     m = LatticeModel(12, backend="numpy")

@@ -4,10 +4,10 @@ import json
 import numpy as np
 import pytest
 
-from alys.errors import InputError, MissingExtra
-from numerics.lattice import LatticeModel
-from numerics.lattice import fft as lfft
-from numerics.lattice import kernels
+from alys.core.errors import InputError, MissingExtra
+from alys.numerics.lattice import LatticeModel
+from alys.numerics.lattice import fft as lfft
+from alys.numerics.lattice import kernels
 
 needs_fftw = pytest.mark.skipif(not lfft.available(), reason="pyFFTW not installed (extra alys[fftw])")
 
@@ -22,7 +22,7 @@ def test_fftw_backend_without_pyfftw_is_a_missing_extra(monkeypatch, backend):
 
 
 def test_fftw32_without_numba_is_a_missing_extra(monkeypatch):
-    from numerics.lattice import kernels
+    from alys.numerics.lattice import kernels
     monkeypatch.setattr(kernels, "available", lambda: False)
     with pytest.raises(MissingExtra, match=r"alys\[fast\]"):
         LatticeModel(8, backend="fftw32")

@@ -1,4 +1,4 @@
-"""Tests of the embedded elasto-plastic lattice model (numerics.lattice).
+"""Tests of the embedded elasto-plastic lattice model (alys.numerics.lattice).
 
 Statistical checks state their tolerance in units of the (block-averaged)
 standard error. Long flow curves are marked slow (run with ``-m slow``).
@@ -8,11 +8,11 @@ import math
 import numpy as np
 import pytest
 
-from numerics.stats import blocking_error
-from numerics.lattice import (LatticeFlowCurve, LatticeModel, LatticeState, calibrate, collapse, flow_curve,
+from alys.numerics.stats import blocking_error
+from alys.numerics.lattice import (LatticeFlowCurve, LatticeModel, LatticeState, calibrate, collapse, flow_curve,
                               propagator, real_space_propagator)
-from numerics.lattice.analysis import hb_fit
-from numerics.lattice.engine import run_members
+from alys.numerics.lattice.analysis import hb_fit
+from alys.numerics.lattice.engine import run_members
 
 
 # ----------------------------------------------------------------------------- propagator conventions
@@ -155,7 +155,7 @@ def test_bitwise_reproducible_and_seed_dependent():
 def test_public_fft_fallback_gives_the_same_run(monkeypatch):
     # the private pocketfft entry points may vanish from scipy; the public-API branch
     # must then give the same dynamics (to round-off: different normalisation order)
-    import numerics.lattice.backends as lat
+    import alys.numerics.lattice.backends as lat
     fast = LatticeModel(16).run(0.02, 0.3, 5, discard=0.1, progress=False)
     monkeypatch.setattr(lat, "_r2c", None)
     monkeypatch.setattr(lat, "_c2r", None)
@@ -169,7 +169,7 @@ def test_public_fft_fallback_gives_the_same_run(monkeypatch):
 @pytest.fixture
 def fused(monkeypatch):
     """``backend='numba'``; without numba the same kernels run as plain Python (slow, but the logic is tested)."""
-    import numerics.lattice.kernels as nb
+    import alys.numerics.lattice.kernels as nb
     if not nb.available():
         monkeypatch.setattr(nb, "available", lambda: True)
     return "numba"
@@ -203,7 +203,7 @@ def test_checkpoint_resumes_across_backends(fused, tmp_path):
 
 
 def test_backend_choice_is_validated(monkeypatch):
-    import numerics.lattice.kernels as nb
+    import alys.numerics.lattice.kernels as nb
     with pytest.raises(ValueError, match="backend must be"):
         LatticeModel(8, backend="cuda")
     monkeypatch.setattr(nb, "available", lambda: False)

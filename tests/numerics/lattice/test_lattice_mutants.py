@@ -4,7 +4,7 @@ a site recovers when its accumulated strain *reaches* the recovery bound and yie
 compiled (or plain-Python) kernel that the numba backend runs."""
 import numpy as np
 
-from numerics.lattice import kernels as K
+from alys.numerics.lattice import kernels as K
 
 INF = np.inf
 

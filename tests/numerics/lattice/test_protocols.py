@@ -2,10 +2,10 @@
 import numpy as np
 import pytest
 
-from alys.errors import InputError
-from numerics.lattice import LatticeModel
-from numerics.lattice import engine
-from numerics.lattice.protocols import creep, jackknife, rest_states, startup
+from alys.core.errors import InputError
+from alys.numerics.lattice import LatticeModel
+from alys.numerics.lattice import engine
+from alys.numerics.lattice.protocols import creep, jackknife, rest_states, startup
 
 
 def _same(a, b, jumps=True):

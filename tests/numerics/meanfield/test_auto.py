@@ -8,12 +8,12 @@ import math
 import numpy as np
 import pytest
 
-from alys.errors import InputError, SolverError
-from alys.model import Dirac, Model, Uniform
-from numerics.meanfield import steady_state
-from numerics.meanfield import auto
-from numerics.meanfield.asymptotic import series
-from numerics.meanfield.auto import auto_flow_curve
+from alys.core.errors import InputError, SolverError
+from alys.core.model import Dirac, Model, Uniform
+from alys.numerics.meanfield import steady_state
+from alys.numerics.meanfield import auto
+from alys.numerics.meanfield.asymptotic import series
+from alys.numerics.meanfield.auto import auto_flow_curve
 
 #: Cost rank of the methods (cheapest first).
 RANK = {"asymptotic": 0, "exact": 1, "bvp": 3}

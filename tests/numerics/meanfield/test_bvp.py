@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from alys.model import Density, Dirac, Discrete, Gaussian, Model, Uniform, parse_spec
-from numerics.meanfield import bvp, bvp_problem, exact
-from numerics.fitting.hb import fit_hb
-from alys.result import SolverError
+from alys.core.model import Density, Dirac, Discrete, Gaussian, Model, Uniform, parse_spec
+from alys.numerics.meanfield import bvp, bvp_problem, exact
+from alys.numerics.fitting.hb import fit_hb
+from alys.core.result import SolverError
 
 HL = Model("0.3")
 PARTIAL = Model("0.3", residual=Dirac("0.3"))

@@ -4,8 +4,8 @@ slice error dominates and must show up in ``error_estimate`` (the exact solver's
 estimate is never below the parts it is defined from (EMBEDDED times the change to a tighter
 solve, the quadrature change), and it never changes the returned solve."""
 import numpy as np
-from alys.model import Model, Uniform
-from numerics.meanfield import bvp, exact
+from alys.core.model import Model, Uniform
+from alys.numerics.meanfield import bvp, exact
 
 UNIFORM_THRESHOLDS = Model("0.3", thresholds=Uniform(1, 2))
 S = np.array([1e-4, 1.0])

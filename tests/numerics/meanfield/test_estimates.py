@@ -16,12 +16,12 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from alys.errors import InputError
-from alys.model import Dirac, Discrete, Model, Uniform
-from numerics.meanfield import bvp, exact
-from numerics.meanfield.auto import auto_flow_curve
-from numerics.meanfield.exact_kernel import LONG_EPS
-from numerics.meanfield.exact_scalar import SCALAR_MAX
+from alys.core.errors import InputError
+from alys.core.model import Dirac, Discrete, Model, Uniform
+from alys.numerics.meanfield import bvp, exact
+from alys.numerics.meanfield.auto import auto_flow_curve
+from alys.numerics.meanfield.exact_kernel import LONG_EPS
+from alys.numerics.meanfield.exact_scalar import SCALAR_MAX
 
 
 def true_error(values, reference):
@@ -210,8 +210,8 @@ def test_auto_labels_the_precision_each_point_used():
 
 
 def test_series_refusal_is_memoized_and_still_refuses():
-    from alys.errors import InputError
-    from numerics.meanfield.asymptotic import series
+    from alys.core.errors import InputError
+    from alys.numerics.meanfield.asymptotic import series
     messages = []
     for _ in range(2):
         with pytest.raises(InputError, match="below alpha_c only") as err:

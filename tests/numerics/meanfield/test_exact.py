@@ -11,9 +11,9 @@ import pytest
 from hypothesis import example, given, strategies as st
 from scipy.integrate import quad
 
-from alys.model import Dirac, Discrete, Laws, Model, Uniform
-from numerics.meanfield.exact import steady_state
-from numerics.meanfield.flow import flow_curve
+from alys.core.model import Dirac, Discrete, Laws, Model, Uniform
+from alys.numerics.meanfield.exact import steady_state
+from alys.numerics.meanfield.flow import flow_curve
 
 SIGMAS = np.logspace(-14, 3, 18)
 

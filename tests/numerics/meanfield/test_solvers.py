@@ -6,12 +6,12 @@ import warnings
 import numpy as np
 import pytest
 
-from alys.errors import InputError, SolverError
-from alys.model import Dirac, Model, Uniform
-from alys.result import PROVENANCE_KEYS
-from numerics.meanfield import (METHODS, FlowCurve, SteadySolver, SteadyState, bvp, exact, flow_curve,
+from alys.core.errors import InputError, SolverError
+from alys.core.model import Dirac, Model, Uniform
+from alys.core.result import PROVENANCE_KEYS
+from alys.numerics.meanfield import (METHODS, FlowCurve, SteadySolver, SteadyState, bvp, exact, flow_curve,
                                 solver, steady_state)
-from numerics.meanfield.base import MAX_DPS, MIN_DPS
+from alys.numerics.meanfield.base import MAX_DPS, MIN_DPS
 
 HL = Model("0.3")
 

@@ -8,10 +8,10 @@ import re
 import numpy as np
 import pytest
 
-from alys.errors import InputError
-from numerics.lattice import LatticeModel, flow_curve
-from numerics.scenes import load_scene, run_scene
-from numerics.scenes.lattice import correlations, task_seed
+from alys.core.errors import InputError
+from alys.numerics.lattice import LatticeModel, flow_curve
+from alys.numerics.scenes import load_scene, run_scene
+from alys.numerics.scenes.lattice import correlations, task_seed
 
 #: The scene of the sweeps issue (two seeds: two tasks).
 ISSUE_SCENE = (pathlib.Path(__file__).parents[3] / "examples" / "lattice_two_seeds.toml").read_text()

@@ -7,11 +7,11 @@ import pathlib
 import numpy as np
 import pytest
 
-from alys.errors import InputError
-from alys.model import Dirac, Model
-from numerics.meanfield import steady_state
-from numerics.scenes import load_scene, run_scene
-from numerics.scenes.spec import TRANSIENT_KINDS
+from alys.core.errors import InputError
+from alys.core.model import Dirac, Model
+from alys.numerics.meanfield import steady_state
+from alys.numerics.scenes import load_scene, run_scene
+from alys.numerics.scenes.spec import TRANSIENT_KINDS
 
 EXAMPLES = sorted((pathlib.Path(__file__).resolve().parents[3] / "examples").glob("*.toml"))
 #: The steady examples (the transient ones run in test_transient_scenes.py).
@@ -62,7 +62,7 @@ def test_dict_equals_file(tmp_path):
 def test_every_example_runs(path):
     scene = load_scene(path)
     if scene.uses_lattice:                 # at a tiny size (the full runs: tests/numerics/sweeps/test_examples.py)
-        from numerics.scenes.spec import tomllib
+        from alys.numerics.scenes.spec import tomllib
         small = tomllib.loads(path.read_text())
         small["lattice"].update(L=8, strain=0.3, discard=0.1, first_strain=0.3, first_discard=0.1)
         small["protocol"]["gammadot"] = [0.1, 0.05]
@@ -168,8 +168,8 @@ def test_save(tmp_path):
 
 
 def test_python_310_without_tomli(monkeypatch, tmp_path):
-    from alys.errors import MissingExtra
-    from numerics.scenes import spec
+    from alys.core.errors import MissingExtra
+    from alys.numerics.scenes import spec
     monkeypatch.setattr(spec, "tomllib", None)
     with pytest.raises(MissingExtra, match="tomli"):
         run_scene(write(tmp_path, ISSUE_SCENE))

@@ -12,14 +12,14 @@ import numpy as np
 import pytest
 
 import alys
-import numerics.transient as transient
+import alys.numerics.transient as transient
 from alys.cli import main
-from alys.errors import InputError
-from alys.model import Model
-from numerics.meanfield import steady_state
-from numerics.scenes import load_scene, run_scene
-from numerics.scenes.spec import TRANSIENT_KINDS, TRANSIENT_OBSERVABLES
-from numerics.sweeps import ResultsStore, sweep
+from alys.core.errors import InputError
+from alys.core.model import Model
+from alys.numerics.meanfield import steady_state
+from alys.numerics.scenes import load_scene, run_scene
+from alys.numerics.scenes.spec import TRANSIENT_KINDS, TRANSIENT_OBSERVABLES
+from alys.numerics.sweeps import ResultsStore, sweep
 
 EXAMPLES = pathlib.Path(__file__).resolve().parents[3] / "examples"
 TRANSIENT_EXAMPLES = sorted(p for p in EXAMPLES.glob("*.toml") if load_scene(p).kind in TRANSIENT_KINDS)

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from numerics.sweeps import sweep
+from alys.numerics.sweeps import sweep
 
 distributed = pytest.importorskip("dask.distributed", reason="dask.distributed is not installed "
                                                               "(pip install 'alys[dask]')")

@@ -9,8 +9,8 @@ import pathlib
 
 import pytest
 
-from numerics.scenes.spec import tomllib
-from numerics.sweeps import ResultsStore, sweep
+from alys.numerics.scenes.spec import tomllib
+from alys.numerics.sweeps import ResultsStore, sweep
 
 EXAMPLES = pathlib.Path(__file__).resolve().parents[3] / "examples"
 FIGURE_SCENES = ("fig3_lattice.toml", "fig4_psi1.toml", "fig4_psi2.toml")

@@ -12,7 +12,7 @@ import time
 
 import pytest
 
-from numerics.sweeps import ResultsStore, sweep
+from alys.numerics.sweeps import ResultsStore, sweep
 
 pytestmark = pytest.mark.skipif(not hasattr(signal, "SIGKILL"), reason="needs SIGKILL (POSIX)")
 

@@ -13,9 +13,9 @@ import sqlite3
 import numpy as np
 import pytest
 
-from alys.errors import InputError
-from numerics.sweeps import SCHEMA_VERSION, ResultsStore, sweep
-from numerics.sweeps.store import APPLICATION_ID
+from alys.core.errors import InputError
+from alys.numerics.sweeps import SCHEMA_VERSION, ResultsStore, sweep
+from alys.numerics.sweeps.store import APPLICATION_ID
 
 
 def fingerprint(path):
@@ -157,8 +157,8 @@ def test_store_survives_a_reader_while_writing(tmp_path, mean_field_scene):
 
 def test_claims_of_live_and_dead_owners(tmp_path, mean_field_scene):
     import time
-    from numerics.sweeps import tasks
-    from numerics.sweeps.store import STALE_S
+    from alys.numerics.sweeps import tasks
+    from alys.numerics.sweeps.store import STALE_S
     task = tasks(mean_field_scene)[0]
     with ResultsStore(tmp_path / "s.sqlite") as store:
         mine = store.register()
@@ -180,21 +180,21 @@ def test_claims_of_live_and_dead_owners(tmp_path, mean_field_scene):
 
 
 def test_interrupted_sweep_releases_its_claims(tmp_path, mean_field_scene, monkeypatch):
-    import numerics.scenes
-    real, calls = numerics.scenes.run_task, []
+    import alys.numerics.scenes
+    real, calls = alys.numerics.scenes.run_task, []
 
     def interrupt(scene, seed=None):
         calls.append(1)
         if len(calls) == 3:
             raise KeyboardInterrupt
         return real(scene, seed)
-    monkeypatch.setattr(numerics.scenes, "run_task", interrupt)
+    monkeypatch.setattr(alys.numerics.scenes, "run_task", interrupt)
     path = tmp_path / "s.sqlite"
     with pytest.raises(KeyboardInterrupt):
         sweep(mean_field_scene, path, progress=False)
     with ResultsStore(path) as store:
         assert store.counts() == {"done": 2, "failed": 0, "running": 0}
-    monkeypatch.setattr(numerics.scenes, "run_task", real)
+    monkeypatch.setattr(alys.numerics.scenes, "run_task", real)
     again = sweep(mean_field_scene, path, progress=False)
     assert (again.computed, again.reused) == (2, 2)
 

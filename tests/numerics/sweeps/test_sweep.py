@@ -9,10 +9,10 @@ import sqlite3
 
 import pytest
 
-import numerics.scenes
-from alys.errors import InputError
-from numerics.scenes import load_scene, run_scene, run_task
-from numerics.sweeps import ResultsStore, sweep, tasks
+import alys.numerics.scenes
+from alys.core.errors import InputError
+from alys.numerics.scenes import load_scene, run_scene, run_task
+from alys.numerics.sweeps import ResultsStore, sweep, tasks
 
 
 def numbers(result):
@@ -78,13 +78,13 @@ def test_rerun_reuses_and_reads_back_the_same(tmp_path, mean_field_scene):
 
 def test_failures_are_recorded_and_retried(tmp_path, mean_field_scene, monkeypatch):
     path = tmp_path / "s.sqlite"
-    real = numerics.scenes.run_task
+    real = alys.numerics.scenes.run_task
 
     def flaky(scene, seed=None):
         if float(scene.model.alpha) == 0.3:
             raise RuntimeError("boom")
         return real(scene, seed)
-    monkeypatch.setattr(numerics.scenes, "run_task", flaky)
+    monkeypatch.setattr(alys.numerics.scenes, "run_task", flaky)
     seen = []
     first = sweep(mean_field_scene, path, progress=seen.append)
     assert (first.computed, first.failed) == (2, 2) and len(first.results) == 6
@@ -92,7 +92,7 @@ def test_failures_are_recorded_and_retried(tmp_path, mean_field_scene, monkeypat
     errors = [t["error"] for t in first.tasks if t["status"] == "failed"]
     assert errors == ["RuntimeError: boom"] * 2
     assert sweep(mean_field_scene, path, progress=False).failed == 2      # not retried unless asked
-    monkeypatch.setattr(numerics.scenes, "run_task", real)
+    monkeypatch.setattr(alys.numerics.scenes, "run_task", real)
     retried = sweep(mean_field_scene, path, retry_failed=True, progress=False)
     assert (retried.computed, retried.reused, retried.failed) == (2, 2, 0) and len(retried.results) == 12
     with sqlite3.connect(path) as db:
@@ -100,7 +100,7 @@ def test_failures_are_recorded_and_retried(tmp_path, mean_field_scene, monkeypat
 
 
 def test_other_versions_are_not_reused_unless_asked(tmp_path, mean_field_scene, monkeypatch):
-    import numerics.sweeps.grid as grid
+    import alys.numerics.sweeps.grid as grid
     path = tmp_path / "s.sqlite"
     old = sweep(mean_field_scene, path, progress=False)
     monkeypatch.setattr(grid, "__version__", "99.0")
@@ -134,7 +134,7 @@ def test_tasks_and_keys(lattice_scene, mean_field_scene):
 
 def test_progress_line():
     import io
-    from numerics.sweeps import Progress
+    from alys.numerics.sweeps import Progress
     stream = io.StringIO()
     bar = Progress(3, True, delay=0.0, stream=stream)
     bar.update("computed")

@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from alys.model import Dirac, Discrete, Model, Uniform
-from numerics.transient.grid import gll, slice_mesh, tail_length
-from numerics.transient.initial import parse_initial
-from numerics.transient.operator import discretise
-from numerics.transient.oscillatory import steady_discrete
-from numerics.transient.protocols import rate_scales
-from alys.errors import InputError
+from alys.core.model import Dirac, Discrete, Model, Uniform
+from alys.numerics.transient.grid import gll, slice_mesh, tail_length
+from alys.numerics.transient.initial import parse_initial
+from alys.numerics.transient.operator import discretise
+from alys.numerics.transient.oscillatory import steady_discrete
+from alys.numerics.transient.protocols import rate_scales
+from alys.core.errors import InputError
 
 
 @pytest.mark.parametrize("p", [4, 8, 12])
@@ -115,7 +115,7 @@ class _Riccati:
 
 
 def test_rodas4_has_order_four():
-    from numerics.transient.integrate import integrate
+    from alys.numerics.transient.integrate import integrate
     errors = []
     for h in (0.05, 0.025, 0.0125):
         run = integrate(_Riccati(2), np.array([1.0, 2.0]), 2.0, rtol=1e300, h0=h, h_max=h)

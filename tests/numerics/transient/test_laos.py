@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 
 from alys.cli import main
-from alys.errors import InputError, SolverError
-from alys.model import Dirac, Discrete, Laws, Model
-from numerics.transient import laos, saos
-from numerics.transient.drive import RateDrive
-from numerics.transient.integrate import integrate
-from numerics.transient.oscillatory import anderson_step
+from alys.core.errors import InputError, SolverError
+from alys.core.model import Dirac, Discrete, Laws, Model
+from alys.numerics.transient import laos, saos
+from alys.numerics.transient.drive import RateDrive
+from alys.numerics.transient.integrate import integrate
+from alys.numerics.transient.oscillatory import anderson_step
 
 DISORDER = Model(alpha=0.5, thresholds=Discrete([1, 2], [0.3, 0.7]))
 

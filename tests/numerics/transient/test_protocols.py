@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 
 import alys
-from alys.errors import InputError
-from alys.model import Dirac, Discrete, Laws, Model
-from numerics.transient import creep, laos, relaxation, saos, startup
-from numerics.transient.drive import RateDrive
-from numerics.transient.integrate import integrate
-from numerics.transient.operator import discretise
+from alys.core.errors import InputError
+from alys.core.model import Dirac, Discrete, Laws, Model
+from alys.numerics.transient import creep, laos, relaxation, saos, startup
+from alys.numerics.transient.drive import RateDrive
+from alys.numerics.transient.integrate import integrate
+from alys.numerics.transient.operator import discretise
 
 
 @pytest.mark.parametrize("model, Sigma, start", [
@@ -117,7 +117,7 @@ def test_saos_satisfies_kramers_kronig():
 def test_checkpoint_resume_is_bitwise(tmp_path):
     m = Model("0.3")
     op = discretise(m, 1e-2, 0.6)
-    from numerics.transient.initial import parse_initial
+    from alys.numerics.transient.initial import parse_initial
     P0 = parse_initial("steady:0.05").values(op, m)
     drive = RateDrive(op, 1e-2)
     full = integrate(drive, P0, 50.0, rtol=1e-8, record=lambda s, P, z: op.observables(P))

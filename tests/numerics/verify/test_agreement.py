@@ -11,11 +11,11 @@ import sympy as sp
 
 from hypothesis import given, settings, strategies as st
 
-from alys.model import Dirac, Discrete, Laws, Model, Uniform
-from asymptotics import expand
-from asymptotics.coefficients import critical_alpha
-from numerics.meanfield import steady_state
-from numerics.verify.agreement import agreement, measure
+from alys.core.model import Dirac, Discrete, Laws, Model, Uniform
+from alys.asymptotics import expand
+from alys.asymptotics.coefficients import critical_alpha
+from alys.numerics.meanfield import steady_state
+from alys.numerics.verify.agreement import agreement, measure
 
 RTOL = 1e-9
 

@@ -1,13 +1,13 @@
-"""``numerics.verify``: the pass rule, the declared checks, rows, and resuming a run."""
+"""``alys.numerics.verify``: the pass rule, the declared checks, rows, and resuming a run."""
 import json
 from dataclasses import dataclass, replace
 
 import numpy as np
 import pytest
 
-from numerics import verify as V
-from numerics.verify import catalog, checks, lattice
-from numerics.verify.table import LatticeRow, MeanFieldRow, Row
+from alys.numerics import verify as V
+from alys.numerics.verify import catalog, checks, lattice
+from alys.numerics.verify.table import LatticeRow, MeanFieldRow, Row
 
 
 @pytest.fixture(scope="module")
@@ -189,8 +189,8 @@ def test_pool_is_a_map_like_callable_or_an_executor(fixed, kind, monkeypatch):
 
 def test_figures_are_chosen_by_row_type(fixed):
     pytest.importorskip("matplotlib")
-    from numerics.verify.figures import figures
-    from numerics.verify.table import CollapseRow, VerifyResult
+    from alys.numerics.verify.figures import figures
+    from alys.numerics.verify.table import CollapseRow, VerifyResult
     gd = np.array([0.05, 0.01, 0.002])
     common = dict(predicted=0.5, measured=0.5, error=0.01, error_fit=0.01, error_window=0.0, window=(2e-3, 5e-2),
                   wall_s=0.0)
@@ -291,7 +291,7 @@ def test_streams_are_per_seed_whatever_the_settings():
 
 
 def _synthetic(gamma_c, gd, sigma_y, tau, err, psi1=0.0):
-    from numerics.lattice.sweep import LatticeFlowCurve
+    from alys.numerics.lattice.sweep import LatticeFlowCurve
     gd = np.asarray(gd, float)
     G0 = gd ** psi1
     sigma = sigma_y * (1 + np.sqrt(G0 * gd * tau))
@@ -321,7 +321,7 @@ def test_notes_say_which_failures_are_expected():
     row = LatticeRow.build(check, predicted=0.6, measured=0.35, error=0.07, error_fit=0.01, error_window=0.07,
                            window=check.window, wall_s=0.0)
     assert row["verdict"] == "FAIL" and row["note"] == check.note        # a note never changes a verdict
-    from numerics.verify.table import VerifyResult
+    from alys.numerics.verify.table import VerifyResult
     result = VerifyResult(rows=[row], ok=True, strict_ok=False, wall_s=0.0, reused=0)
     assert check.note in result.table() and check.note in result.markdown()
     assert result.to_json()["rows"][0]["details"]["note"] == check.note

@@ -1,7 +1,7 @@
 """The text form of a distribution (``dirac:0``, ``uniform:-0.5,0.5``, ...), read back exactly."""
 from __future__ import annotations
 
-from alys.errors import InputError
+from alys.core.errors import InputError
 
 from .continuous import Density, Gaussian
 from .distributions import Dirac, Discrete, Uniform
@@ -48,7 +48,7 @@ def parse_spec(text, name):
 
     Forms: ``dirac:X``, ``uniform:A,B``, ``discrete:V1@W1,V2@W2,...``,
     ``gaussian:MU,SD,A,B`` and ``density:EXPR@A,B`` (EXPR in ``x``, read by
-    :func:`alys.model.expression.parse_expression`, never run). Numbers are decimals
+    :func:`alys.core.model.expression.parse_expression`, never run). Numbers are decimals
     or fractions, read exactly. ``parse_spec(d.spec(), name) == d`` for every
     distribution ``d`` that has a spec.
 

@@ -17,4 +17,4 @@ def __getattr__(name):
     if name == "__version__":
         value = globals()["__version__"] = _lookup()
         return value
-    raise AttributeError(f"module 'alys._version' has no attribute {name!r}")
+    raise AttributeError(f"module 'alys.core._version' has no attribute {name!r}")

@@ -6,7 +6,7 @@ from functools import cached_property
 
 import numpy as np
 
-from alys.errors import InputError
+from alys.core.errors import InputError
 
 from .distributions import Dirac, Distribution
 from .numbers import exact
@@ -172,7 +172,7 @@ class Model:
     def key(self):
         """A string that identifies the model (the derivation cache key).
 
-        Built from the distributions' :meth:`~alys.model.Distribution.key`: their spec,
+        Built from the distributions' :meth:`~alys.core.model.Distribution.key`: their spec,
         or a stand-in unique to an object without one, so two models never share a key.
         """
         law = self.laws

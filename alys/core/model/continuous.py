@@ -10,7 +10,7 @@ import mpmath
 import numpy as np
 import sympy as sp
 
-from alys.errors import InputError
+from alys.core.errors import InputError
 
 from .distributions import Distribution, finite_bounds
 from .expression import VARIABLE, parse_expression
@@ -117,7 +117,7 @@ class Density(Distribution):
     ----------
     expr : sympy expression, str or callable
         Non-negative density up to a constant factor. Text is read by
-        :func:`alys.model.expression.parse_expression` (numbers, ``x``, ``+ - * / ** ^``,
+        :func:`alys.core.model.expression.parse_expression` (numbers, ``x``, ``+ - * / ** ^``,
         parentheses, ``exp``, ``log``, ``sqrt``, ...): it is never run as Python. An
         expression has at most one free symbol, renamed ``x``; its floats become exact
         Rationals. A callable takes a float array (or an mpmath number with ``dps``) and

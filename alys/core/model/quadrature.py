@@ -6,7 +6,7 @@ from functools import lru_cache
 import mpmath
 import numpy as np
 
-from alys.errors import InputError
+from alys.core.errors import InputError
 
 __all__ = ["gauss_legendre", "weighted_legendre", "DEFAULT_NODES"]
 

@@ -20,7 +20,7 @@ import re
 
 import sympy as sp
 
-from alys.errors import InputError
+from alys.core.errors import InputError
 
 from .numbers import exact
 

@@ -14,7 +14,7 @@ import mpmath
 import numpy as np
 import sympy as sp
 
-from alys.errors import InputError
+from alys.core.errors import InputError
 
 __all__ = ["exact", "to_mpf", "spec_number", "MAX_EXPONENT"]
 

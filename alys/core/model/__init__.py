@@ -11,7 +11,7 @@ The steady state (eq. (5) of Agoritsas & Martens) of eq. (1) depends on
 
 Every parameter is stored exactly, as a SymPy number (decimals become Rationals:
 ``0.1 -> 1/10``). Numeric code asks for float or mpmath views. Nothing here imports
-the symbolic engine (:mod:`asymptotics`) or the solvers (:mod:`numerics`).
+the symbolic engine (:mod:`alys.asymptotics`) or the solvers (:mod:`alys.numerics`).
 
 Modules
 -------

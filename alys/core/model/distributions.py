@@ -15,7 +15,7 @@ Every distribution on the stress axis answers the same questions:
 ``mirror()``
     the distribution of ``-X``.
 ``spec()``
-    the text form, e.g. ``dirac:0``; :func:`alys.model.parse_spec` reads it back to an
+    the text form, e.g. ``dirac:0``; :func:`alys.core.model.parse_spec` reads it back to an
     equal object. An object without one raises TypeError saying why.
 ``key()``
     a string identifying the object (the cache key part); equal to ``spec()`` when a
@@ -30,7 +30,7 @@ import mpmath
 import numpy as np
 import sympy as sp
 
-from alys.errors import InputError
+from alys.core.errors import InputError
 
 from .numbers import exact, spec_number, to_mpf
 from .quadrature import gauss_legendre, node_count
