@@ -37,7 +37,7 @@ __all__ = ["expand", "Expansion", "MAX_ORDER", "FLOAT64_RTOL"]
 #: Highest ``order`` accepted. Measured for HL on one core (benchmarks-style, no cache):
 #: order 4 derives in 1.0 s, order 5 in 5 s, order 6 in 38 s (300 MB), order 10 in more
 #: than 2 minutes; the other families cost more per order.
-MAX_ORDER = 4
+from alys.core.limits import MAX_ORDER  # re-exported
 
 #: Payload entries kept as private attributes of an Expansion, off the dict.
 _PRIVATE = ("_rational", "_exponentials", "_of_alpha")

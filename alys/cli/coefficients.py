@@ -1,18 +1,17 @@
 """``alys coefficients``: the closed-form low-rate coefficients (eq. (8)) and the rate law (eq. (4))."""
 from __future__ import annotations
 
+from alys.core.limits import DEFAULT_ORDER, MAX_ORDER
+
 from .common import UsageError, build_model, emit, integer, model_args
 
-#: Highest --order (asymptotics.expansion.MAX_ORDER; kept here so that building the parser
-#: does not load the symbolic engine).
-MAX_ORDER = 4
 
 
 def add(sub):
     p = sub.add_parser("coefficients",
                        help="closed-form low-rate coefficients (matched asymptotics) of an ALYS model")
     model_args(p)
-    p.add_argument("--order", type=integer("--order", 0, MAX_ORDER), default=2,
+    p.add_argument("--order", type=integer("--order", 0, MAX_ORDER), default=DEFAULT_ORDER,
                    help=f"highest power k of Sigma^(k/s) in sigma_M, eq. (8), in [0, {MAX_ORDER}] "
                         f"(default 2: the O(Sigma) term)")
     p.add_argument("--symbolic", action="store_true", help="print the closed forms (SymPy and LaTeX)")

@@ -1,11 +1,10 @@
 """``alys derive``: the derivation of the low-rate expansion as a LaTeX document (and its JSON twin)."""
 from __future__ import annotations
 
+from alys.core.limits import DEFAULT_ORDER, MAX_ORDER
+
 from .common import UsageError, build_model, emit, integer, model_args
 
-#: Highest --order (asymptotics.expansion.MAX_ORDER; kept here so that building the parser
-#: does not load the symbolic engine).
-MAX_ORDER = 4
 
 
 def add(sub):
@@ -13,8 +12,8 @@ def add(sub):
     model_args(p)
     p.add_argument("--latex", metavar="FILE.tex",
                    help="write the standalone LaTeX document (article, amsmath) to FILE.tex")
-    p.add_argument("--order", type=integer("--order", 0, MAX_ORDER), default=2,
-                   help=f"highest power k of Sigma^(k/s) in sigma_M, eq. (8), in [0, {MAX_ORDER}] (default 2)")
+    p.add_argument("--order", type=integer("--order", 0, MAX_ORDER), default=DEFAULT_ORDER,
+                   help=f"highest power k of Sigma^(k/s) in sigma_M, eq. (8), in [0, {MAX_ORDER}] (default {DEFAULT_ORDER})")
     p.add_argument("--title", default=None, help="document title (default: 'Matched asymptotic expansion')")
     p.add_argument("--json", action="store_true",
                    help="print JSON: 'quantities' maps each closed form to its srepr, latex and value")

@@ -11,18 +11,13 @@ from __future__ import annotations
 
 import math
 
-from .common import UsageError, build_model, emit, floats, format_table, integer, model_args, real
+from alys.core.limits import DEFAULT_RTOL, PRECISION_RANGE, RTOL_RANGE
 
-#: Digits of --precision: those of numerics.meanfield.base.MIN_DPS and MAX_DPS (1000 digits
-#: take 3 s on five points of the HL model; 10000 took 37 s).
-PRECISION_RANGE = (15, 1000)
+from .common import UsageError, build_model, emit, floats, format_table, integer, model_args, real
 
 
 _positive = real("--tol", 0, None, lo_open=True)
-#: --rtol range: numerics.meanfield.auto.RTOL_RANGE (kept here: --help must not load the solvers).
-_rtol = real("--rtol", 1e-300, 0.1)
-#: --rtol of --method auto when none is given.
-DEFAULT_RTOL = 1e-8
+_rtol = real("--rtol", *RTOL_RANGE)
 
 
 def _tol(text):

@@ -35,7 +35,7 @@ __all__ = ["auto_flow_curve", "AutoCurve", "MEAN_FIELD_OBSERVABLES", "RTOL_RANGE
 #: Observables a mean-field steady state gives (``P`` through ``steady.P``; ``exponent`` from the series).
 MEAN_FIELD_OBSERVABLES = ("sigma_M", "D", "Gamma", "Gamma_plus", "Gamma_minus", "P")
 #: Accepted ``rtol``: the loosest still meaningful, the tightest the mpmath rung reaches.
-RTOL_RANGE = (1e-300, 0.1)
+from alys.core.limits import RTOL_RANGE  # re-exported
 #: Tightest ``tol`` of the exact solver's float64 path (below, its points go to mpmath anyway).
 _EXACT_TOL_MIN = 1e-15
 _COLUMNS = ("gammadot", "Sigma", "sigma_M", "sigma_M_err", "D", "Gamma", "Gamma_plus", "Gamma_minus",

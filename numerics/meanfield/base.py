@@ -22,12 +22,11 @@ from alys.core.result import Result, make_provenance
 __all__ = ["SteadySolver", "SteadyState", "check_sigma", "check_tol", "check_dps", "check_nodes",
            "MIN_DPS", "MAX_DPS", "model_dict", "per_model"]
 
-#: Fewest decimal digits of an mpmath solve: below float64's, it is never the better choice.
-MIN_DPS = 15
-#: Most decimal digits of an mpmath solve. Measured on five points (shared 2-core machine): the
-#: HL model takes 0.2 s at 50 digits, 0.7 s at 300, 3 s at 1000 and 37 s at 10000; a continuous
-#: rho (32 + 16 Gauss-Legendre nodes) takes 104 s at 1000.
-MAX_DPS = 1000
+# The range of an mpmath solve. Measured on five points (shared 2-core machine): the HL model
+# takes 0.2 s at 50 digits, 0.7 s at 300, 3 s at 1000 and 37 s at 10000; a continuous rho
+# (32 + 16 Gauss-Legendre nodes) takes 104 s at 1000. Below float64's 15 digits an mpmath
+# solve is never the better choice.
+from alys.core.limits import MAX_DPS, MIN_DPS  # re-exported
 
 #: Array fields of every SteadyState, shape (N,).
 _FIELDS = ("Sigma", "sigma_M", "D_tau", "Gamma_tau", "Gamma_plus_tau", "Gamma_minus_tau",

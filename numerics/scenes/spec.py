@@ -84,11 +84,9 @@ OBSERVABLES = ("sigma_M", "D", "Gamma", "Gamma_plus", "Gamma_minus", "P", "expon
 NOT_YET = ("avalanches",)
 #: Values of ``method``.
 METHODS = ("auto", "exact", "bvp", "lattice")
-DEFAULT_RTOL = 1e-8
-#: Largest number of points of a log range (a typo like num = 1e9 should not hang a run).
-MAX_POINTS = 100_000
-#: Largest number of tasks of a scene's grid.
-MAX_TASKS = 1_000_000
+# The default rtol, the most points of a log range (a typo like num = 1e9 should not hang
+# a run) and the most tasks of a scene's grid.
+from alys.core.limits import DEFAULT_RTOL, MAX_POINTS, MAX_TASKS  # re-exported
 
 _MODEL_KEYS = ("alpha", "residual", "thresholds", "g0", "psi1", "tau0", "psi2")
 _PROTOCOL_KEYS = ("kind", "Sigma", "gammadot", "sigma", "observables", "rtol", "method")

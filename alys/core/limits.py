@@ -1,0 +1,41 @@
+"""Every range and default a user can set, in one light module (no numpy, no SymPy).
+
+The library validates against these; the CLI and scenes read them from here to build
+their options and messages, and restate none (``tests/cli/test_limits.py`` checks that
+no CLI option carries a literal range). A range is ``(lo, hi)``, both ends allowed unless
+the name says otherwise.
+"""
+from __future__ import annotations
+
+__all__ = ["MIN_DPS", "MAX_DPS", "PRECISION_RANGE", "RTOL_RANGE", "DEFAULT_RTOL", "MAX_ORDER",
+           "DEFAULT_ORDER", "TRANSIENT_RTOL_RANGE", "TRANSIENT_RTOL", "DEGREE_RANGE", "DEFAULT_DEGREE",
+           "NODES_RANGE", "DEFAULT_NODES", "MAX_POINTS", "MAX_TASKS"]
+
+#: mpmath precision of the exact solver, in decimal digits (``dps=``, ``--precision``).
+MIN_DPS = 15
+#: Above 1000 digits the series of the exact solver cost minutes a point.
+MAX_DPS = 1000
+PRECISION_RANGE = (MIN_DPS, MAX_DPS)
+
+#: ``rtol`` of ``method="auto"`` (the relative error asked of the stress).
+RTOL_RANGE = (1e-300, 0.1)
+#: Default ``rtol`` of ``method="auto"`` and of scenes.
+DEFAULT_RTOL = 1e-8
+
+#: Highest power k of Sigma^(k/s) in sigma_M, eq. (8): the derivation cost grows fast with it.
+MAX_ORDER = 4
+DEFAULT_ORDER = 2
+
+#: Time-step tolerance of the transient solver.
+TRANSIENT_RTOL_RANGE = (1e-13, 1e-2)
+TRANSIENT_RTOL = 1e-8
+#: Polynomial degree per element of the transient grid.
+DEGREE_RANGE = (4, 16)
+DEFAULT_DEGREE = 8
+#: Gauss-Legendre nodes of a continuous distribution.
+NODES_RANGE = (2, 256)
+DEFAULT_NODES = 32
+
+#: Points of one scene's grid, and tasks of one scene.
+MAX_POINTS = 100_000
+MAX_TASKS = 1_000_000
