@@ -1,0 +1,83 @@
+"""The quantity table: one name per quantity, in Python, on the command line and in JSON.
+
+A quantity's ``name`` is its Python argument or attribute and its JSON key; its CLI flag is
+``--`` + the name with ``-`` for ``_``. Reduced (model) quantities and dimensional (measured)
+ones get different words: ``reduced_rate`` is Sigma = G0 gammadot tau, ``shear_rate`` is
+gammadot. ``unit`` is the dimensional unit where the quantity is measured (rheometer data,
+``alys predict``); ``reduced_unit`` the model's unit. ``old`` lists the spellings of 0.2.0,
+accepted for one version with a deprecation warning.
+
+The README's quantity table is :func:`markdown_table` of this one (``tests/test_quantities.py``
+checks both, and that every CLI flag and JSON key of the commands is named here).
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+__all__ = ["Quantity", "QUANTITIES", "by_name", "flag", "OLD_NAMES", "markdown_table"]
+
+
+class Quantity(NamedTuple):
+    """One row of the quantity table."""
+
+    name: str
+    symbol: str
+    meaning: str
+    unit: str = ""
+    reduced_unit: str = ""
+    old: tuple = ()
+
+
+QUANTITIES = (
+    Quantity("shear_rate", "γ̇", "shear rate", "1/s", "1/τ0", ("gammadot",)),
+    Quantity("reduced_rate", "Σ = G0 γ̇ τ", "reduced shear rate of eq. (1), a stress", "",
+             "σ_c", ("Sigma",)),
+    Quantity("stress", "σ_M", "shear stress (macroscopic, or imposed in creep)", "Pa", "σ_c",
+             ("sigma_M", "sigma")),
+    Quantity("yield_stress", "σ_y", "dynamic yield stress (HB fit; the model's σ_Y)", "Pa", "σ_c",
+             ("sigma_y", "sigma_Y")),
+    Quantity("n", "n", "flow exponent, σ = σ_y + K γ̇^n"),
+    Quantity("n_err", "δn", "total error of n: fit covariance ⊕ drift over fitting windows", "", "",
+             ("n_err_total", "n_total_err", "n_tot")),
+    Quantity("n_err_fit", "δn_fit", "error of n from the fit covariance alone", "", "", ("n_err",)),
+    Quantity("consistency", "K = A_HB", "HB consistency, σ = σ_y + K γ̇^n", "Pa s^n", "", ("A", "A_HB")),
+    Quantity("time", "t", "time", "s", "τ0", ("t",)),
+    Quantity("duration", "t_end", "duration of a protocol", "s", "τ0", ("t_end",)),
+    Quantity("strain", "γ", "shear strain"),
+    Quantity("strain_amplitude", "γ0", "strain amplitude of LAOS", "", "", ("gamma0",)),
+    Quantity("omega", "ω", "angular frequency of SAOS and LAOS", "rad/s", "1/τ0"),
+    Quantity("storage_modulus", "G′", "storage modulus", "Pa", "σ_c", ("G_storage",)),
+    Quantity("loss_modulus", "G″", "loss modulus", "Pa", "σ_c", ("G_loss",)),
+    Quantity("D", "D", "stress diffusion coefficient, D = α Γ, eq. (2)", "Pa²/s", "σ_c²/τ0"),
+    Quantity("Gamma", "Γ", "plastic activity (yield rate per site), eq. (2)", "1/s", "1/τ0"),
+    Quantity("alpha", "α", "closure coefficient, D = α Γ"),
+    Quantity("g0", "g0", "G0 = g0 γ̇^ψ1, eq. (3)", "Pa", "σ_c"),
+    Quantity("psi1", "ψ1", "exponent of G0(γ̇), eq. (3)"),
+    Quantity("tau0", "τ0", "τ = τ0 γ̇^(−ψ2), eq. (3)", "s", "τ0"),
+    Quantity("psi2", "ψ2", "exponent of τ(γ̇), eq. (3)"),
+    Quantity("gamma_c", "γ_c", "lattice: plastic strain threshold of a site, section 5"),
+)
+
+_BY_NAME = {q.name: q for q in QUANTITIES}
+#: Old spelling -> name of 0.3.0.
+OLD_NAMES = {old: q.name for q in QUANTITIES for old in q.old}
+
+
+def by_name(name: str) -> Quantity:
+    """The row named ``name`` (KeyError for a name not in the table)."""
+    return _BY_NAME[name]
+
+
+def flag(name: str) -> str:
+    """The CLI flag of quantity ``name``: ``shear_rate`` -> ``--shear-rate``."""
+    return "--" + by_name(name).name.replace("_", "-")
+
+
+def markdown_table() -> str:
+    """The table as Markdown: symbol, Python/JSON name, CLI flag, unit (measured / reduced)."""
+    rows = ["| quantity | symbol | Python and JSON | CLI | unit (measured / model) |",
+            "|---|---|---|---|---|"]
+    for q in QUANTITIES:
+        unit = " / ".join(u for u in (q.unit, q.reduced_unit) if u) or "—"
+        rows.append(f"| {q.meaning} | {q.symbol} | `{q.name}` | `{flag(q.name)}` | {unit} |")
+    return "\n".join(rows)
