@@ -39,7 +39,7 @@ QUANTITIES = (
     Quantity("n", "n", "flow exponent, σ = σ_y + K γ̇^n"),
     Quantity("n_err", "δn", "total error of n: fit covariance ⊕ drift over fitting windows", "", "",
              ("n_err_total", "n_total_err", "n_tot")),
-    Quantity("n_err_fit", "δn_fit", "error of n from the fit covariance alone", "", "", ("n_err",)),
+    Quantity("n_err_fit", "δn_fit", "error of n from the fit covariance alone"),
     Quantity("consistency", "K = A_HB", "HB consistency, σ = σ_y + K γ̇^n", "Pa s^n", "", ("A", "A_HB")),
     Quantity("time", "t", "time", "s", "τ0", ("t",)),
     Quantity("duration", "t_end", "duration of a protocol", "s", "τ0", ("t_end",)),
