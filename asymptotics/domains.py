@@ -41,6 +41,8 @@ def as_basic(x):
     """``x`` as a SymPy object: Python numbers are converted, text is refused (never parsed)."""
     if isinstance(x, sp.Basic):
         return x
+    if hasattr(x, "_sympy_"):          # the model's exact rationals
+        return x._sympy_()
     if isinstance(x, bool) or not isinstance(x, (int, float)):
         raise TypeError(f"expected a SymPy object or a number, got {type(x).__name__}")
     return sp.Integer(x) if isinstance(x, int) else sp.Float(x)

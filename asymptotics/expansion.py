@@ -22,6 +22,7 @@ import sympy as sp
 
 from alys.core.errors import InputError
 from alys.core.model import Laws
+from alys.core.model.numbers import symbolic
 from alys.core.result import Result, make_provenance
 
 from . import cache, latex as _latex
@@ -422,6 +423,7 @@ def expand(model, order=2, cache_on_disk=True):
     """
     order = _check_order(order)
     t0 = time.perf_counter()
+    model = symbolic(model)          # the engine works on SymPy numbers
     law_free = model.replace(laws=Laws())
     # Below alpha_c nothing in the derivation depends on alpha but the regime step, so one
     # entry (derived at alpha_c/2) serves every alpha of the family.

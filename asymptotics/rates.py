@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import sympy as sp
 
+from alys.core.model.numbers import symbolic
+
 from .record import Eq as _Eq
 
 __all__ = ["rate_law"]
@@ -45,6 +47,7 @@ def rate_law(laws, sigma_exponent, amplitude):
         ``in_paper_range``; if not: ``reason`` saying what happens instead.
     """
     e = laws.sigma_exponent
+    laws = symbolic(laws)
     g0t0 = laws.g0 * laws.tau0
     out = {"sigma_exponent_in_gammadot": e, "Sigma": g0t0 * gd ** e}
     if e > 0:

@@ -14,7 +14,7 @@ from alys.core.errors import InputError
 
 from .distributions import Distribution, finite_bounds
 from .expression import VARIABLE, parse_expression
-from .numbers import exact, spec_number, to_mpf
+from .numbers import exact, spec_number, symbolic, to_mpf
 from .quadrature import weighted_legendre
 
 __all__ = ["Gaussian", "Density"]
@@ -49,10 +49,11 @@ class Gaussian(Distribution):
     atomic = False
 
     def __post_init__(self):
-        mu, sd = exact(self.mu, "Gaussian mean mu"), exact(self.sd, "Gaussian sd")
+        # SymPy numbers from the start: a continuous density is symbolic anyway
+        mu, sd = symbolic((exact(self.mu, "Gaussian mean mu"), exact(self.sd, "Gaussian sd")))
         if not sd > 0:
             raise InputError(f"Gaussian sd must be > 0, got {sd}")
-        a, b = finite_bounds(self.a, self.b, "Gaussian")
+        a, b = symbolic(finite_bounds(self.a, self.b, "Gaussian"))
         for name, value in (("mu", mu), ("sd", sd), ("a", a), ("b", b)):
             object.__setattr__(self, name, value)
         mass = self._mass(30)
@@ -149,7 +150,7 @@ class Density(Distribution):
         object.__setattr__(self, "expr", _as_expression(expr))
         if not (isinstance(support, (tuple, list)) and len(support) == 2):
             raise InputError(f"Density support must be a pair (lo, hi), got {support!r}")
-        lo, hi = finite_bounds(support[0], support[1], "Density support")
+        lo, hi = symbolic(finite_bounds(support[0], support[1], "Density support"))
         object.__setattr__(self, "bounds", (lo, hi))
         if not isinstance(self.expr, sp.Basic):
             object.__setattr__(self, "_token", uuid.uuid4().hex)
@@ -287,4 +288,4 @@ def _as_expression(expr):
     if free:
         expr = expr.xreplace({free[0]: VARIABLE})
     floats = expr.atoms(sp.Float)
-    return expr.xreplace({f: exact(f, "Density expression") for f in floats}) if floats else expr
+    return expr.xreplace({f: symbolic(exact(f, "Density expression")) for f in floats}) if floats else expr

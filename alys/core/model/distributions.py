@@ -28,11 +28,10 @@ from dataclasses import dataclass
 
 import mpmath
 import numpy as np
-import sympy as sp
 
 from alys.core.errors import InputError
 
-from .numbers import exact, spec_number, to_mpf
+from .numbers import ExactRational, exact, spec_number, to_mpf
 from .quadrature import gauss_legendre, node_count
 
 __all__ = ["Distribution", "Dirac", "Discrete", "Uniform", "WEIGHT_SUM_TOL"]
@@ -105,7 +104,7 @@ class _PointMasses(Distribution):
 
     def expect(self, f):
         values, weights = self.atoms()
-        return sp.Add(*[w * f(v) for v, w in zip(values, weights)])
+        return sum((w * f(v) for v, w in zip(values, weights)), ExactRational(0))
 
 
 @dataclass(frozen=True)
@@ -122,7 +121,7 @@ class Dirac(_PointMasses):
         return (self.x, self.x)
 
     def atoms(self):
-        return (self.x,), (sp.Integer(1),)
+        return (self.x,), (ExactRational(1),)
 
     def mirror(self):
         return Dirac(-self.x)
@@ -153,7 +152,7 @@ class Discrete(_PointMasses):
         for i, w in enumerate(weights):
             if w < 0:
                 raise InputError(f"Discrete weights[{i}] must be >= 0, got {w}")
-        total = sp.Add(*weights)
+        total = sum(weights, ExactRational(0))
         if abs(float(total) - 1.0) > WEIGHT_SUM_TOL:
             raise InputError(f"Discrete weights must sum to 1 (within {WEIGHT_SUM_TOL:g}), "
                              f"got {float(total):.15g}")
@@ -220,6 +219,7 @@ class Uniform(Distribution):
             return [(b - a) / 2 * xi + (a + b) / 2 for xi in x], [wi / 2 for wi in w]
 
     def expect(self, f):
+        import sympy as sp
         x = sp.Dummy("x", real=True)
         return sp.integrate(f(x), (x, self.a, self.b), conds="none") / (self.b - self.a)
 

@@ -1,22 +1,96 @@
 """Exact numbers: the one reader of user numbers (:func:`exact`) and the one exact -> mpmath view.
 
-A parameter is stored as a SymPy number. Decimals become Rationals (``0.1 -> 1/10``);
-floats are read through their shortest repr. Text is read by a strict grammar (ASCII
-decimal or fraction, bounded exponent), never by ``sympify``.
+A rational parameter is stored as an :class:`ExactRational`, a ``fractions.Fraction``
+that SymPy reads as its ``Rational`` (the ``_sympy_`` protocol) and that answers the
+few SymPy questions the model asks (``is_Rational``, ``p``, ``q``). So a model given in
+decimals needs no SymPy until something symbolic is asked of it: the numeric solvers
+run without loading it (``import sympy`` is most of a one-point ``alys flowcurve``).
+An irrational SymPy number given by the user (``sqrt(2)``) is kept as it is.
+Decimals become rationals (``0.1 -> 1/10``); floats are read through their shortest
+repr. Text is read by a strict grammar (ASCII decimal or fraction, bounded exponent),
+never by ``sympify``.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
+import sys
 from fractions import Fraction
 
 import mpmath
 import numpy as np
-import sympy as sp
 
 from alys.core.errors import InputError
 
-__all__ = ["exact", "to_mpf", "spec_number", "MAX_EXPONENT"]
+__all__ = ["exact", "to_mpf", "spec_number", "MAX_EXPONENT", "ExactRational", "symbolic"]
+
+
+class ExactRational(Fraction):
+    """An exact rational parameter: a Fraction whose arithmetic stays exact and of this type.
+
+    SymPy converts it to ``sympy.Rational`` wherever the two meet (``_sympy_``), so the
+    symbolic engine sees the same number it always did.
+    """
+
+    __slots__ = ()
+    is_Rational = True
+    is_number = True
+    is_real = True
+    is_finite = True
+    is_comparable = True
+
+    @property
+    def p(self):
+        return self.numerator
+
+    @property
+    def q(self):
+        return self.denominator
+
+    @property
+    def is_Integer(self):
+        return self.denominator == 1
+
+    @property
+    def is_zero(self):
+        return self.numerator == 0
+
+    @property
+    def is_positive(self):
+        return self.numerator > 0
+
+    @property
+    def is_negative(self):
+        return self.numerator < 0
+
+    def _sympy_(self):
+        import sympy as sp
+        return sp.Rational(self.numerator, self.denominator)
+
+    def __repr__(self):
+        return str(self)
+
+    def __reduce__(self):
+        return (type(self), (self.numerator, self.denominator))
+
+
+def _exact_result(method):
+    def wrapped(self, *args):
+        out = method(self, *args)
+        return ExactRational(out) if type(out) is Fraction else out
+    wrapped.__name__ = method.__name__
+    return wrapped
+
+
+for _name in ("__add__", "__radd__", "__sub__", "__rsub__", "__mul__", "__rmul__", "__truediv__",
+              "__rtruediv__", "__pow__", "__rpow__", "__neg__", "__pos__", "__abs__", "__mod__", "__rmod__"):
+    setattr(ExactRational, _name, _exact_result(getattr(Fraction, _name)))
+
+
+def _is_sympy(value):
+    sp = sys.modules.get("sympy")
+    return sp is not None and isinstance(value, sp.Basic)
 
 #: Largest ``|exponent|`` accepted in ``1eN`` (an exact 10**N of a billion digits never returns).
 MAX_EXPONENT = 1000
@@ -45,7 +119,7 @@ def _from_text(text, name):
         if divisor == 0:
             raise InputError(f"{name}: division by zero in {text!r}")
         value = value / divisor
-    return sp.Rational(value.numerator, value.denominator)
+    return ExactRational(value)
 
 
 def exact(value, name):
@@ -69,14 +143,15 @@ def exact(value, name):
     """
     if isinstance(value, (bool, np.bool_)):
         raise InputError(f"{name} must be a real number, got the boolean {value!r}")
-    if isinstance(value, sp.Float):
-        out = _from_text(str(value), name)      # its printed digits, as for a Python float
-    elif isinstance(value, sp.Basic):
-        out = value
+    if isinstance(value, ExactRational):
+        return value
+    if _is_sympy(value):
+        # a SymPy number stays SymPy (the symbolic view of a model, see :func:`symbolic`)
+        out = _from_text(str(value), name)._sympy_() if value.is_Float else value
     elif isinstance(value, (int, np.integer)):
-        out = sp.Integer(int(value))
+        out = ExactRational(int(value))
     elif isinstance(value, Fraction):
-        out = sp.Rational(value.numerator, value.denominator)
+        out = ExactRational(value)
     elif isinstance(value, (float, np.floating)):
         if not math.isfinite(float(value)):
             raise InputError(f"{name} must be finite, got {value!r}")
@@ -95,9 +170,12 @@ def exact(value, name):
 
 
 def to_mpf(x):
-    """mpmath view of an exact SymPy number at the current working precision."""
+    """mpmath view of an exact number at the current working precision."""
+    if isinstance(x, Fraction):
+        return mpmath.mpf(x.numerator) / x.denominator
     if x.is_Rational:
         return mpmath.mpf(int(x.p)) / int(x.q)
+    import sympy as sp
     return mpmath.mpf(str(sp.N(x, mpmath.mp.dps + 10)))
 
 
@@ -116,3 +194,24 @@ def spec_number(x, strict=True):
         return str(x)
     short = repr(float(x))
     return short if _DECIMAL.match(short) and _from_text(short, "x") == x else str(x)
+
+
+def symbolic(obj):
+    """The same object with every :class:`ExactRational` in it a ``sympy.Rational``.
+
+    For a :class:`~alys.core.model.Model`, its distributions and laws (frozen dataclasses,
+    rebuilt through their fields) and tuples of them: the view the symbolic engine
+    works on. Other objects are returned as they are.
+    """
+    if isinstance(obj, ExactRational):
+        return obj._sympy_()
+    if isinstance(obj, tuple):
+        return tuple(symbolic(v) for v in obj)
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        fields = [f for f in dataclasses.fields(obj) if f.init]
+        values = {f.name: getattr(obj, f.name) for f in fields}
+        converted = {k: symbolic(v) for k, v in values.items()}
+        if all(converted[k] is values[k] for k in values):
+            return obj
+        return type(obj)(**converted)
+    return obj

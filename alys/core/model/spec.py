@@ -3,10 +3,14 @@ from __future__ import annotations
 
 from alys.core.errors import InputError
 
-from .continuous import Density, Gaussian
 from .distributions import Dirac, Discrete, Uniform
 
 __all__ = ["parse_spec", "SPEC_FORMS"]
+
+
+def _gaussian(*args):
+    from .continuous import Gaussian  # SymPy: only for the continuous forms
+    return Gaussian(*args)
 
 #: Every spec form, as shown in errors.
 SPEC_FORMS = ("dirac:X", "uniform:A,B", "discrete:V1@W1,V2@W2,...", "gaussian:MU,SD,A,B",
@@ -31,6 +35,7 @@ def _density(body):
     expr, sep, bounds = body.rpartition("@")
     if not sep:
         raise InputError("density needs EXPR@A,B")
+    from .continuous import Density  # SymPy: only for the continuous forms
     return Density(expr, tuple(_fields(bounds, 2, "density:EXPR@A,B")))
 
 
@@ -38,7 +43,7 @@ _KINDS = {
     "dirac": Dirac,
     "uniform": lambda body: Uniform(*_fields(body, 2, "uniform:A,B")),
     "discrete": _discrete,
-    "gaussian": lambda body: Gaussian(*_fields(body, 4, "gaussian:MU,SD,A,B")),
+    "gaussian": lambda body: _gaussian(*_fields(body, 4, "gaussian:MU,SD,A,B")),
     "density": _density,
 }
 
