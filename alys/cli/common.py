@@ -17,7 +17,8 @@ from alys.core.errors import InputError
 from alys.core.io import to_jsonable
 
 __all__ = ["UsageError", "model_args", "build_model", "parse_real", "parse_integer", "real", "integer",
-           "floats", "format_table", "emit"]
+           "floats", "format_table", "emit", "quantity_option", "renamed_option", "significant_digits",
+           "save_plot"]
 
 #: A number in the usual sense: ASCII digits, optional sign, point and exponent. No
 #: underscores, no full-width digits, no nan or inf.
@@ -50,6 +51,45 @@ def build_model(args):
     laws = Laws(g0=args.g0, psi1=args.psi1, tau0=args.tau0, psi2=args.psi2)
     return Model(args.alpha, thresholds=parse_spec(args.thresholds, "--thresholds"),
                  residual=parse_spec(args.residual, "--residual"), laws=laws)
+
+
+class _OldSpelling(argparse.Action):
+    """An option's spelling of 0.2.0: one deprecation line on stderr, then the same as the new one."""
+
+    def __init__(self, option_strings, dest, new=None, **kwargs):
+        self.new = new
+        super().__init__(option_strings, dest, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        import sys
+        print(f"alys: {option_string} is deprecated and goes in the next version; use {self.new}",
+              file=sys.stderr)
+        setattr(namespace, self.dest, values)
+
+
+def quantity_option(p, name, **kwargs):
+    """Add the option of quantity ``name`` of :mod:`alys.core.quantities`, with its old spellings.
+
+    The flag is the table's (``shear_rate`` -> ``--shear-rate``); the old spellings of the
+    table (``--gammadot``) still work for one version (see :func:`renamed_option`).
+    """
+    from alys.core.quantities import by_name, flag
+    renamed_option(p, flag(name), [f"--{old.replace('_', '-')}" for old in by_name(name).old], dest=name,
+                   **kwargs)
+
+
+def renamed_option(p, new, olds, **kwargs):
+    """Add option ``new`` and its spellings of 0.2.0 ``olds``, hidden from ``--help``.
+
+    An old spelling prints one deprecation line on stderr and then does what ``new`` does.
+    ``kwargs`` go to ``add_argument`` (``dest`` included).
+    """
+    p.add_argument(new, **kwargs)
+    dest = kwargs.get("dest", new.lstrip("-").replace("-", "_"))
+    hidden = {k: v for k, v in kwargs.items() if k not in ("help", "default", "required", "metavar", "dest")}
+    for old in olds:
+        p.add_argument(old, dest=dest, action=_OldSpelling, new=new, help=argparse.SUPPRESS,
+                       default=argparse.SUPPRESS, **hidden)
 
 
 def _range(lo, hi, lo_open, hi_open):
@@ -109,8 +149,22 @@ def floats(values, name, lo=None, hi=None, lo_open=False, hi_open=False):
     return [parse_real(v, name, lo, hi, lo_open, hi_open) for v in values]
 
 
-def format_table(rows, columns):
-    """Plain right-aligned table of dict rows; floats with 12 significant digits.
+def significant_digits(value, error, guard=1):
+    """Significant digits that show ``value`` down to its ``error`` (plus ``guard``), in [2, 17].
+
+    >>> significant_digits(0.220828, 1e-6)
+    7
+    >>> significant_digits(12.3, float("nan"))
+    6
+    """
+    if not (math.isfinite(value) and math.isfinite(error)) or value == 0 or error <= 0:
+        return 6
+    digits = math.floor(math.log10(abs(value))) - math.floor(math.log10(error)) + 1 + guard
+    return min(max(digits, 2), 17)
+
+
+def format_table(rows, columns, errors=None):
+    """Plain right-aligned table of dict rows, readable by ``pandas.read_csv(sep=r"\\s+")``.
 
     Parameters
     ----------
@@ -118,21 +172,36 @@ def format_table(rows, columns):
         One dict per row; a missing key prints as an empty cell.
     columns : list of str
         The keys to show, in order; also the header.
+    errors : dict, optional
+        Column -> the key of its absolute error in the row: the value is printed to the
+        digits its error allows (:func:`significant_digits`). Other floats get 6
+        significant digits.
 
     Returns
     -------
     str
-        Header line and one line per row, columns separated by two spaces.
+        Header line and one line per row, columns separated by two spaces. A text cell
+        holding a space is quoted, so that whitespace-separated readers keep it whole.
 
     Examples
     --------
     >>> print(format_table([{"x": 0.5, "n": 3}], ["x", "n"]))
       x  n
     0.5  3
+    >>> print(format_table([{"s": 0.2208277912, "e": 1e-6}], ["s"], errors={"s": "e"}))
+            s
+    0.2208278
     """
-    def fmt(v):
-        return f"{v:.12g}" if isinstance(v, float) else str(v)
-    cells = [[fmt(r.get(c, "")) for c in columns] for r in rows]
+    errors = errors or {}
+
+    def fmt(row, c):
+        v = row.get(c, "")
+        if isinstance(v, float):
+            err = row.get(errors[c], float("nan")) if c in errors else float("nan")
+            return f"{v:.{significant_digits(v, abs(err))}g}"
+        text = str(v)
+        return f'"{text}"' if " " in text else text
+    cells = [[fmt(r, c) for c in columns] for r in rows]
     widths = [max([len(c)] + [len(row[i]) for row in cells]) for i, c in enumerate(columns)]
     lines = ["  ".join(c.rjust(w) for c, w in zip(columns, widths))]
     lines += ["  ".join(v.rjust(w) for v, w in zip(row, widths)) for row in cells]
@@ -160,3 +229,35 @@ def emit(args, payload, text, provenance=None):
         print(json.dumps(to_jsonable(payload), indent=1))
     else:
         print(text)
+
+
+def save_plot(draw, path):
+    """Draw a figure with ``draw(ax=...)`` and save it to ``path`` (.png, .pdf, .svg) atomically.
+
+    Raises
+    ------
+    UsageError
+        Another file suffix.
+    MissingExtra
+        matplotlib is not installed.
+    """
+    import os
+    suffix = os.path.splitext(path)[1].lower()
+    if suffix not in (".png", ".pdf", ".svg"):
+        raise UsageError(f"--plot must end in .png, .pdf or .svg, got {path!r}")
+    try:
+        import matplotlib
+    except ImportError:
+        from alys.core.errors import MissingExtra
+        raise MissingExtra("matplotlib", "plot", "--plot") from None
+    matplotlib.use("Agg")
+    import io
+
+    import matplotlib.pyplot as plt
+    from alys.core.io import atomic_write
+    fig, ax = plt.subplots(figsize=(5, 3.6), layout="constrained")
+    draw(ax=ax)
+    buf = io.BytesIO()
+    fig.savefig(buf, format=suffix[1:])
+    plt.close(fig)
+    atomic_write(path, buf.getvalue(), mode="wb")

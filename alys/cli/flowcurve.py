@@ -1,5 +1,7 @@
 """``alys flowcurve``: the steady-state flow curve (eq. (5)) of a mean-field model.
 
+The rates are ``--reduced-rate`` (Sigma) or ``--shear-rate`` (gammadot); ``--Sigma`` and
+``--gammadot`` are their old spellings. ``--plot FILE`` draws the curve (matplotlib).
 ``--json`` prints ``{"points": [...], "provenance": {...}}``: one object per point with
 the keys of :meth:`alys.numerics.meanfield.FlowCurve.records` (``gammadot``, ``Sigma``,
 ``sigma_M``, ``sigma_M_err``, ``sigma_err``, ``D``, ``Gamma``, ``Gamma_plus``,
@@ -13,7 +15,8 @@ import math
 
 from alys.core.limits import DEFAULT_RTOL, PRECISION_RANGE, RTOL_RANGE
 
-from .common import UsageError, build_model, emit, floats, format_table, integer, model_args, real
+from .common import (UsageError, build_model, emit, floats, format_table, integer, model_args, quantity_option, real,
+                     save_plot)
 
 
 _positive = real("--tol", 0, None, lo_open=True)
@@ -29,12 +32,14 @@ def add(sub):
     p = sub.add_parser("flowcurve", help="steady-state flow curve sigma_M(Sigma) of an ALYS model")
     model_args(p)
     grid = p.add_mutually_exclusive_group()
-    grid.add_argument("--Sigma", nargs="+", help="effective rates Sigma = G0*gammadot*tau (> 0)")
-    grid.add_argument("--gammadot", nargs="+", help="shear rates (> 0), mapped through the G0 and tau laws")
+    quantity_option(grid, "reduced_rate", nargs="+", metavar="SIGMA",
+                    help="reduced rates Sigma = G0*gammadot*tau (> 0; default 1e-8 1e-6 1e-4 1e-2 1)")
+    quantity_option(grid, "shear_rate", nargs="+", metavar="GAMMADOT",
+                    help="shear rates (> 0), mapped through the G0 and tau laws")
     p.add_argument("--method", default="exact",
                    help="solver: exact (default), bvp, or auto (per point the cheapest meeting --rtol)")
     p.add_argument("--rtol", type=_rtol, default=None,
-                   help=f"relative error of sigma_M asked of --method auto, [1e-300, 0.1] "
+                   help=f"relative error of sigma_M asked of --method auto, [{RTOL_RANGE[0]:g}, {RTOL_RANGE[1]:g}] "
                         f"(default {DEFAULT_RTOL:g})")
     p.add_argument("--precision", type=integer("--precision", *PRECISION_RANGE), default=None,
                    help=f"decimal digits for an mpmath solve, {PRECISION_RANGE[0]} to "
@@ -43,23 +48,28 @@ def add(sub):
                    help="solver tolerance: exact [1e-15, inf] (default 1e-13; inf: pure float64), "
                         "bvp [1e-13, 0.1) (default 1e-8)")
     p.add_argument("--json", action="store_true", help="print JSON: {points: [...], provenance: {...}}")
+    p.add_argument("--plot", metavar="FILE", default=None,
+                   help="also draw the curve to FILE (.png, .pdf or .svg; needs the plot extra)")
     p.set_defaults(func=run)
 
 
 def run(args):
     from alys.numerics.meanfield import flow_curve
     model = build_model(args)
-    if args.Sigma is None and args.gammadot is None:
-        args.Sigma = ["1e-8", "1e-6", "1e-4", "1e-2", "1"]
-    if args.Sigma:
-        kw = {"Sigma": floats(args.Sigma, "--Sigma", lo=0, lo_open=True)}
+    if args.reduced_rate is None and args.shear_rate is None:
+        args.reduced_rate = ["1e-8", "1e-6", "1e-4", "1e-2", "1"]
+    if args.reduced_rate is not None:
+        kw = {"Sigma": floats(args.reduced_rate, "--reduced-rate", lo=0, lo_open=True)}
     else:
-        kw = {"gammadot": floats(args.gammadot, "--gammadot", lo=0, lo_open=True)}
-    if args.method == "auto":
-        return _run_auto(args, model, kw)
-    if args.rtol is not None:
-        raise UsageError("--rtol is for --method auto (use --tol with exact or bvp)")
+        kw = {"gammadot": floats(args.shear_rate, "--shear-rate", lo=0, lo_open=True)}
     options = {}
+    if args.method == "auto":
+        if args.precision is not None or args.tol is not None:
+            raise UsageError("--method auto chooses precision and tolerance itself: give --rtol, "
+                             "not --precision or --tol")
+        options["rtol"] = DEFAULT_RTOL if args.rtol is None else args.rtol
+    elif args.rtol is not None:
+        raise UsageError("--rtol is for --method auto (use --tol with exact or bvp)")
     if args.precision is not None:
         options["dps"] = args.precision
     if args.tol is not None:
@@ -67,18 +77,10 @@ def run(args):
     curve = flow_curve(model, method=args.method, **kw, **options)
     rows = curve.records()
     cols = ["gammadot", "Sigma", "sigma_M", "D", "Gamma", "Gamma_plus", "Gamma_minus", "error_estimate"]
-    emit(args, {"points": rows}, f"# {model.key()}  method={curve.method}\n" + format_table(rows, cols),
-         provenance=curve.provenance())
-
-
-def _run_auto(args, model, kw):
-    from alys.numerics.meanfield.auto import auto_flow_curve
-    if args.precision is not None or args.tol is not None:
-        raise UsageError("--method auto chooses precision and tolerance itself: give --rtol, "
-                         "not --precision or --tol")
-    rtol = DEFAULT_RTOL if args.rtol is None else args.rtol
-    curve = auto_flow_curve(model, rtol=rtol, observables=("sigma_M", "D"), **kw)
-    rows = curve.records()
-    cols = ["gammadot", "Sigma", "sigma_M", "D", "Gamma", "error_estimate", "method"]
-    emit(args, {"points": rows}, f"# {model.key()}  method=auto rtol={rtol:g}\n" + format_table(rows, cols),
+    if args.method == "auto":
+        cols = cols[:5] + ["error_estimate", "method"]
+    head = f"# {model.key()}  method={curve.method}" + (f" rtol={options['rtol']:g}" if "rtol" in options else "")
+    if args.plot:
+        save_plot(curve.plot, args.plot)
+    emit(args, {"points": rows}, head + "\n" + format_table(rows, cols, errors={"sigma_M": "sigma_M_err"}),
          provenance=curve.provenance())

@@ -1,7 +1,7 @@
 """``alys lattice``: the elasto-plastic lattice model (paper's eqs. (9), (10)).
 
 One steady run (``--protocol steady``, the default), or the transient protocols
-averaged over ``--seeds`` members: start-up of shear at ``--gammadot``
+averaged over ``--seeds`` members: start-up of shear at ``--shear-rate``
 (``--protocol startup``) or creep at ``--stress`` (``--protocol creep``), from a
 quench or from rest after flow (``--initial flow``).
 """
@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import sys
 
-from .common import emit, integer, real
+from .common import emit, integer, quantity_option, real, renamed_option
 
 #: Strain between recorded samples of a run (the library's default).
 LATTICE_SAMPLE = 1e-3
@@ -22,7 +22,7 @@ def add(sub):
                    help="linear lattice size (4 to 4096, default 32)")
     p.add_argument("--gamma-c", type=real("--gamma-c", 0, lo_open=True), default=0.01,
                    help="local recovery strain gamma_c (or gamma_c0), > 0")
-    p.add_argument("--gammadot", type=real("--gammadot", 0, lo_open=True), default=0.01,
+    quantity_option(p, "shear_rate", type=real("--shear-rate", 0, lo_open=True), default=0.01,
                    help="imposed shear rate, > 0")
     p.add_argument("--strain", type=real("--strain", 0, lo_open=True), default=6.0,
                    help="total strain, > 0 (default 6)")
@@ -47,7 +47,7 @@ def add(sub):
     p.add_argument("--json", action="store_true", help="print JSON")
     g = p.add_argument_group("transient protocols (--protocol startup|creep)")
     g.add_argument("--protocol", default="steady", choices=["steady", "startup", "creep"],
-                   help="steady run (default), start-up of shear at --gammadot for --strain, or creep at --stress "
+                   help="steady run (default), start-up of shear at --shear-rate for --strain, or creep at --stress "
                         "for --duration")
     g.add_argument("--seeds", type=integer("--seeds", 2, 4096), default=4,
                    help="members averaged, children of SeedSequence(--seed) (>= 2, default 4)")
@@ -58,8 +58,9 @@ def add(sub):
                    default=0.25, help="final fraction of the run taken as steady (default 0.25)")
     g.add_argument("--initial", default="quench", choices=["quench", "flow"],
                    help="initial state: quench (uniform stress, fresh thresholds) or rest after flow "
-                        "at --prep-gammadot for --prep-strain and --rest time at fixed strain")
-    g.add_argument("--prep-gammadot", type=real("--prep-gammadot", 0, lo_open=True), default=0.01,
+                        "at --prep-shear-rate for --prep-strain and --rest time at fixed strain")
+    renamed_option(g, "--prep-shear-rate", ["--prep-gammadot"], type=real("--prep-shear-rate", 0, lo_open=True),
+                   default=0.01,
                    help="rate of the preparing flow (default 0.01)")
     g.add_argument("--prep-strain", type=real("--prep-strain", 0, lo_open=True), default=2.0,
                    help="strain of the preparing flow (default 2)")
@@ -77,12 +78,12 @@ def run(args):
                          backend=args.backend)
     if args.protocol != "steady":
         return _transient(args, model)
-    r = model.run(args.gammadot, args.strain, args.seed, discard=args.discard, sample=LATTICE_SAMPLE,
+    r = model.run(args.shear_rate, args.strain, args.seed, discard=args.discard, sample=LATTICE_SAMPLE,
                   checkpoint=args.checkpoint)
     payload = r.summary()
     payload["seed"] = args.seed
     payload["seed_sequence"] = r.seed
-    text = (f"# lattice L={args.L} gamma_c={args.gamma_c:g} gammadot={args.gammadot:g} seed={args.seed}\n"
+    text = (f"# lattice L={args.L} gamma_c={args.gamma_c:g} gammadot={args.shear_rate:g} seed={args.seed}\n"
             f"sigma_M = {r.sigma_M:.6f} +- {r.sigma_M_err:.1e}  plastic_fraction = {r.plastic_fraction_mean:.4f}"
             f"  steps = {r.steps} ({r.steps_jumped} jumped)  wall = {r.wall_s:.2f} s")
     emit(args, payload, text, provenance=r.provenance())
@@ -100,14 +101,14 @@ def _transient(args, model):
     from alys.numerics.lattice.protocols import creep, rest_states, startup
     states = None
     if args.initial == "flow":
-        states = rest_states(model, args.prep_gammadot, args.prep_strain, args.seed, args.seeds, rest=args.rest,
+        states = rest_states(model, args.prep_shear_rate, args.prep_strain, args.seed, args.seeds, rest=args.rest,
                              sample=LATTICE_SAMPLE, progress=False)
     head = f"# lattice {args.protocol} L={args.L} gamma_c={args.gamma_c:g} seed={args.seed} seeds={args.seeds} " \
            f"initial={args.initial}"
     if args.protocol == "startup":
-        r = startup(model, args.gammadot, args.strain, args.seed, args.seeds, states=states, sample=LATTICE_SAMPLE,
+        r = startup(model, args.shear_rate, args.strain, args.seed, args.seeds, states=states, sample=LATTICE_SAMPLE,
                     steady=args.steady_fraction, checkpoint=args.checkpoint)
-        text = (f"{head} gammadot={args.gammadot:g}\n"
+        text = (f"{head} gammadot={args.shear_rate:g}\n"
                 f"sigma_peak = {r.sigma_peak:.6f} +- {r.sigma_peak_err:.1e} at strain {r.strain_peak:.4f} +- "
                 f"{r.strain_peak_err:.1e}\nsigma_ss = {r.sigma_ss:.6f} +- {r.sigma_ss_err:.1e}  overshoot = "
                 f"{r.overshoot:.2e} +- {r.overshoot_err:.1e}  tau_f = {r.tau_f:.4g} +- {r.tau_f_err:.2g}")

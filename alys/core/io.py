@@ -11,6 +11,8 @@ import os
 import sys
 import tempfile
 
+from .errors import InputError
+
 __all__ = ["atomic_write", "to_jsonable"]
 
 
@@ -83,8 +85,16 @@ def atomic_write(path, data, mode="w"):
     str
         ``path``. A reader never sees a half-written file: on any failure the
         temporary file is removed and ``path`` is left as it was.
+
+    Raises
+    ------
+    InputError
+        ``path`` exists and is not a regular file (a device such as ``/dev/null``, a
+        FIFO, a folder, or a link to one): renaming over it would destroy it.
     """
     path = os.fspath(path)
+    if os.path.lexists(path) and not (os.path.isfile(path) and not os.path.islink(path)):
+        raise InputError(f"{path} is not a regular file: refusing to replace it (write to a file path)")
     folder = os.path.dirname(os.path.abspath(path))
     os.makedirs(folder, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=os.path.basename(path))

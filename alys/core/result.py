@@ -14,6 +14,9 @@ The contract
   ``tol``, ``precision``, ``version`` and ``seed`` (``None`` where they do not apply),
   JSON-ready.
 * A result does not change itself after it is returned.
+* ``to_dataframe()`` gives its table as a ``pandas.DataFrame`` (the ``pandas`` extra),
+  with the provenance in ``DataFrame.attrs``: one row per point for a result with a
+  ``records()`` method or with 1-D arrays of one length, one row otherwise.
 """
 from __future__ import annotations
 
@@ -22,7 +25,7 @@ import numpy as np
 from . import _version
 from .errors import SolverError
 
-__all__ = ["Result", "SolverError", "make_provenance", "PROVENANCE_KEYS"]
+__all__ = ["Result", "SolverError", "make_provenance", "PROVENANCE_KEYS", "table_columns"]
 
 #: Keys of every ``provenance()`` record, in this order.
 PROVENANCE_KEYS = ("parameters", "method", "tol", "precision", "version", "seed")
@@ -68,6 +71,10 @@ class Result(dict):
     def __dir__(self):
         return list(self.keys())
 
+    def to_dataframe(self):
+        """The result's table as a ``pandas.DataFrame`` (see :func:`_to_dataframe`)."""
+        return _to_dataframe(self)
+
     def provenance(self):
         """Parameters, method, tolerance, precision, package version and seed."""
         if self._provenance is None:
@@ -85,3 +92,54 @@ class Result(dict):
                 text = np.array2string(value, threshold=6, precision=6)
             lines.append(f"{key.rjust(width)}: {text}")
         return "\n".join(lines)
+
+
+def table_columns(result):
+    """The columns of a result's table: its 1-D array fields of the commonest length (>= 1).
+
+    Scalars (numbers, strings, booleans) are repeated on every row; nested results,
+    dicts and arrays of another shape are left out. Returns a dict (column -> list).
+    """
+    arrays = {k: np.asarray(v) for k, v in result.items()
+              if isinstance(v, (np.ndarray, list, tuple)) and not k.startswith("_")}
+    arrays = {k: v for k, v in arrays.items() if v.ndim == 1 and v.dtype != object or
+              (v.ndim == 1 and all(isinstance(x, (str, int, float, bool, type(None))) for x in v))}
+    lengths = [len(v) for v in arrays.values() if len(v)]
+    if not lengths:
+        n, arrays = 1, {}
+    else:
+        n = max(set(lengths), key=lengths.count)
+        arrays = {k: v for k, v in arrays.items() if len(v) == n}
+    scalars = {k: v for k, v in result.items()
+               if isinstance(v, (int, float, str, bool, np.number, np.bool_)) and k not in arrays}
+    out = {k: v.tolist() for k, v in arrays.items()}
+    out.update({k: [v.item() if isinstance(v, np.generic) else v] * n for k, v in scalars.items()})
+    return out
+
+
+def _pandas():
+    try:
+        import pandas
+    except ImportError:
+        from .errors import MissingExtra
+        raise MissingExtra("pandas", "pandas", "to_dataframe()") from None
+    return pandas
+
+
+def _to_dataframe(self):
+    """The result as a ``pandas.DataFrame``, provenance in ``.attrs["provenance"]``.
+
+    One row per point: :meth:`records` where the result has it, else its 1-D array
+    fields (:func:`table_columns`); a result of scalars is one row.
+
+    Raises
+    ------
+    MissingExtra
+        pandas is not installed (``pip install 'alys[pandas]'``).
+    """
+    pd = _pandas()
+    records = getattr(type(self), "records", None)
+    df = pd.DataFrame(self.records()) if records is not None else pd.DataFrame(table_columns(self))
+    df.attrs["provenance"] = self.provenance()
+    return df
+

@@ -13,6 +13,8 @@ import numpy as np
 from alys.core.errors import InputError
 from alys.core.result import Result
 
+from .data import read_flow_curves
+
 __all__ = ["RESIDUALS", "as_1d", "unpack_curve", "stress_errors", "check_flow_curve",
            "check_count", "check_residuals", "weights", "chi_square", "bootstrap_result",
            "seed_record", "format_report", "correlation"]
@@ -24,7 +26,16 @@ RESIDUALS = ("relative", "absolute")
 # --- input checks ------------------------------------------------------------------------
 
 def as_1d(values, name):
-    """Finite float array of one dimension (a scalar or a single row/column is flattened)."""
+    """Finite float array of one dimension (a scalar or a single row/column is flattened).
+
+    A masked array is refused (its mask would be dropped without a word), and so is
+    complex data: give the unmasked real values.
+    """
+    if np.ma.isMaskedArray(values):
+        raise InputError(f"{name} is a masked array: give the unmasked values "
+                         f"(for example values.compressed()), the mask would be lost")
+    if np.iscomplexobj(values):
+        raise InputError(f"{name} must be real numbers, got complex data")
     try:
         arr = np.asarray(values, dtype=float)
     except (TypeError, ValueError):
@@ -44,8 +55,17 @@ def unpack_curve(gammadot, sigma, sigma_err):
     """``(gammadot, sigma, sigma_err)``, also from a flow-curve object.
 
     A curve has ``.gammadot``, ``.sigma_M`` and optional ``.sigma_M_err``; all-zero
-    errors (exact solvers report them) count as no errors.
+    errors (exact solvers report them) count as no errors. A ``pandas.DataFrame`` of one
+    flow curve is read by :func:`alys.numerics.fitting.read_flow_curves`, which finds its
+    columns and units by their names as in a file.
     """
+    if sigma is None and _is_dataframe(gammadot):
+        table = read_flow_curves(gammadot)
+        if len(table.samples) != 1:
+            names = [s.sample for s in table.samples]
+            raise InputError(f"the DataFrame holds {len(names)} flow curves ({', '.join(names)}): "
+                             "fit each of read_flow_curves(df).samples")
+        gammadot = table.samples[0]
     if sigma is None and hasattr(gammadot, "sigma_M") and hasattr(gammadot, "gammadot"):
         curve = gammadot
         err = getattr(curve, "sigma_M_err", None) if sigma_err is None else sigma_err
@@ -55,6 +75,10 @@ def unpack_curve(gammadot, sigma, sigma_err):
     if sigma is None:
         raise InputError("sigma is required (or pass a flow curve with .gammadot and .sigma_M)")
     return gammadot, sigma, sigma_err
+
+
+def _is_dataframe(obj):
+    return hasattr(obj, "columns") and hasattr(obj, "to_csv")
 
 
 def stress_errors(sigma_err, n):

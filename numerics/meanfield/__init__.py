@@ -12,7 +12,7 @@ path on Python floats for a few points), :mod:`.bvp` (driver) with :mod:`.bvp_pr
 series method) and :mod:`.auto` (``method="auto"``).
 """
 from .base import SteadySolver, SteadyState
-from .flow import FlowCurve, flow_curve
-from .registry import METHODS, solver, steady_state
+from .flow import FlowCurve
+from .registry import METHODS, flow_curve, solver, steady_state
 
 __all__ = ["steady_state", "SteadyState", "SteadySolver", "flow_curve", "FlowCurve", "METHODS", "solver"]

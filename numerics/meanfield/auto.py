@@ -27,15 +27,20 @@ from alys.core.model.distributions import _PointMasses
 from alys.core.result import make_provenance
 
 from .asymptotic import series
-from .base import MAX_DPS, check_sigma, model_dict
-from .flow import FlowCurve, flow_curve
+from .base import MAX_DPS, model_dict
+from .bvp import BVPSolver
+from .exact import ExactSolver
+from .flow import FlowCurve, rates, steady_flow_curve
 
-__all__ = ["auto_flow_curve", "AutoCurve", "MEAN_FIELD_OBSERVABLES", "RTOL_RANGE"]
+__all__ = ["AutoMethod", "auto_flow_curve", "AutoCurve", "MEAN_FIELD_OBSERVABLES", "RTOL_RANGE"]
+
+#: The solvers of the rungs.
+_SOLVERS = {"exact": ExactSolver(), "bvp": BVPSolver()}
 
 #: Observables a mean-field steady state gives (``P`` through ``steady.P``; ``exponent`` from the series).
 MEAN_FIELD_OBSERVABLES = ("sigma_M", "D", "Gamma", "Gamma_plus", "Gamma_minus", "P")
 #: Accepted ``rtol``: the loosest still meaningful, the tightest the mpmath rung reaches.
-from alys.core.limits import RTOL_RANGE  # re-exported
+from alys.core.limits import DEFAULT_RTOL, RTOL_RANGE  # RTOL_RANGE re-exported
 #: Tightest ``tol`` of the exact solver's float64 path (below, its points go to mpmath anyway).
 _EXACT_TOL_MIN = 1e-15
 _COLUMNS = ("gammadot", "Sigma", "sigma_M", "sigma_M_err", "D", "Gamma", "Gamma_plus", "Gamma_minus",
@@ -69,6 +74,16 @@ def check_rtol(rtol):
     if isinstance(rtol, bool) or not isinstance(rtol, (int, float, np.floating)) or not lo <= rtol <= hi:
         raise InputError(f"rtol must be a real number in [{lo:g}, {hi:g}], got {rtol!r}")
     return float(rtol)
+
+
+def check_observables(observables):
+    """``observables`` as a tuple of mean-field observables; InputError naming the first other one."""
+    observables = (observables,) if isinstance(observables, str) else tuple(observables)
+    bad = [o for o in observables if o not in MEAN_FIELD_OBSERVABLES]
+    if bad:
+        raise InputError(f"observable {bad[0]!r} is not given by a mean-field steady state "
+                         f"(mean field gives {', '.join(MEAN_FIELD_OBSERVABLES)})")
+    return observables
 
 
 def _digits(rtol):
@@ -129,7 +144,8 @@ def _exact_rung(model, S, rtol, table, todo, prefix):
     """The exact solver at ``tol = rtol`` (float64, then longdouble, then mpmath where the
     estimate asks for it); the per-point label is the precision that met the estimate."""
     try:
-        curve = flow_curve(model, Sigma=S[todo], method="exact", tol=max(rtol, _EXACT_TOL_MIN))
+        curve = steady_flow_curve(_SOLVERS["exact"], model, table.cols["gammadot"][todo], S[todo],
+                                  tol=max(rtol, _EXACT_TOL_MIN))
     except SolverError as err:
         return f"exact failed ({str(err)[:60]})"
     rung = np.asarray(curve.steady.rung, dtype=object)
@@ -147,7 +163,7 @@ def _exact_rung(model, S, rtol, table, todo, prefix):
 def _solver_rung(model, S, rtol, table, todo, method, options, label, reason):
     """Solve the points ``todo`` with one method; keep those whose estimate meets ``rtol``."""
     try:
-        curve = flow_curve(model, Sigma=S[todo], method=method, **options)
+        curve = steady_flow_curve(_SOLVERS[method], model, table.cols["gammadot"][todo], S[todo], **options)
     except SolverError as err:
         return f"{label} failed ({str(err)[:60]})"
     est = np.asarray(curve.error_estimate, float)
@@ -158,7 +174,7 @@ def _solver_rung(model, S, rtol, table, todo, method, options, label, reason):
     return f"{label} estimate above rtol"
 
 
-def auto_flow_curve(model, gammadot=None, Sigma=None, rtol=1e-8, observables=("sigma_M", "D")):
+def auto_flow_curve(model, gammadot=None, Sigma=None, rtol=DEFAULT_RTOL, observables=("sigma_M", "D")):
     """Flow curve of ``model`` with each point from the cheapest method meeting ``rtol``.
 
     Parameters
@@ -182,19 +198,13 @@ def auto_flow_curve(model, gammadot=None, Sigma=None, rtol=1e-8, observables=("s
     SolverError
         Some point no method brings to ``rtol``; names the best error and method.
     """
-    rtol = check_rtol(rtol)
-    bad = [o for o in observables if o not in MEAN_FIELD_OBSERVABLES]
-    if bad:
-        raise InputError(f"observable {bad[0]!r} is not given by a mean-field steady state "
-                         f"(mean field gives {', '.join(MEAN_FIELD_OBSERVABLES)})")
-    if (gammadot is None) == (Sigma is None):
-        raise InputError("give exactly one of gammadot or Sigma")
-    if gammadot is not None:
-        gammadot = check_sigma(gammadot, "gammadot")
-        S = model.laws.Sigma(gammadot)
-    else:
-        S = check_sigma(Sigma, "Sigma")
-        gammadot = model.laws.gammadot(S)
+    rtol, observables = check_rtol(rtol), check_observables(observables)
+    gammadot, S = rates(model, gammadot, Sigma)
+    return _auto_curve(model, gammadot, S, rtol, observables)
+
+
+def _auto_curve(model, gammadot, S, rtol, observables):
+    """The ladder at checked rates ``gammadot``, ``S`` (both given, as :func:`.flow.rates` returns)."""
     table = _Table(gammadot, S)
     why = []
     prefix = ""
@@ -227,3 +237,29 @@ def auto_flow_curve(model, gammadot=None, Sigma=None, rtol=1e-8, observables=("s
     curve._provenance = make_provenance(model_dict(model), "auto", tol=rtol, precision="per point",
                                         methods=counts)
     return curve
+
+
+class AutoMethod:
+    """``method="auto"`` in :data:`~alys.numerics.meanfield.METHODS`: a flow curve, point by point.
+
+    It is not a steady-state solver of one method (a point may come from the series,
+    which has no P(sigma)), so it has :meth:`flow_curve` and no ``solve``: the registry's
+    ``flow_curve`` calls it, and ``steady_state(method="auto")`` is refused.
+    """
+
+    name = "auto"
+    #: Every keyword option, with its default.
+    options = {"rtol": DEFAULT_RTOL, "observables": ("sigma_M", "D")}
+
+    def flow_curve(self, model, gammadot=None, Sigma=None, **options):
+        """:func:`auto_flow_curve` with ``options`` checked against :attr:`options`."""
+        unknown = sorted(set(options) - set(self.options))
+        if unknown:
+            raise InputError(f"unknown option {unknown[0]!r} for method='auto'; accepted: "
+                             f"{', '.join(sorted(self.options))}")
+        opts = {**self.options, **options}
+        return _auto_curve(model, gammadot, Sigma, check_rtol(opts["rtol"]), check_observables(opts["observables"]))
+
+    def solve(self, model, Sigma, **options):
+        raise InputError("method='auto' chooses a method per point of a flow curve: use "
+                         "flow_curve(model, ..., method='auto'), or steady_state with method 'exact' or 'bvp'")

@@ -1,9 +1,10 @@
-"""Flow curves: steady states (eq. (5)) over shear rate, through one interface for every solver.
+"""Flow curves: steady states (eq. (5)) over shear rate.
 
-``flow_curve(model, gammadot=...)`` maps shear rates through the model's laws,
-``Sigma = G0(gammadot) gammadot tau(gammadot)`` (eq. (3)), solves the steady state with the chosen
-``method`` and returns a :class:`FlowCurve` in physical units (``D`` and ``Gamma``
-per unit time, using ``tau(gammadot)``).
+:func:`rates` maps shear rates through the model's laws, ``Sigma = G0(gammadot) gammadot
+tau(gammadot)`` (eq. (3)), or back; :func:`steady_flow_curve` solves the steady state with
+one solver and returns a :class:`FlowCurve` in physical units (``D`` and ``Gamma`` per
+unit time, using ``tau(gammadot)``). The public front, for every registered method
+``auto`` included, is :func:`alys.numerics.meanfield.flow_curve` (:mod:`.registry`).
 """
 from __future__ import annotations
 
@@ -17,9 +18,8 @@ from alys.core.io import atomic_write, to_jsonable
 from alys.core.result import Result
 
 from .base import check_sigma
-from .registry import solver
 
-__all__ = ["flow_curve", "FlowCurve"]
+__all__ = ["FlowCurve", "rates", "steady_flow_curve"]
 
 
 class FlowCurve(Result):
@@ -70,7 +70,11 @@ class FlowCurve(Result):
         return text
 
     def plot(self, ax=None, **kwargs):
-        """Log-log plot of ``sigma_M`` against ``gammadot``; returns the Axes."""
+        """Log-log plot of ``sigma_M`` against ``gammadot`` with its error bars; returns the Axes.
+
+        Model units: the shear rate in ``1/tau0``, the stress in units of the threshold
+        (``sigma_c = 1`` for the default thresholds).
+        """
         if ax is None:
             import matplotlib.pyplot as plt
             ax = plt.gca()
@@ -79,49 +83,33 @@ class FlowCurve(Result):
         ax.errorbar(self.gammadot, self.sigma_M, yerr=self.sigma_M_err, **kwargs)
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_xlabel(r"$\dot\gamma$")
-        ax.set_ylabel(r"$\sigma_M$")
+        ax.set_xlabel(r"shear rate $\dot\gamma$ [$1/\tau_0$]")
+        ax.set_ylabel(r"stress $\sigma_M$ [$\sigma_c$]")
+        ax.legend()
         return ax
 
 
-def flow_curve(model, gammadot=None, Sigma=None, method="exact", **options):
-    """Flow curve of ``model`` at shear rates ``gammadot`` or effective rates ``Sigma``.
-
-    Parameters
-    ----------
-    model : alys.core.model.Model
-    gammadot, Sigma : array_like, shape (N,)
-        Exactly one: shear rates in ``(0, inf)``, or effective rates ``Sigma`` in
-        ``(0, inf)``, from which ``gammadot`` is recovered by inverting the laws
-        (eq. (3)). An empty array gives an empty curve (every field of shape (0,)).
-    method : {"exact", "bvp"}
-        A key of ``alys.numerics.meanfield.METHODS``.
-    **options
-        Passed to the solver (``dps``, ``nodes``, ``tol``, ...); checked by it.
-
-    Returns
-    -------
-    FlowCurve
-        Its ``provenance()`` is that of the steady state it was built from.
+def rates(model, gammadot=None, Sigma=None):
+    """``(gammadot, Sigma)`` as checked float arrays from exactly one of them (eq. (3)).
 
     Raises
     ------
     InputError
-        Neither or both of ``gammadot`` and ``Sigma``; a value outside ``(0, inf)``; an
-        unknown method or option.
-    SolverError
-        The method could not solve valid input.
+        Neither or both given; a value outside ``(0, inf)``.
     """
     if (gammadot is None) == (Sigma is None):
-        raise InputError("give exactly one of gammadot or Sigma")
-    run = solver(method)
+        raise InputError("give exactly one of shear_rate (gammadot) or reduced_rate (Sigma)")
     laws = model.laws
     if gammadot is not None:
         gammadot = check_sigma(gammadot, "gammadot")
-        Sigma = laws.Sigma(gammadot)
-    else:
-        Sigma = check_sigma(Sigma, "Sigma")
-        gammadot = laws.gammadot(Sigma)
+        return gammadot, laws.Sigma(gammadot)
+    Sigma = check_sigma(Sigma, "Sigma")
+    return laws.gammadot(Sigma), Sigma
+
+
+def steady_flow_curve(run, model, gammadot, Sigma, **options):
+    """The :class:`FlowCurve` of one steady-state solver ``run`` at checked rates (see :func:`rates`)."""
+    laws = model.laws
     ss = run.solve(model, Sigma, **options)
     sigma = np.asarray(ss["sigma_M"], float)
     err = np.asarray(ss["error_estimate"], float)

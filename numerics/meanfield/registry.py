@@ -7,13 +7,17 @@ from __future__ import annotations
 
 from alys.core.errors import InputError
 
+from .auto import AutoMethod
 from .bvp import BVPSolver
 from .exact import ExactSolver
+from .flow import rates, steady_flow_curve
 
-__all__ = ["METHODS", "solver", "steady_state"]
+__all__ = ["METHODS", "solver", "steady_state", "flow_curve"]
 
-#: Steady-state solvers by name; each has ``solve(model, Sigma, **options) -> SteadyState``.
-METHODS = {"exact": ExactSolver(), "bvp": BVPSolver()}
+#: The mean-field methods by name. A steady-state solver (a :class:`~.base.SteadySolver`)
+#: has ``solve(model, Sigma, **options) -> SteadyState``; a method that builds a flow curve
+#: point by point (``auto``) has ``flow_curve(model, gammadot, Sigma, **options)`` instead.
+METHODS = {"exact": ExactSolver(), "bvp": BVPSolver(), "auto": AutoMethod()}
 
 
 def solver(method):
@@ -40,6 +44,7 @@ def steady_state(model, Sigma, method="exact", **options):
         Effective shear rate ``G0 gammadot tau``; ``(0, inf)`` for every method
         (``exact`` also takes ``Sigma < 0``, reversed shear). Empty gives an empty result.
     method : {"exact", "bvp"}
+        (``"auto"`` builds flow curves only: see :func:`flow_curve`.)
     **options
         The method's options (``METHODS[method].options``): ``dps``, ``nodes``, ``tol``
         for ``exact``; ``tol``, ``guess``, ``nodes``, ``estimate``, ``max_nodes`` for ``bvp``.
@@ -57,3 +62,58 @@ def steady_state(model, Sigma, method="exact", **options):
         The method could not solve valid input.
     """
     return solver(method).solve(model, Sigma, **options)
+
+
+def flow_curve(model, gammadot=None, Sigma=None, method="exact", *, shear_rate=None, reduced_rate=None,
+               **options):
+    """Flow curve of ``model`` at shear rates ``gammadot`` or effective rates ``Sigma``.
+
+    Parameters
+    ----------
+    model : alys.core.model.Model
+    gammadot, Sigma : array_like, shape (N,)
+        Exactly one: shear rates in ``(0, inf)``, or effective rates ``Sigma = G0 gammadot
+        tau`` in ``(0, inf)``, from which ``gammadot`` is recovered by inverting the laws
+        (eq. (3)). An empty array gives an empty curve (every field of shape (0,)).
+        ``shear_rate`` and ``reduced_rate`` are the same, under the names of the quantity
+        table (:mod:`alys.core.quantities`).
+    method : {"exact", "bvp", "auto"}
+        A key of :data:`METHODS`. ``"auto"`` picks, point by point, the cheapest method
+        whose error estimate meets ``rtol`` (:mod:`.auto`).
+    **options
+        Passed to the method and checked by it: ``dps``, ``nodes``, ``tol`` (exact);
+        ``tol``, ``nodes``, ... (bvp); ``rtol``, ``observables`` (auto).
+
+    Returns
+    -------
+    FlowCurve
+        (an :class:`~.auto.AutoCurve` for ``auto``). Its ``provenance()`` is that of the
+        steady state it was built from.
+
+    Raises
+    ------
+    InputError
+        Neither or both rates; a value outside ``(0, inf)``; an unknown method or option.
+    SolverError
+        The method could not solve valid input.
+
+    Examples
+    --------
+    >>> from alys import Model
+    >>> curve = flow_curve(Model(0.3), Sigma=[1e-6, 1e-4], method="auto", rtol=1e-10)
+    >>> curve.methods
+    ['exact', 'exact']
+    """
+    gammadot = _one_of(gammadot, shear_rate, "gammadot", "shear_rate")
+    Sigma = _one_of(Sigma, reduced_rate, "Sigma", "reduced_rate")
+    run = solver(method)
+    gammadot, Sigma = rates(model, gammadot, Sigma)
+    if isinstance(run, AutoMethod):
+        return run.flow_curve(model, gammadot=gammadot, Sigma=Sigma, **options)
+    return steady_flow_curve(run, model, gammadot, Sigma, **options)
+
+
+def _one_of(old, new, old_name, new_name):
+    if old is not None and new is not None:
+        raise InputError(f"give {new_name} or {old_name}, not both (they are one quantity)")
+    return new if new is not None else old

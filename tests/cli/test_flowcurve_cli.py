@@ -20,11 +20,11 @@ def run(capsys, *argv):
 
 
 @pytest.mark.parametrize("argv, model, kw", [
-    (["--alpha", "0.3", "--Sigma", "1e-6", "1e-2"], Model("0.3"), {"Sigma": [1e-6, 1e-2]}),
-    (["--alpha", "0.2", "--residual", "dirac:0.3", "--g0", "2", "--psi1", "0.1", "--gammadot", "1e-3", "1",
+    (["--alpha", "0.3", "--reduced-rate", "1e-6", "1e-2"], Model("0.3"), {"Sigma": [1e-6, 1e-2]}),
+    (["--alpha", "0.2", "--residual", "dirac:0.3", "--g0", "2", "--psi1", "0.1", "--shear-rate", "1e-3", "1",
       "--precision", "30"],
      Model("0.2", residual=Dirac("0.3"), laws=Laws(g0=2, psi1="0.1")), {"gammadot": [1e-3, 1.0], "dps": 30}),
-    (["--alpha", "0.3", "--Sigma", "1e-4", "--method", "bvp", "--tol", "1e-7"], Model("0.3"),
+    (["--alpha", "0.3", "--reduced-rate", "1e-4", "--method", "bvp", "--tol", "1e-7"], Model("0.3"),
      {"Sigma": [1e-4], "method": "bvp", "tol": 1e-7}),
 ])
 def test_json_round_trip_equals_the_library(capsys, argv, model, kw):
@@ -43,24 +43,24 @@ def test_json_round_trip_equals_the_library(capsys, argv, model, kw):
 
 
 def test_text_output_is_a_table(capsys):
-    status, out, _ = run(capsys, "--alpha", "0.3", "--Sigma", "1e-3")
+    status, out, _ = run(capsys, "--alpha", "0.3", "--reduced-rate", "1e-3")
     assert status == 0
     assert out.splitlines()[0].startswith("# alpha=3/10") and "sigma_M" in out.splitlines()[1]
 
 
 def test_tol_inf_is_pure_float64(capsys):
-    status, out, _ = run(capsys, "--alpha", "0.8", "--Sigma", "1e-14", "--tol", "inf", "--json")
+    status, out, _ = run(capsys, "--alpha", "0.8", "--reduced-rate", "1e-14", "--tol", "inf", "--json")
     doc = json.loads(out)
     assert status == 0 and doc["points"][0]["error_estimate"] > 1e-6   # the cancellation, unrefined
 
 
 @pytest.mark.parametrize("argv, needle", [
-    (["--Sigma", "-1"], "--Sigma must be in (0, inf"),
-    (["--Sigma", "0"], "--Sigma must be in (0, inf"),
-    (["--Sigma", "nan"], "--Sigma must be a finite decimal number"),
-    (["--Sigma", "inf"], "--Sigma must be a finite decimal number"),
-    (["--Sigma", "abc"], "--Sigma must be a finite decimal number"),
-    (["--gammadot", "-0.001"], "--gammadot must be in (0, inf"),
+    (["--reduced-rate", "-1"], "--reduced-rate must be in (0, inf"),
+    (["--reduced-rate", "0"], "--reduced-rate must be in (0, inf"),
+    (["--reduced-rate", "nan"], "--reduced-rate must be a finite decimal number"),
+    (["--reduced-rate", "inf"], "--reduced-rate must be a finite decimal number"),
+    (["--reduced-rate", "abc"], "--reduced-rate must be a finite decimal number"),
+    (["--shear-rate", "-0.001"], "--shear-rate must be in (0, inf"),
     (["--precision", "0"], "--precision must be in [15, 1000]"),
     (["--precision", "1"], "--precision must be in [15, 1000]"),
     (["--precision", "10000"], "--precision must be in [15, 1000]"),
@@ -72,7 +72,7 @@ def test_tol_inf_is_pure_float64(capsys):
     (["--tol", "1e-16"], "tol must be in [1e-15, inf] for method='exact'"),
     (["--method", "bvp", "--tol", "1"], "tol must be in [1e-13, 0.1) for method='bvp'"),
     (["--method", "bvp", "--precision", "30"], "dps must be None for method='bvp'"),
-    (["--method", "magic"], "method must be one of ['bvp', 'exact']"),
+    (["--method", "magic"], "method must be one of ['auto', 'bvp', 'exact']"),
 ])
 def test_bad_input_exits_2_with_one_line(capsys, argv, needle):
     status, out, err = run(capsys, "--alpha", "0.3", *argv)
@@ -82,6 +82,6 @@ def test_bad_input_exits_2_with_one_line(capsys, argv, needle):
 
 def test_solver_failure_exits_3(capsys, monkeypatch):
     monkeypatch.setattr(bvp, "MAX_CALLS", 1)
-    status, out, err = run(capsys, "--alpha", "0.3", "--Sigma", "1e-3", "--method", "bvp")
+    status, out, err = run(capsys, "--alpha", "0.3", "--reduced-rate", "1e-3", "--method", "bvp")
     assert status == 3 and out == ""
     assert len(err.splitlines()) == 1 and "work budget exhausted" in err and "Sigma=0.001" in err

@@ -134,7 +134,7 @@ LAWS = [("--g0", good("1", "2", "0.5"), BAD_NUMBER), ("--tau0", good("1", "3"), 
 
 @st.composite
 def flowcurve_argv(draw):
-    grid = draw(st.sampled_from(["--Sigma", "--gammadot"]))
+    grid = draw(st.sampled_from(["--reduced-rate", "--shear-rate"]))
     argv = _argv(draw, ["flowcurve"], [("--alpha", ALPHAS, BAD_NUMBER)], [
         (grid, RATE_LISTS, BAD_RATE_LISTS),
         ("--residual", RESIDUALS, BAD_SPEC), ("--thresholds", THRESHOLDS, BAD_SPEC), *LAWS,
@@ -148,16 +148,16 @@ def flowcurve_argv(draw):
 
 @FUZZ
 @given(flowcurve_argv())
-@example(["flowcurve", "--alpha", "0.3", "--Sigma", "1e-6"])
-@example(["flowcurve", "--alpha", "0.3", "--Sigma", "1e-6", "--precision", "\uff11\uff15"])
-@example(["flowcurve", "--alpha", "0.3", "--Sigma", "1e-6", "--method", "bvp", "--tol", "nan"])
-@example(["flowcurve", "--alpha", "0.3", "--Sigma", "1e-6", "--method", "bvp", "--tol", "1e1000000000"])
-@example(["flowcurve", "--alpha", "1_0", "--Sigma", "1e-6"])
+@example(["flowcurve", "--alpha", "0.3", "--reduced-rate", "1e-6"])
+@example(["flowcurve", "--alpha", "0.3", "--reduced-rate", "1e-6", "--precision", "\uff11\uff15"])
+@example(["flowcurve", "--alpha", "0.3", "--reduced-rate", "1e-6", "--method", "bvp", "--tol", "nan"])
+@example(["flowcurve", "--alpha", "0.3", "--reduced-rate", "1e-6", "--method", "bvp", "--tol", "1e1000000000"])
+@example(["flowcurve", "--alpha", "1_0", "--reduced-rate", "1e-6"])
 @example(["flowcurve", "--alpha", "0.3", "--thresholds", "uniform:2,1"])
 @example(["flowcurve", "--alpha", "0.3", "--thresholds", "discrete:1@0.5"])
-@example(["flowcurve", "--alpha", "0.3", "--residual", "dirac:", "--Sigma", "1"])
-@example(["flowcurve", "--alpha", "0.3", "--thresholds", "gaussian:...", "--Sigma", "1"])
-@example(["flowcurve", "--alpha", "0.3", "--psi1", "1", "--psi2", "2", "--gammadot", "1"])
+@example(["flowcurve", "--alpha", "0.3", "--residual", "dirac:", "--reduced-rate", "1"])
+@example(["flowcurve", "--alpha", "0.3", "--thresholds", "gaussian:...", "--reduced-rate", "1"])
+@example(["flowcurve", "--alpha", "0.3", "--psi1", "1", "--psi2", "2", "--shear-rate", "1"])
 def test_flowcurve(argv):
     check(argv)
 
@@ -267,7 +267,7 @@ def lattice_argv(draw):
         ("--strain", good("0.01", "0.02"), BAD_NUMBER),
         ("--discard", good("0", "0.005"), BAD_NUMBER | good("0.05")),
     ], [
-        ("--gammadot", good("0.1", "1"), BAD_NUMBER),
+        ("--shear-rate", good("0.1", "1"), BAD_NUMBER),
         ("--gamma-c", good("0.01", "0.1"), BAD_NUMBER),
         ("--dt", good("0.01", "0.5"), BAD_NUMBER | good("2", "3")),
         ("--seed", good("0", "1", "7"), BAD_INT),
@@ -286,14 +286,14 @@ def lattice_argv(draw):
 @example(["lattice", "--L", "4", "--strain", "0.01", "--discard", "0", "--backend", "numba"])
 @example(["lattice", "--L", "\uff14", "--strain", "0.01", "--discard", "0"])
 @example(["lattice", "--L", "4", "--strain", "nan", "--discard", "0"])
-@example(["lattice", "--L", "4", "--strain", "0.01", "--discard", "0", "--gammadot", "nan"])
+@example(["lattice", "--L", "4", "--strain", "0.01", "--discard", "0", "--shear-rate", "nan"])
 @example(["lattice", "--L", "4", "--strain", "0.01", "--discard", "0", "--dt", "nan"])
 @example(["lattice", "--L", "4", "--strain", "0.01", "--discard", "0", "--g0-in", "junk"])
 @example(["lattice", "--L", "4", "--strain", "0.01", "--discard", "0", "--preset", "junk"])
 @example(["lattice", "--L", "3", "--strain", "0.01", "--discard", "0"])
 # found by this fuzz: one step, too few steady samples -> status 3 with nothing on stderr
 # (the lattice command must say why in one line); fails until alys/cli/lattice.py does
-@example(["lattice", "--L", "4", "--strain", "0.01", "--discard", "0", "--gammadot", "1"])
+@example(["lattice", "--L", "4", "--strain", "0.01", "--discard", "0", "--shear-rate", "1"])
 def test_lattice(argv):
     check(argv)
 

@@ -27,8 +27,8 @@ def test_cli_missing_extra_is_a_clear_error(monkeypatch, capsys):
 
 
 @pytest.mark.parametrize("flag, value", [
-    ("--L", "1_0"), ("--L", "3"), ("--L", "8.0"), ("--gammadot", "nan"), ("--gammadot", "0"),
-    ("--gammadot", "-1e-3"), ("--gamma-c", "0"), ("--gamma-c", "inf"), ("--dt", "2"), ("--dt", "0"),
+    ("--L", "1_0"), ("--L", "3"), ("--L", "8.0"), ("--shear-rate", "nan"), ("--shear-rate", "0"),
+    ("--shear-rate", "-1e-3"), ("--gamma-c", "0"), ("--gamma-c", "inf"), ("--dt", "2"), ("--dt", "0"),
     ("--seed", "-1"), ("--strain", "0"),
 ])
 def test_cli_strict_numbers_exit_2(flag, value, capsys):
@@ -54,7 +54,7 @@ def test_cli_unwritable_checkpoint_refused_before_the_run(tmp_path, capsys, monk
 
 def test_cli_too_few_steady_samples_exit_3_with_one_line(capsys):
     from alys.cli import main
-    assert main(["lattice", "--L", "4", "--strain", "0.01", "--discard", "0", "--gammadot", "1"]) == 3
+    assert main(["lattice", "--L", "4", "--strain", "0.01", "--discard", "0", "--shear-rate", "1"]) == 3
     out, err = capsys.readouterr()
     assert "sigma_M" in out                                  # the result is still shown
     assert err.count("\n") == 1 and "fewer than 2 steady samples" in err

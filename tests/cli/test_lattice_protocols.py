@@ -10,7 +10,7 @@ from alys.numerics.lattice.protocols import creep, startup
 
 def test_startup_json_equals_the_library(capsys):
     from alys.cli import main
-    assert main(["lattice", "--L", "8", "--protocol", "startup", "--strain", "0.3", "--gammadot", "0.02",
+    assert main(["lattice", "--L", "8", "--protocol", "startup", "--strain", "0.3", "--shear-rate", "0.02",
                  "--seeds", "3", "--seed", "4", "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
     lib = startup(LatticeModel(8), 0.02, 0.3, 4, 3, sample=1e-3)

@@ -138,7 +138,7 @@ def test_keyboard_interrupt_exit_130(run_with):
     (["nope"], "see alys --help"),
     (["flowcurve"], "see alys flowcurve --help"),
     (["fit", "x.csv", "--bogus"], "see alys fit --help"),
-    (["flowcurve", "--alpha", "0.3", "--Sigma", "1e-3", "--precision", "many"], "see alys flowcurve --help"),
+    (["flowcurve", "--alpha", "0.3", "--reduced-rate", "1e-3", "--precision", "many"], "see alys flowcurve --help"),
     (["lattice", "--backend", "cuda"], "see alys lattice --help"),
 ])
 def test_usage_errors_are_one_line_exit_2(capsys, argv, hint):
@@ -232,7 +232,7 @@ def test_closed_pipe_long_output_is_quiet():
 
 
 def test_closed_pipe_real_command_is_quiet():
-    status, err = _closed_pipe_run(["-m", "alys", "flowcurve", "--alpha", "0.3", "--Sigma", "1e-6"])
+    status, err = _closed_pipe_run(["-m", "alys", "flowcurve", "--alpha", "0.3", "--reduced-rate", "1e-6"])
     assert "Traceback" not in err and err == ""
     assert status == cli.EXIT_PIPE
 

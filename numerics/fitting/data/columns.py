@@ -17,8 +17,9 @@ __all__ = ["RATE_UNITS", "STRESS_UNITS", "split_unit", "unit_kind", "units_row",
            "assign_columns", "quote"]
 
 #: Rate units (compared case-insensitively, after :func:`canon_unit`) and their factor to 1/s.
+#: A frequency (Hz, rad/s) is not a shear rate: it is in :data:`_FREQUENCY_UNITS`, refused.
 RATE_UNITS = {"1/s": 1.0, "s-1": 1.0, "s^-1": 1.0, "s⁻¹": 1.0, "1/sec": 1.0, "/s": 1.0,
-              "1_s": 1.0, "hz": 1.0, "1/min": 1.0 / 60.0, "min-1": 1.0 / 60.0,
+              "1_s": 1.0, "1/min": 1.0 / 60.0, "min-1": 1.0 / 60.0,
               "/min": 1.0 / 60.0, "min⁻¹": 1.0 / 60.0, "1/h": 1.0 / 3600.0, "h-1": 1.0 / 3600.0}
 #: Stress units (case-sensitive, mPa is not MPa) and their factor to Pa.
 STRESS_UNITS = {"Pa": 1.0, "pa": 1.0, "PA": 1.0, "mPa": 1e-3, "kPa": 1e3, "kpa": 1e3,
@@ -27,6 +28,7 @@ STRESS_UNITS = {"Pa": 1.0, "pa": 1.0, "PA": 1.0, "mPa": 1e-3, "kPa": 1e3, "kpa":
 _AMBIGUOUS_STRESS = {"mpa": 1e-3, "MPA": 1e-3}     # milli- or mega-: say so, assume milli
 _VISCOSITY_UNITS = {"pa·s", "pa.s", "pas", "pa*s", "mpa·s", "mpa.s", "mpas", "mpa*s", "cp",
                     "cps", "poise", "p", "pa⋅s", "mpa⋅s"}
+_FREQUENCY_UNITS = {"hz", "khz", "rad/s", "rad/sec", "rad.s-1", "rads-1"}
 _OTHER_UNITS = {"s", "min", "h", "°c", "k", "%", "n", "mn", "mn·m", "µn·m", "μn·m", "nm",
                 "rad/s", "rad", "mm", "µm", "μm", "1", "-", "°", "j/m3", "w/m3"}
 
@@ -70,13 +72,22 @@ def unit_kind(unit):
         return "stress"
     if c.lower() in _VISCOSITY_UNITS:
         return "viscosity"
+    if c.lower() in _FREQUENCY_UNITS:
+        return "frequency"
     if c.lower() in _OTHER_UNITS:
         return "other"
     return None
 
 
 def unit_factor(unit, kind):
-    """``(factor, warning)`` converting ``unit`` of a ``kind`` ('rate'/'stress') to 1/s or Pa."""
+    """``(factor, warning)`` converting ``unit`` of a ``kind`` ('rate'/'stress') to 1/s or Pa.
+
+    Raises
+    ------
+    InputError
+        A unit not in :data:`RATE_UNITS` (or :data:`STRESS_UNITS`), with the accepted ones:
+        a frequency in Hz or rad/s is not a shear rate, and an unknown unit is not guessed.
+    """
     u, c = unit.strip().replace(" ", ""), canon_unit(unit)
     if kind == "rate":
         for key in (u.lower(), c.lower()):
@@ -89,7 +100,11 @@ def unit_factor(unit, kind):
         if c in _AMBIGUOUS_STRESS:
             return (_AMBIGUOUS_STRESS[c],
                     f"stress unit {unit!r} is ambiguous (mPa or MPa); read as mPa")
-    return 1.0, f"unknown {kind} unit {unit!r}: values used as they are"
+    accepted = sorted(RATE_UNITS if kind == "rate" else STRESS_UNITS)
+    what = "shear-rate" if kind == "rate" else "stress"
+    why = " is a frequency, not a shear rate" if unit_kind(unit) == "frequency" else " is not known"
+    raise InputError(f"{what} unit {unit!r}{why}; accepted: {', '.join(accepted)} "
+                     f"(rename the column's unit if it really is one of these)")
 
 
 def split_unit(header):

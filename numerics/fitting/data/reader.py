@@ -26,8 +26,9 @@ def read_flow_curves(path, *, x_col=None, y_col=None, group_col=None, err_col=No
 
     Parameters
     ----------
-    path : str or path-like
-        The file. UTF-8 (with or without BOM), UTF-16 (Anton Paar's default) and
+    path : str, path-like or pandas.DataFrame
+        The file, or a DataFrame whose column names carry the roles and units as a file's
+        header would (``"Shear rate [1/s]"``, ``"Stress [Pa]"``). UTF-8 (with or without BOM), UTF-16 (Anton Paar's default) and
         cp1252/latin-1 are recognised; see :mod:`alys.numerics.fitting.data`.
     x_col, y_col, group_col, err_col : str or int, optional
         Header name or 1-based position of the shear-rate, stress, sample and stress-error
@@ -68,6 +69,11 @@ def read_flow_curves(path, *, x_col=None, y_col=None, group_col=None, err_col=No
     parse_flow_curves : the same from a string.
     numerics.fitting.fit_hb : the Herschel–Bulkley fit of a sample.
     """
+    if hasattr(path, "columns") and hasattr(path, "to_csv"):     # a pandas DataFrame
+        return parse_flow_curves(path.to_csv(index=False), where="<DataFrame>", x_col=x_col, y_col=y_col,
+                                 group_col=group_col, err_col=err_col, branches=branches,
+                                 min_points=min_points, allow_nonpositive_stress=allow_nonpositive_stress,
+                                 max_bytes=max_bytes)
     where = os.fspath(path)
     text, encoding, digest = read_text(where, max_bytes=max_bytes)
     name = os.path.splitext(os.path.basename(where))[0]
@@ -131,7 +137,10 @@ def _parse(text, where, default_sample, specs, branches, min_points, allow_nonpo
     for r, kind in (("x", "rate"), ("y", "stress"), ("err", "stress")):
         i = role[r]
         used[r] = units[i] if i is not None else None
-        factors[r], note = unit_factor(used[r], kind) if used[r] is not None else (1.0, None)
+        try:
+            factors[r], note = unit_factor(used[r], kind) if used[r] is not None else (1.0, None)
+        except InputError as err:
+            raise InputError(f"{where}: column {headers[i]!r}: {err}") from None
         if note and r != "err":
             warnings.append(f"{note} (column {headers[i]!r})")
         if r == "err" and (note or used[r] is None):
