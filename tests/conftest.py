@@ -13,8 +13,8 @@ thorough
     ``python -m pytest tests/properties --hypothesis-profile=thorough``.
 
 Select one with ``--hypothesis-profile=NAME`` (hypothesis' pytest plugin) or
-``HYPOTHESIS_PROFILE=NAME``; without either the profile is ``ci`` when the environment
-variable ``CI`` is set and ``dev`` otherwise.
+``HYPOTHESIS_PROFILE=NAME``; without either the profile is ``ci``, on every machine, so
+that the suite a developer runs is the one CI runs (``dev`` and ``thorough`` are asked for).
 
 Shared helpers
 --------------
@@ -37,7 +37,7 @@ settings.register_profile("ci", max_examples=25, deadline=None, derandomize=True
 settings.register_profile("dev", max_examples=200, deadline=None)
 settings.register_profile("thorough", max_examples=2000, deadline=None,
                           suppress_health_check=[HealthCheck.too_slow])
-settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci" if os.environ.get("CI") else "dev"))
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 
 @pytest.fixture(scope="module")

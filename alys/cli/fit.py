@@ -1,9 +1,21 @@
-"""``alys fit``: Herschel-Bulkley (and model) fits of measured flow curves."""
+"""``alys fit``: Herschel-Bulkley (and model) fits of measured flow curves.
+
+``--json`` prints one object, ``{"samples": [...], "units": {...}}``. Each sample's keys
+follow the quantity table (:mod:`alys.core.quantities`): ``yield_stress``,
+``consistency`` (K of sigma = sigma_y + K gammadot^n), ``n`` and ``n_err`` (the total
+error: fit covariance and drift over fitting windows in quadrature), ``n_err_fit``,
+``n_err_window``, ``tau`` (the time of sigma = sigma_y (1 + (tau gammadot)^n)), each with
+``_err``, and ``provenance``. ``--plot FILE`` draws every sample with its fit, one
+legend entry each, quoting the same ``n_err``.
+"""
 from __future__ import annotations
 
 import sys
 
-from .common import emit, format_table, integer
+from .common import emit, format_table, integer, save_plot
+
+#: Units of the dimensional outputs (the reader converts every known unit to these).
+UNITS = {"shear_rate": "1/s", "stress": "Pa", "yield_stress": "Pa", "consistency": "Pa s^n", "tau": "s"}
 
 
 def add(sub):
@@ -29,7 +41,9 @@ def add(sub):
     p.add_argument("--partial", action="store_true",
                    help="with the model fit, free the residual stress x0 (partial relaxation); implies --model")
     p.add_argument("--json", action="store_true",
-                   help="print JSON, one object per sample (each with its 'provenance')")
+                   help="print JSON: {samples: [...], units: {...}}, each sample with its 'provenance'")
+    p.add_argument("--plot", metavar="FILE", default=None,
+                   help="draw the samples and their fits to FILE (.png, .pdf or .svg; needs the plot extra)")
     p.set_defaults(func=run)
 
 
@@ -41,13 +55,14 @@ def run(args):
                              group_col=args.group_col, err_col=args.err_col, branches=args.branches)
     for w in table.warnings:
         print(f"alys fit: warning: {w}", file=sys.stderr)
-    out, bounded = [], []
+    out, bounded, fits = [], [], []
     for s in table.samples:
         f = fit_hb(s.gammadot, s.sigma_M, s.sigma_M_err, residuals=args.residuals,
                    bootstrap=args.bootstrap, seed=args.seed)
         row = {"sample": s.sample, "branch": s.branch, "npoints": f.ndata,
-               "window": list(f.window), "sigma_y": f.sigma_y, "sigma_y_err": f.sigma_y_err,
-               "A": f.A, "A_err": f.A_err, "n": f.n, "n_err": f.n_err, "tau": f.tau,
+               "window": list(f.window), "yield_stress": f.sigma_y, "yield_stress_err": f.sigma_y_err,
+               "consistency": f.A, "consistency_err": f.A_err, "n": f.n, "n_err": f.n_err,
+               "n_err_fit": f.n_err, "tau": f.tau,
                "tau_err": f.tau_err, "redchi": f.redchi, "residuals": f.residual_kind,
                "success": f.success, "message": f.message}
         if f.bootstrap is not None:
@@ -56,12 +71,12 @@ def run(args):
         if f.ndata >= args.min_points:
             scan = window_scan(s.gammadot, s.sigma_M, s.sigma_M_err, min_points=args.min_points,
                                residuals=args.residuals, show_progress=True)
-            row.update(n_err_window=scan.n_sys, n_err_total=scan.n_total_err,
+            row.update(n_err=scan.n_total_err, n_err_window=scan.n_sys,
                        n_range=list(scan.n_range), windows=scan.records())
             if not scan.all_windows:
                 bounded.append(f"{s.sample}: {scan.provenance()['method']}")
         else:
-            row.update(n_err_window=None, n_err_total=None, n_range=None, windows=[])
+            row.update(n_err_window=None, n_range=None, windows=[])
         model = None
         if args.model or args.partial:
             from alys.numerics.fitting.modelfit import fit_model   # loads SymPy and the exact solver
@@ -71,20 +86,21 @@ def run(args):
             row["model"] = model.summary()
         row["provenance"] = _provenance(args, s, f, scan, model)
         out.append(row)
+        fits.append((s, f, row["n_err"]))
     units = table.units
     head = (f"# {args.file}: shear rate {table.columns['x']!r} [{units['x'] or '?'}], "
             f"stress {table.columns['y']!r} [{units['y'] or '?'}]"
             + (f", errors {table.columns['err']!r}" if table.columns["err"] else "")
             + "; values in 1/s and Pa where the unit is known"
-            + "\n# n_err: covariance; n_win: drift over windows of >= "
-            + f"{args.min_points} points; n_tot = hypot(n_err, n_win)"
+            + "\n# n_err = hypot(n_err_fit, n_err_window): fit covariance and drift over windows of >= "
+            + f"{args.min_points} points"
             + "".join(f"\n# window scan of {b}" for b in bounded))
-    cols = ["sample", "npoints", "sigma_y", "sigma_y_err", "A", "A_err", "n", "n_err",
-            "n_win", "n_tot", "redchi", "windows"]
-    rows = [{**r, "n_win": r["n_err_window"] if r["n_err_window"] is not None else "",
-             "n_tot": r["n_err_total"] if r["n_err_total"] is not None else "",
+    cols = ["sample", "npoints", "yield_stress", "yield_stress_err", "consistency", "consistency_err", "n",
+            "n_err", "n_err_fit", "n_err_window", "redchi", "windows"]
+    rows = [{**r, "n_err_window": r["n_err_window"] if r["n_err_window"] is not None else "",
              "windows": len(r["windows"])} for r in out]
-    text = head + "\n" + format_table(rows, cols)
+    errors = {"yield_stress": "yield_stress_err", "consistency": "consistency_err", "n": "n_err"}
+    text = head + "\n" + format_table(rows, cols, errors=errors)
     if args.model or args.partial:
         mcols = ["sample", "sigma_c", "sigma_c_err", "alpha", "alpha_err", "G0tau", "G0tau_err",
                  "x0", "x0_err", "alpha_over_alpha_c", "alpha_over_alpha_c_err", "regime",
@@ -92,12 +108,21 @@ def run(args):
         text += ("\n\n# mean-field model: sigma_M = sigma_c F(alpha/sigma_c^2, x0/sigma_c; "
                  "G0tau gammadot/sigma_c)\n"
                  + format_table([{**r["model"], "sample": r["sample"]} for r in out], mcols))
-    emit(args, out, text)
+    if args.plot:
+        save_plot(lambda ax: _draw(ax, fits), args.plot)
+    emit(args, {"samples": out, "units": UNITS}, text)
     failed = [r["sample"] for r in out if not (r["success"] and r.get("model", {}).get("success", True))]
     if failed:   # valid input on which a fit could not succeed: the solver status
         print(f"alys fit: fit did not succeed for {', '.join(map(str, failed))} (see 'message')", file=sys.stderr)
         return 3
     return 0
+
+
+def _draw(ax, fits):
+    for sample, fit, n_err in fits:
+        name = sample.sample if sample.branch is None else f"{sample.sample}/{sample.branch}"
+        fit.plot(ax=ax, label=name, n_err=n_err, units=(UNITS["shear_rate"], UNITS["stress"]))
+    return ax
 
 
 def _provenance(args, sample, fit, scan, model):

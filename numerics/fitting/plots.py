@@ -35,8 +35,8 @@ def plot_flow_curve(curve, ax=None, **kw):
     return ax
 
 
-def plot_fit(fit, ax=None, band=2.0, show_yield=True):
-    """Flow curve and its Herschel–Bulkley fit on log–log axes.
+def plot_fit(fit, ax=None, band=2.0, show_yield=True, label=None, n_err=None, units=("1/s", "Pa")):
+    """Flow curve and its Herschel–Bulkley fit on log–log axes, as one legend entry.
 
     Parameters
     ----------
@@ -45,18 +45,31 @@ def plot_fit(fit, ax=None, band=2.0, show_yield=True):
     band : float
         Half-width of the shaded model band in standard deviations (0: none).
     show_yield : bool
-        Draw the fitted yield stress as a horizontal line.
+        Draw the fitted yield stress as a dotted line of the curve's colour.
+    label : str, optional
+        Name of the sample, put before the exponent in the legend.
+    n_err : float, optional
+        The error of n to quote; default the fit's covariance error ``fit.n_err``.
+        ``alys fit --plot`` passes the total error (covariance ⊕ drift over windows)
+        that it prints, so that the figure and the table agree.
+    units : (str, str)
+        Units of the shear rate and the stress, for the axis labels.
 
     Returns
     -------
     matplotlib.axes.Axes
     """
-    label = f"HB fit: n = {fit.n:.4g} ± {fit.n_err:.2g}"
-    return plot_curve_fit(fit, label, band, ("σ_y", fit.sigma_y) if show_yield else None, ax)
+    n_err = fit.n_err if n_err is None else n_err
+    text = f"n = {fit.n:.3g} ± {n_err:.2g}"
+    return plot_curve_fit(fit, f"{label}: {text}" if label else f"HB fit: {text}", band,
+                          ("σ_y", fit.sigma_y) if show_yield else None, ax, units)
 
 
-def plot_curve_fit(fit, label, band=2.0, yield_line=None, ax=None):
+def plot_curve_fit(fit, label, band=2.0, yield_line=None, ax=None, units=("1/s", "Pa")):
     """Data with error bars, the fitted curve, its ``band``-sigma band and a yield line.
+
+    The four share one colour and one legend entry (``label``), so that overlaid samples
+    stay readable.
 
     Parameters
     ----------
@@ -64,12 +77,14 @@ def plot_curve_fit(fit, label, band=2.0, yield_line=None, ax=None):
         Anything with ``gammadot``, ``sigma_M``, optional ``sigma_M_err``, ``eval(x)``
         and ``eval_uncertainty(x, sigma)``.
     label : str
-        Legend entry of the fitted curve.
+        Legend entry of the sample.
     band : float
         Half-width of the band in standard deviations (0: none).
     yield_line : (str, float), optional
         Name and value of a horizontal line (drawn when the value is > 0).
     ax : matplotlib Axes, optional
+    units : (str, str)
+        Units of the shear rate and the stress, for the axis labels.
 
     Returns
     -------
@@ -77,24 +92,26 @@ def plot_curve_fit(fit, label, band=2.0, yield_line=None, ax=None):
     """
     ax = _axes(ax)
     x, y = fit.gammadot, fit.sigma_M
-    if fit.get("sigma_M_err") is not None:
-        ax.errorbar(x, y, yerr=fit.sigma_M_err, fmt="o", ms=4, label="data")
-    else:
-        ax.plot(x, y, "o", ms=4, label="data")
     xs = np.geomspace(x.min(), x.max(), 200)
     m = fit.eval(xs)
-    ax.plot(xs, m, "-", label=label)
+    lines = ax.plot(xs, m, "-", label=label)
+    color = lines[0].get_color() if lines else None
+    if fit.get("sigma_M_err") is not None:
+        ax.errorbar(x, y, yerr=fit.sigma_M_err, fmt="o", ms=4, color=color, label="_nolegend_")
+    else:
+        ax.plot(x, y, "o", ms=4, color=color, label="_nolegend_")
     if band:
         u = fit.eval_uncertainty(xs, sigma=band)
-        ax.fill_between(xs, np.maximum(m - u, m * 1e-3), m + u, alpha=0.25, lw=0,
-                        label=f"±{band:g}σ")
+        ax.fill_between(xs, np.maximum(m - u, m * 1e-3), m + u, alpha=0.25, lw=0, color=color,
+                        label="_nolegend_")
     if yield_line is not None and yield_line[1] > 0:
-        ax.axhline(yield_line[1], ls=":", color="0.4", label=f"{yield_line[0]} = {yield_line[1]:.4g}")
+        ax.axhline(yield_line[1], ls=":", color=color, label="_nolegend_")
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel("shear rate γ̇")
-    ax.set_ylabel("stress σ")
-    ax.legend(fontsize="small")
+    ax.set_xlabel(f"shear rate γ̇ [{units[0]}]")
+    ax.set_ylabel(f"stress σ [{units[1]}]")
+    ax.legend(fontsize="small", title=f"dotted: σ_y; band: ±{band:g}σ" if band else None,
+              title_fontsize="x-small")
     return ax
 
 
@@ -130,8 +147,8 @@ def plot_windows(scan, ax=None, cmap="viridis", colorbar=True, vmin=None, vmax=N
         ax.legend(fontsize="small")
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel("window start γ̇_min")
-    ax.set_ylabel("window end γ̇_max")
+    ax.set_xlabel("window start γ̇_min [1/s]")
+    ax.set_ylabel("window end γ̇_max [1/s]")
     ax.set_title(f"n = {scan.n_ref:.4g} ± {scan.n_stat:.2g} (stat) ± {scan.n_sys:.2g} (window)",
                  fontsize="small")
     if colorbar:

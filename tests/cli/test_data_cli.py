@@ -16,16 +16,16 @@ ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 
 def test_cli_fit_json(capsys):
     assert main(["fit", DINK, "--json", "--min-points", "8"]) == 0
-    out = json.loads(capsys.readouterr().out)
+    out = json.loads(capsys.readouterr().out)["samples"]
     assert len(out) == 7
     row = out[0]
-    for key in ("sample", "sigma_y", "A", "n", "n_err", "windows"):
+    for key in ("sample", "yield_stress", "consistency", "n", "n_err", "windows"):
         assert key in row
     assert row["sample"] == "phi_0.8"
     k = 21 - 8 + 1
     assert len(row["windows"]) == k * (k + 1) // 2
     assert {"gmin", "gmax", "n", "n_err"} <= set(row["windows"][0])
-    assert row["n_err_total"] >= row["n_err"]
+    assert row["n_err"] >= row["n_err_fit"]
 
 
 def test_cli_fit_text_and_options(capsys, flow_files):
@@ -56,9 +56,9 @@ def test_cli_fit_reads_an_anton_paar_utf16_export(capsys):
     """UTF-16 with BOM, tab, decimal commas, preamble, units row, footer (tests/data/README.md)."""
     assert main(["fit", os.path.join(DATA, "hb_antonpaar_utf16.txt"), "--json"]) == 0
     cap = capsys.readouterr()
-    (row,) = json.loads(cap.out)
+    (row,) = json.loads(cap.out)["samples"]
     assert row["npoints"] == 21 and row["n"] == pytest.approx(0.5, abs=1e-5)
-    assert row["A"] == pytest.approx(3.0, rel=1e-4)
+    assert row["consistency"] == pytest.approx(3.0, rel=1e-4)
     assert "after the table" in cap.err
 
 

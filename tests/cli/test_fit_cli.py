@@ -1,5 +1,6 @@
 """``alys fit``: JSON and text output, provenance per sample, strict option parsing."""
 import json
+import math
 
 import numpy as np
 import pytest
@@ -28,7 +29,7 @@ def test_cli_fit_model_json(tmp_path, capsys):
     y = model_stress(x, **t) * (1 + 0.01 * rng.standard_normal(x.size))
     path = _csv(tmp_path / "curve.csv", x, y)
     assert main(["fit", str(path), "--partial", "--json"]) == 0
-    m = json.loads(capsys.readouterr().out)[0]["model"]
+    m = json.loads(capsys.readouterr().out)["samples"][0]["model"]
     for key in ("sigma_c", "sigma_c_err", "alpha", "alpha_err", "G0tau", "G0tau_err", "x0",
                 "x0_err", "alpha_c", "alpha_over_alpha_c", "alpha_over_alpha_c_err", "regime",
                 "redchi"):
@@ -47,13 +48,17 @@ def hb_file(tmp_path):
     return _csv(tmp_path / "hb.csv", x, hb(x, 2.0, 1.0, 0.5) * (1 + 0.01 * rng.standard_normal(x.size)))
 
 
-def test_json_is_a_list_of_samples_each_with_provenance(hb_file, capsys):
+def test_json_is_an_object_of_samples_each_with_provenance(hb_file, capsys):
     assert main(["fit", str(hb_file), "--json", "--bootstrap", "20", "--seed", "7"]) == 0
-    rows = json.loads(capsys.readouterr().out)
-    assert isinstance(rows, list) and len(rows) == 1
-    row = rows[0]
-    for key in ("sample", "n", "n_err", "n_err_window", "n_err_total", "windows", "bootstrap_std"):
+    out = json.loads(capsys.readouterr().out)
+    assert isinstance(out, dict) and len(out["samples"]) == 1
+    assert out["units"]["yield_stress"] == "Pa" and out["units"]["shear_rate"] == "1/s"
+    row = out["samples"][0]
+    for key in ("sample", "n", "n_err", "n_err_fit", "n_err_window", "yield_stress", "consistency",
+                "windows", "bootstrap_std"):
         assert key in row, key
+    # n_err is the total error: the fit's covariance and the window drift in quadrature
+    assert row["n_err"] == pytest.approx(math.hypot(row["n_err_fit"], row["n_err_window"]), rel=1e-12)
     prov = row["provenance"]
     assert {"parameters", "method", "tol", "precision", "version", "seed"} <= set(prov)
     assert prov["seed"] == 7 and prov["parameters"]["bootstrap"] == 20
