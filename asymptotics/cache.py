@@ -7,28 +7,37 @@ The disk cache lives in ``$ALYS_CACHE_DIR`` or ``$XDG_CACHE_HOME/alys`` (default
 ``~/.cache/alys``), under ``asymptotics/``. It only ever holds derived results, so it is
 safe to delete at any time. An entry is a JSON file (written atomically) holding the
 key, the payload as plain data (SymPy objects as ``srepr`` text, see
-:mod:`alys.asymptotics.serial`) and a SHA-256 of both. Nothing in it is ever executed: the
-text is parsed into an allow-list of SymPy classes. An entry that is truncated,
-tampered with, empty, from another version or for another key is rebuilt, with a
-one-line warning (:class:`CacheWarning`).
+:mod:`alys.asymptotics.serial`) and an HMAC-SHA256 of both under a secret kept in the
+cache folder (``.secret``, readable by its owner only): an edited payload with a
+recomputed plain checksum is not trusted, since the tag needs the secret. Nothing in it
+is ever executed: the text is parsed into an allow-list of SymPy classes. An entry is
+read only if it is a regular file of at most :data:`MAX_ENTRY_BYTES` (a FIFO or a link
+to a device is refused, never waited on). An entry that is truncated, tampered with,
+empty, from another version or for another key is rebuilt, with a one-line warning
+(:class:`CacheWarning`).
 """
 from __future__ import annotations
 
 import hashlib
+import hmac
 import json
 import os
+import secrets
 import warnings
 from pathlib import Path
 
 from alys.core._version import __version__
-from alys.core.io import atomic_write
+from alys.core.errors import InputError
+from alys.core.io import atomic_write, read_bytes
 
 from .serial import UnsafeData, from_data, to_data
 
 __all__ = ["cache_dir", "load", "store", "clear_memory", "SCHEMA", "FORMAT", "CacheWarning"]
 
-#: Bumped whenever the content of a cached expansion changes (3: JSON, no pickle).
-SCHEMA = 3
+#: Bumped whenever the content of a cached expansion changes (3: JSON, no pickle; 4: HMAC tag).
+SCHEMA = 4
+#: Largest entry read (order 4 entries are about 100 kB).
+MAX_ENTRY_BYTES = 16 * 2 ** 20
 #: The ``format`` field of every entry.
 FORMAT = "alys-asymptotics-cache"
 
@@ -56,14 +65,36 @@ def _path(key):
     return cache_dir() / (hashlib.sha256(key.encode()).hexdigest()[:32] + ".json")
 
 
+def _secret():
+    """This cache's secret (32 random bytes), created owner-only on first use."""
+    path = cache_dir() / ".secret"
+    try:
+        data = read_bytes(path, 64, "cache secret")
+        if len(data) == 32:
+            return data
+    except InputError:
+        pass
+    data = secrets.token_bytes(32)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+    except OSError:             # read-only cache: entries written now will not verify later
+        pass
+    return data
+
+
 def _checksum(key, payload_text):
-    return hashlib.sha256(f"{key}\n{payload_text}".encode()).hexdigest()
+    return hmac.new(_secret(), f"{key}\n{payload_text}".encode(), hashlib.sha256).hexdigest()
 
 
 def _read(path, key):
     """The payload stored at ``path`` for ``key``; ValueError saying why it cannot be used."""
     try:
-        entry = json.loads(path.read_text(encoding="utf-8"))
+        entry = json.loads(read_bytes(path, MAX_ENTRY_BYTES, "derivation-cache entry").decode("utf-8"))
+    except InputError as err:
+        raise ValueError(str(err).split(": ", 1)[-1]) from None
     except (UnicodeDecodeError, json.JSONDecodeError, RecursionError):
         raise ValueError("not a JSON cache entry (truncated or foreign)") from None
     if not isinstance(entry, dict) or entry.get("format") != FORMAT:
@@ -73,7 +104,7 @@ def _read(path, key):
     text = entry.get("payload")
     if not isinstance(text, str) or not text:
         raise ValueError("empty payload")
-    if entry.get("sha256") != _checksum(key, text):
+    if not hmac.compare_digest(str(entry.get("sha256")), _checksum(key, text)):
         raise ValueError("checksum mismatch (tampered or corrupt)")
     try:
         payload = from_data(json.loads(text))
@@ -115,7 +146,7 @@ def store(model_key, order, payload, disk=True):
         entry = {"format": FORMAT, "key": key, "sha256": _checksum(key, text), "payload": text}
         try:
             atomic_write(_path(key), json.dumps(entry), mode="w")
-        except OSError:             # read-only or full disk: the memory cache still works
+        except (OSError, InputError):   # read-only, full, or a non-file in the way: memory still works
             pass
     return payload
 

@@ -3,12 +3,15 @@
 Times whole processes (wall clock, min and median over ``--runs`` runs) of
 
 * ``python -c pass``                          the interpreter alone (the floor);
+* ``alys --help``                             the parser of every command;
 * ``alys fit --help``                         parsing only;
+* ``alys coefficients --alpha 0.3``           the closed forms (SymPy, the derivation cache);
 * ``alys fit tests/data/caggioni_pg_carbopol_2pct.csv``   a small real fit;
 * ``alys flowcurve --alpha 0.3 --Sigma 1e-6`` one exact steady state;
 
 for each ``alys`` executable given, alternating between them run by run so that load
-on a shared machine hits both alike. For each command it also runs ``python -X
+on a shared machine hits both alike. Beside the wall clock it records each process's CPU
+time (user + system, from ``os.wait4``), which load on a shared machine inflates far less. For each command it also runs ``python -X
 importtime`` once and lists the top-level imports that dominate, and the module count.
 
 Usage::
@@ -36,7 +39,9 @@ DATA = os.path.join("tests", "data", "caggioni_pg_carbopol_2pct.csv")
 
 COMMANDS = {
     "python -c pass": None,
+    "alys --help": ["--help"],
     "alys fit --help": ["fit", "--help"],
+    "alys coefficients --alpha 0.3": ["coefficients", "--alpha", "0.3"],
     f"alys fit {DATA}": ["fit", DATA],
     "alys flowcurve --alpha 0.3 --Sigma 1e-6": ["flowcurve", "--alpha", "0.3", "--Sigma", "1e-6"],
 }
@@ -60,12 +65,16 @@ def argv_for(exe, command):
 
 
 def wall(argv):
+    """``(wall seconds, CPU seconds)`` of one whole process."""
     t0 = time.perf_counter()
-    done = subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, cwd=ROOT)
+    proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, cwd=ROOT)
+    err = proc.stderr.read()
+    _, status, usage = os.wait4(proc.pid, 0)
     elapsed = time.perf_counter() - t0
-    if done.returncode != 0:
-        raise SystemExit(f"{' '.join(argv)} failed ({done.returncode}): {done.stderr.decode()[-500:]}")
-    return elapsed
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    if proc.returncode != 0:
+        raise SystemExit(f"{' '.join(argv)} failed ({proc.returncode}): {err.decode()[-500:]}")
+    return elapsed, usage.ru_utime + usage.ru_stime
 
 
 def import_profile(argv):
@@ -88,16 +97,19 @@ def import_profile(argv):
 
 def measure(exes, runs):
     times = {(exe, label): [] for exe in exes for label in COMMANDS}
+    cpu = {(exe, label): [] for exe in exes for label in COMMANDS}
     for _ in range(runs):
         for label, command in COMMANDS.items():
             for exe in exes:  # alternate, so drifting load hits both alike
-                times[exe, label].append(wall(argv_for(exe, command)))
+                w, c = wall(argv_for(exe, command))
+                times[exe, label].append(w)
+                cpu[exe, label].append(c)
     profiles = {(exe, label): import_profile(argv_for(exe, command))
                 for exe in exes for label, command in COMMANDS.items() if command is not None}
-    return times, profiles
+    return times, cpu, profiles
 
 
-def report(exes, names, times, profiles, runs):
+def report(exes, names, times, cpu, profiles, runs):
     lines = ["# Start-up of the `alys` command line", "",
              f"Wall-clock time of whole processes, min and median of {runs} runs, alternating "
              "between the builds. `over pass` = min minus the min of `python -c pass` (what alys adds).",
@@ -114,6 +126,15 @@ def report(exes, names, times, profiles, runs):
             t = times[exe, label]
             cells += [f"{min(t):.3f} s", f"{statistics.median(t):.3f} s",
                       "" if label == "python -c pass" else f"{min(t) - floor[exe]:.3f} s"]
+        lines.append(f"| `{label}` | " + " | ".join(cells) + " |")
+    lines += ["", "CPU time (user + system) of the same processes, min and median:", "",
+              "| command | " + " | ".join(f"{n} CPU min | {n} CPU median" for n in names) + " |",
+              "|---|" + "---:|" * (2 * len(names))]
+    for label in COMMANDS:
+        cells = []
+        for exe in exes:
+            c = cpu[exe, label]
+            cells += [f"{min(c):.3f} s", f"{statistics.median(c):.3f} s"]
         lines.append(f"| `{label}` | " + " | ".join(cells) + " |")
     if len(exes) == 2:
         lines += ["", "Speed-up of the start-up (`over pass`, before / after):", ""]
@@ -145,8 +166,8 @@ def main(argv=None):
                            [f"build {i + 1}" for i in range(len(args.exes))])
     if len(names) != len(args.exes):
         parser.error("give one --names label per executable")
-    times, profiles = measure(args.exes, args.runs)
-    text = report(args.exes, names, times, profiles, args.runs)
+    times, cpu, profiles = measure(args.exes, args.runs)
+    text = report(args.exes, names, times, cpu, profiles, args.runs)
     sys.path.insert(0, ROOT)
     from alys.core.io import atomic_write
     atomic_write(args.out, text + "\n")

@@ -1,4 +1,4 @@
-"""Writing results: JSON-ready conversion and atomic files.
+"""Reading and writing files: validated reads, JSON-ready conversion and atomic writes.
 
 Imports no numpy: ``alys --help`` and the CLI's error paths should not pay for it.
 numpy objects are recognised when numpy is already loaded (they cannot exist otherwise).
@@ -8,12 +8,64 @@ from __future__ import annotations
 import json
 import math
 import os
+import stat
 import sys
 import tempfile
 
 from .errors import InputError
 
-__all__ = ["atomic_write", "to_jsonable"]
+__all__ = ["atomic_write", "to_jsonable", "read_bytes"]
+
+
+def read_bytes(path, max_bytes, what="file"):
+    """The bytes of a regular file of at most ``max_bytes``, refusing anything else first.
+
+    The file is opened without blocking and checked on its descriptor (no race between a
+    check and the open): a device (``/dev/zero``, ``/dev/urandom``), a FIFO, a socket or
+    a folder is refused before a byte is read, so that a read can neither hang nor fill
+    the memory.
+
+    Parameters
+    ----------
+    path : str or path-like
+    max_bytes : int
+        Largest size accepted.
+    what : str
+        What the file is, for the messages (``"scene"``, ``"checkpoint"``, ...).
+
+    Raises
+    ------
+    InputError
+        ``FILE: problem``: missing, unreadable, not a regular file, or over ``max_bytes``.
+    """
+    where = os.fspath(path)
+    try:
+        fd = os.open(where, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    except FileNotFoundError:
+        raise InputError(f"{where}: no such {what}") from None
+    except OSError as err:
+        raise InputError(f"{where}: cannot read this {what} ({err.strerror or err})") from None
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            kind = "a directory" if stat.S_ISDIR(st.st_mode) else "not a regular file"
+            raise InputError(f"{where}: {kind}; a {what} must be a regular file")
+        if st.st_size > max_bytes:
+            raise InputError(f"{where}: {st.st_size} bytes, over the {max_bytes}-byte cap of a {what}")
+        chunks, size = [], 0
+        while size <= max_bytes:
+            chunk = os.read(fd, min(1 << 20, max_bytes + 1 - size))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            size += len(chunk)
+        if size > max_bytes:                       # it grew after the check
+            raise InputError(f"{where}: over the {max_bytes}-byte cap of a {what}")
+        return b"".join(chunks)
+    except OSError as err:
+        raise InputError(f"{where}: cannot read this {what} ({err.strerror or err})") from None
+    finally:
+        os.close(fd)
 
 
 def _is_numpy(value):

@@ -72,15 +72,41 @@ def test_a_truncated_entry_is_rebuilt(entry):
     _rebuilt_with_warning("truncated")
 
 
-def test_a_forged_entry_with_a_valid_checksum_still_builds_only_allowed_classes(entry):
-    """The checksum is no secret: the decoder itself must refuse anything but its own data."""
+def _edited(entry, value, tag):
+    """The entry with its first payload value replaced, tagged by ``tag(key, text)``."""
     e = json.loads(entry.read_text())
     payload = json.loads(e["payload"])
-    payload["dict"][0][1] = {"sympy": ["os.system", ["Symbol", "echo", {}]]}
+    payload["dict"][0][1] = value
     text = json.dumps(payload)
-    e["payload"], e["sha256"] = text, hashlib.sha256(f"{e['key']}\n{text}".encode()).hexdigest()
+    e["payload"], e["sha256"] = text, tag(e["key"], text)
     entry.write_text(json.dumps(e))
+
+
+def test_an_edited_payload_with_a_recomputed_plain_checksum_is_not_trusted(entry):
+    """The attack of issue 25 (a viscosity edited to 42): a SHA-256 anyone can recompute is no tag."""
+    _edited(entry, {"int": "42"}, lambda key, text: hashlib.sha256(f"{key}\n{text}".encode()).hexdigest())
+    _rebuilt_with_warning("checksum mismatch")
+
+
+def test_a_forged_entry_with_a_valid_tag_still_builds_only_allowed_classes(entry):
+    """Even with the secret (the cache's owner), the decoder refuses anything but its own data."""
+    _edited(entry, {"sympy": ["os.system", ["Symbol", "echo", {}]]}, cache._checksum)
     _rebuilt_with_warning("not an allowed class")
+
+
+def test_the_secret_is_readable_by_its_owner_only(entry):
+    mode = (entry.parent / ".secret").stat().st_mode & 0o777
+    assert mode == 0o600
+
+
+@pytest.mark.parametrize("kind", ["fifo", "link to /dev/zero"])
+def test_an_entry_that_is_not_a_regular_file_is_refused_at_once(entry, kind):
+    entry.unlink()
+    if kind == "fifo":
+        os.mkfifo(entry)
+    else:
+        entry.symlink_to("/dev/zero")
+    _rebuilt_with_warning("not a regular file")
 
 
 def test_the_key_holds_the_package_version(entry, monkeypatch):

@@ -94,6 +94,9 @@ def _is_sympy(value):
 
 #: Largest ``|exponent|`` accepted in ``1eN`` (an exact 10**N of a billion digits never returns).
 MAX_EXPONENT = 1000
+#: Most characters of one number's text (far beyond any physical parameter; Python itself
+#: refuses integers of more than 4300 digits).
+MAX_DIGITS = 1000
 
 #: An ASCII decimal: sign, digits, optional point, optional exponent. No underscores, no
 #: full-width digits, no nan or inf.
@@ -101,6 +104,8 @@ _DECIMAL = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE]([+-]?\d+))?\Z", re.ASCII
 
 
 def _decimal(text, name, original):
+    if len(text) > MAX_DIGITS:
+        raise InputError(f"{name}: a number of {len(text)} characters, more than the {MAX_DIGITS} one may have")
     match = _DECIMAL.match(text)
     if not match:
         raise InputError(f"{name} must be a number (decimal like 0.25, 1e-3 or a fraction like 1/3), "
@@ -206,7 +211,8 @@ def symbolic(obj):
     if isinstance(obj, ExactRational):
         return obj._sympy_()
     if isinstance(obj, tuple):
-        return tuple(symbolic(v) for v in obj)
+        out = tuple(symbolic(v) for v in obj)
+        return obj if all(a is b for a, b in zip(out, obj)) else out
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
         fields = [f for f in dataclasses.fields(obj) if f.init]
         values = {f.name: getattr(obj, f.name) for f in fields}
