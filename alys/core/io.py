@@ -42,16 +42,17 @@ def read_bytes(path, max_bytes, what="file"):
     try:
         fd = os.open(where, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
     except FileNotFoundError:
-        raise InputError(f"{where}: no such {what}") from None
+        raise InputError(f"{where}: no such file") from None
     except OSError as err:
         raise InputError(f"{where}: cannot read this {what} ({err.strerror or err})") from None
     try:
         st = os.fstat(fd)
         if not stat.S_ISREG(st.st_mode):
-            kind = "a directory" if stat.S_ISDIR(st.st_mode) else "not a regular file"
-            raise InputError(f"{where}: {kind}; a {what} must be a regular file")
+            if stat.S_ISDIR(st.st_mode):
+                raise InputError(f"{where}: is a directory, not a {what}")
+            raise InputError(f"{where}: not a regular file (a device, FIFO or socket); a {what} must be one")
         if st.st_size > max_bytes:
-            raise InputError(f"{where}: {st.st_size} bytes, over the {max_bytes}-byte cap of a {what}")
+            raise InputError(f"{where}: file is {st.st_size} bytes, over the cap of {max_bytes} bytes for a {what}")
         chunks, size = [], 0
         while size <= max_bytes:
             chunk = os.read(fd, min(1 << 20, max_bytes + 1 - size))
@@ -60,7 +61,7 @@ def read_bytes(path, max_bytes, what="file"):
             chunks.append(chunk)
             size += len(chunk)
         if size > max_bytes:                       # it grew after the check
-            raise InputError(f"{where}: over the {max_bytes}-byte cap of a {what}")
+            raise InputError(f"{where}: file is over the cap of {max_bytes} bytes for a {what} (it grew)")
         return b"".join(chunks)
     except OSError as err:
         raise InputError(f"{where}: cannot read this {what} ({err.strerror or err})") from None

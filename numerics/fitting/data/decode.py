@@ -12,9 +12,9 @@ from __future__ import annotations
 import codecs
 import hashlib
 import os
-import stat
 
 from alys.core.errors import InputError
+from alys.core.io import read_bytes
 
 __all__ = ["MAX_FILE_BYTES", "read_text", "decode"]
 
@@ -58,33 +58,11 @@ def read_text(path, max_bytes=MAX_FILE_BYTES):
         unreadable file, an empty file, a file over ``max_bytes`` or a binary file.
     """
     where = os.fspath(path)
-    try:
-        st = os.stat(where)
-    except FileNotFoundError:
-        raise InputError(f"{where}: no such file") from None
-    except OSError as err:
-        raise InputError(f"{where}: cannot read ({err.strerror or err})") from None
-    if stat.S_ISDIR(st.st_mode):
-        raise InputError(f"{where}: is a directory, not a data file")
-    if not stat.S_ISREG(st.st_mode):
-        raise InputError(f"{where}: not a regular file")
-    _check_size(where, st.st_size, max_bytes)
-    try:
-        with open(where, "rb") as fh:
-            data = fh.read(max_bytes + 1)       # the file may grow after stat
-    except OSError as err:
-        raise InputError(f"{where}: cannot read ({err.strerror or err})") from None
-    _check_size(where, len(data), max_bytes)
+    data = read_bytes(where, max_bytes, "data file")
     if not data:
         raise InputError(f"{where}: empty file (0 bytes)")
     text, encoding = decode(data, where)
     return text, encoding, hashlib.sha256(data).hexdigest()
-
-
-def _check_size(where, size, max_bytes):
-    if size > max_bytes:
-        raise InputError(f"{where}: file is {size} bytes, over the cap of {max_bytes} bytes "
-                         f"({max_bytes / 2 ** 20:g} MiB; read_flow_curves(max_bytes=...) raises it)")
 
 
 def decode(data, where="<bytes>"):
