@@ -10,7 +10,7 @@ def _lookup():
     try:
         return version("alys")
     except PackageNotFoundError:  # running from a source tree
-        return "0.2.0+src"
+        return "0.3.0.dev0+src"
 
 
 def __getattr__(name):

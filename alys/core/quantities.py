@@ -74,10 +74,11 @@ def flag(name: str) -> str:
 
 
 def markdown_table() -> str:
-    """The table as Markdown: symbol, Python/JSON name, CLI flag, unit (measured / reduced)."""
-    rows = ["| quantity | symbol | Python and JSON | CLI | unit (measured / model) |",
-            "|---|---|---|---|---|"]
+    """The table as Markdown: symbol, name, CLI flag, units (measured / model), 0.2 spellings."""
+    rows = ["| quantity | symbol | Python and JSON | CLI | unit (measured / model) | 0.2 spelling |",
+            "|---|---|---|---|---|---|"]
     for q in QUANTITIES:
         unit = " / ".join(u for u in (q.unit, q.reduced_unit) if u) or "—"
-        rows.append(f"| {q.meaning} | {q.symbol} | `{q.name}` | `{flag(q.name)}` | {unit} |")
+        old = ", ".join(f"`{o}`" for o in q.old) or "—"
+        rows.append(f"| {q.meaning} | {q.symbol} | `{q.name}` | `{flag(q.name)}` | {unit} | {old} |")
     return "\n".join(rows)
