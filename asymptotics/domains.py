@@ -32,9 +32,18 @@ def simplest(value):
     """``value`` as an exact SymPy number: itself when it is Rational, else ``nsimplify(value)``.
 
     ``nsimplify`` must not see a Rational: SymPy 1.14 turns ``3211/20000`` into a product
-    of fractional powers 4.8e-19 below it (found by the property suite).
+    of fractional powers 4.8e-19 below it (found by the property suite). Nor is its answer
+    taken unchecked: it guesses at float precision, and turned the viscosity at
+    alpha = 1e10 (1.0000000000000001667, with radicals of 11 digits) into 0. A guess that
+    differs from ``value`` at 50 digits is dropped and ``value`` kept.
     """
-    return value if getattr(value, "is_Rational", False) else sp.nsimplify(value)
+    if getattr(value, "is_Rational", False):
+        return value
+    guess = sp.nsimplify(value)
+    if guess == value:
+        return guess
+    a, b = sp.N(value, 50), sp.N(guess, 50)
+    return guess if abs(a - b) <= sp.Float(10, 50) ** -45 * max(abs(a), abs(b), sp.Float(10, 50) ** -300) else value
 
 
 def as_basic(x):
