@@ -187,3 +187,22 @@ def test_import_alys_model_is_light():
             "if m.startswith(('alys.asymptotics', 'alys.numerics'))); print(bad); assert not bad")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert out.returncode == 0, out.stdout + out.stderr
+
+
+def test_symbolic_normalisation_has_a_budget_and_says_which_was_used():
+    """Rejects: sympy.integrate asked of a deeply nested density (it took minutes), or a
+    quadrature fallback that is not the same normalisation."""
+    import time
+
+    from alys.core.model import Density
+    t0 = time.perf_counter()
+    nested = Density("2+sin(sin(sin(sin(sin(sin(x))))))", (0.5, 1.5))
+    assert nested.normalisation == "quadrature" and time.perf_counter() - t0 < 30
+    simple = Density("exp(-x**2)", (0.5, 1.5))
+    assert simple.normalisation == "exact"
+    assert float(simple._norm_value) == pytest.approx(0.39490738721210863, rel=1e-15)
+    import mpmath
+    with mpmath.workdps(30):
+        ref = mpmath.quad(lambda x: 2 + mpmath.sin(mpmath.sin(mpmath.sin(mpmath.sin(mpmath.sin(mpmath.sin(x)))))),
+                          [0.5, 1.5])
+    assert float(nested._norm_value) == pytest.approx(float(ref), rel=1e-15)

@@ -110,6 +110,24 @@ class Gaussian(Distribution):
         return "gaussian:" + ",".join(spec_number(v, strict) for v in (self.mu, self.sd, self.a, self.b))
 
 
+#: Largest expression (``sympy.count_ops``) whose integral SymPy is asked for.
+SYMBOLIC_BUDGET = 24
+#: Deepest nesting of functions (``sin(exp(x))`` is 2) whose integral SymPy is asked for.
+SYMBOLIC_DEPTH = 2
+
+
+def _function_depth(expr):
+    if not expr.args:
+        return 0
+    inner = max(_function_depth(a) for a in expr.args)
+    return inner + (1 if isinstance(expr, sp.Function) else 0)
+
+
+def symbolic_budget(expr):
+    """True when ``expr`` is small enough to ask SymPy for its integral (see :class:`Density`)."""
+    return sp.count_ops(expr) <= SYMBOLIC_BUDGET and _function_depth(expr) <= SYMBOLIC_DEPTH
+
+
 @dataclass(frozen=True)
 class Density(Distribution):
     """Any user density on a finite ``support``, given as a SymPy expression, text or a callable.
@@ -131,8 +149,12 @@ class Density(Distribution):
     Notes
     -----
     Normalisation rule: the density is divided by its integral over the support
-    (exact for expressions SymPy integrates, else adaptive mpmath quadrature at 30
-    digits), so an unnormalised non-negative function is accepted. A density that is
+    (exact for small expressions SymPy integrates, else adaptive mpmath quadrature at 30
+    digits), so an unnormalised non-negative function is accepted. ``normalisation``
+    says which was used. SymPy is asked only within a size budget (:data:`SYMBOLIC_BUDGET`
+    operations, functions nested :data:`SYMBOLIC_DEPTH` deep at most): beyond it
+    ``sympy.integrate`` can take minutes (``2+sin(sin(sin(sin(sin(sin(x))))))`` did), and
+    30-digit quadrature is exact enough for every solver. A density that is
     negative or non-finite at any of 257 probe points, or whose integral is not
     positive and finite, is rejected with InputError.
 
@@ -166,7 +188,8 @@ class Density(Distribution):
             bad = probe[values < 0][0]
             raise InputError(f"Density must be >= 0 on the support, got {values[values < 0][0]:g} "
                              f"at sigma={bad:g}")
-        norm = self._norm()
+        norm, how = self._norm()
+        object.__setattr__(self, "_normalisation", how)
         if not (mpmath.isfinite(norm) and norm > 0):
             raise InputError(f"Density integral over the support must be positive and finite, got {norm}")
         object.__setattr__(self, "_norm_value", norm)
@@ -174,6 +197,11 @@ class Density(Distribution):
     @property
     def support(self):
         return self.bounds
+
+    @property
+    def normalisation(self):
+        """``"exact"`` (SymPy's integral) or ``"quadrature"`` (mpmath, 30 digits)."""
+        return self._normalisation
 
     @property
     def cacheable(self):
@@ -193,12 +221,13 @@ class Density(Distribution):
         return out if dps is not None else np.asarray(out, float)
 
     def _norm(self):
+        """``(integral over the support, "exact" or "quadrature")``."""
         lo, hi = self.bounds
-        if isinstance(self.expr, sp.Basic):
+        if isinstance(self.expr, sp.Basic) and symbolic_budget(self.expr):
             exact_norm = sp.integrate(self.expr, (self._symbol(), lo, hi), conds="none")
             if exact_norm.is_number and not exact_norm.has(sp.Integral):
                 with mpmath.workdps(30):
-                    return mpmath.mpf(str(sp.N(exact_norm, 30)))
+                    return mpmath.mpf(str(sp.N(exact_norm, 30))), "exact"
 
         def integrand(t):
             if isinstance(self.expr, sp.Basic):
@@ -206,7 +235,7 @@ class Density(Distribution):
             return mpmath.mpf(float(self._raw(np.array([float(t)]))[0]))
 
         with mpmath.workdps(30):
-            return mpmath.quad(integrand, [to_mpf(lo), to_mpf(hi)])
+            return mpmath.quad(integrand, [to_mpf(lo), to_mpf(hi)]), "quadrature"
 
     def pdf(self, x):
         """float64 normalised density on the support (0 outside), vectorised."""
