@@ -13,7 +13,7 @@ import unicodedata
 
 from alys.core.errors import InputError
 
-__all__ = ["RATE_UNITS", "STRESS_UNITS", "split_unit", "unit_kind", "units_row",
+__all__ = ["RATE_UNITS", "STRESS_UNITS", "TIME_UNITS", "QUANTITIES", "split_unit", "unit_kind", "units_row",
            "assign_columns", "quote"]
 
 #: Rate units (compared case-insensitively, after :func:`canon_unit`) and their factor to 1/s.
@@ -25,11 +25,22 @@ RATE_UNITS = {"1/s": 1.0, "s-1": 1.0, "s^-1": 1.0, "s⁻¹": 1.0, "1/sec": 1.0, 
 STRESS_UNITS = {"Pa": 1.0, "pa": 1.0, "PA": 1.0, "mPa": 1e-3, "kPa": 1e3, "kpa": 1e3,
                 "KPa": 1e3, "hPa": 1e2, "MPa": 1e6, "dyn/cm2": 0.1, "dyn/cm^2": 0.1,
                 "dyn/cm²": 0.1, "dyne/cm2": 0.1, "dyne/cm^2": 0.1, "N/m2": 1.0, "N/m^2": 1.0}
+#: Time units and their factor to s (the tau(gammadot) column of the scenario test).
+TIME_UNITS = {"s": 1.0, "sec": 1.0, "ms": 1e-3, "µs": 1e-6, "us": 1e-6, "min": 60.0, "h": 3600.0}
+#: What the second column of a table may hold: the phrases that name it in a header
+#: (None: the stress phrases of :func:`name_kind`), its unit kind, the unit values are
+#: converted to, and the key of a sample that holds them.
+QUANTITIES = {
+    "stress": {"phrases": None, "kind": "stress", "si": "Pa", "key": "sigma_M"},
+    "modulus": {"phrases": ("modulus", "g0", "g 0", "g'", "g prime", "storage", "elastic"), "kind": "stress",
+                "si": "Pa", "key": "modulus"},
+    "time": {"phrases": ("tau", "time", "relaxation", "plastic"), "kind": "time", "si": "s", "key": "tau"},
+}
 _AMBIGUOUS_STRESS = {"mpa": 1e-3, "MPA": 1e-3}     # milli- or mega-: say so, assume milli
 _VISCOSITY_UNITS = {"pa·s", "pa.s", "pas", "pa*s", "mpa·s", "mpa.s", "mpas", "mpa*s", "cp",
                     "cps", "poise", "p", "pa⋅s", "mpa⋅s"}
 _FREQUENCY_UNITS = {"hz", "khz", "rad/s", "rad/sec", "rad.s-1", "rads-1"}
-_OTHER_UNITS = {"s", "min", "h", "°c", "k", "%", "n", "mn", "mn·m", "µn·m", "μn·m", "nm",
+_OTHER_UNITS = {"°c", "k", "%", "n", "mn", "mn·m", "µn·m", "μn·m", "nm",
                 "rad/s", "rad", "mm", "µm", "μm", "1", "-", "°", "j/m3", "w/m3"}
 
 _RATE_PHRASES = ("shear rate", "shearrate", "strain rate", "gammadot", "gamma dot",
@@ -74,6 +85,8 @@ def unit_kind(unit):
         return "viscosity"
     if c.lower() in _FREQUENCY_UNITS:
         return "frequency"
+    if c in TIME_UNITS or c.lower() in TIME_UNITS:
+        return "time"
     if c.lower() in _OTHER_UNITS:
         return "other"
     return None
@@ -93,6 +106,10 @@ def unit_factor(unit, kind):
         for key in (u.lower(), c.lower()):
             if key in RATE_UNITS:
                 return RATE_UNITS[key], None
+    elif kind == "time":
+        for key in (u, c, c.lower()):
+            if key in TIME_UNITS:
+                return TIME_UNITS[key], None
     else:
         for key in (u, c):
             if key in STRESS_UNITS:
@@ -100,8 +117,8 @@ def unit_factor(unit, kind):
         if c in _AMBIGUOUS_STRESS:
             return (_AMBIGUOUS_STRESS[c],
                     f"stress unit {unit!r} is ambiguous (mPa or MPa); read as mPa")
-    accepted = sorted(RATE_UNITS if kind == "rate" else STRESS_UNITS)
-    what = "shear-rate" if kind == "rate" else "stress"
+    accepted = sorted({"rate": RATE_UNITS, "time": TIME_UNITS}.get(kind, STRESS_UNITS))
+    what = {"rate": "shear-rate", "time": "time"}.get(kind, "stress")
     why = " is a frequency, not a shear rate" if unit_kind(unit) == "frequency" else " is not known"
     raise InputError(f"{what} unit {unit!r}{why}; accepted: {', '.join(accepted)} "
                      f"(rename the column's unit if it really is one of these)")
@@ -205,15 +222,21 @@ def column_units(headers, unit_cells):
     return out
 
 
-def assign_columns(headers, units, numeric, specs, where):
+def assign_columns(headers, units, numeric, specs, where, quantity="stress"):
     """Roles ``{'x', 'y', 'group', 'err'}`` -> column index (or None), and warnings.
 
     ``specs`` holds the user's ``x_col``, ``y_col``, ``group_col``, ``err_col``; ``numeric``
-    the columns whose first data cell is a number. Names decide first, then units; a
-    named column whose unit is of another quantity is an error.
+    the columns whose first data cell is a number; ``quantity`` a key of
+    :data:`QUANTITIES`, what the y column holds. Names decide first, then units; a named
+    column whose unit is of another quantity is an error.
     """
     warnings = []
     names = [name_kind(h) for h in headers]
+    phrases = QUANTITIES[quantity]["phrases"]
+    if phrases is not None:       # a modulus or a time: its own names, not the stress's
+        names = [n if n in ("x", "err", "group") else
+                 "y" if any(ph in norm_name(split_unit(h)[0]) for ph in phrases) else None
+                 for n, h in zip(names, headers)]
     kinds = [unit_kind(u) for u in units]
     no_err = specs["err"] is not None and str(specs["err"]).strip().lower() == "none"
     role = {"x": _resolve(specs["x"], headers, "shear-rate", where),
@@ -224,7 +247,7 @@ def assign_columns(headers, units, numeric, specs, where):
     def free(i):
         return i not in role.values()
 
-    for r, kind in (("x", "rate"), ("y", "stress")):
+    for r, kind in (("x", "rate"), ("y", QUANTITIES[quantity]["kind"])):
         if role[r] is None:
             hits = [i for i in range(len(headers)) if names[i] == r and free(i)]
             hits = hits or [i for i in range(len(headers))
@@ -232,7 +255,7 @@ def assign_columns(headers, units, numeric, specs, where):
             role[r] = hits[0] if hits else None
             if hits and kinds[hits[0]] not in (kind, None):
                 raise InputError(f"{where}: column {headers[hits[0]]!r} is named a "
-                                 f"{'shear rate' if r == 'x' else 'stress'} but its unit "
+                                 f"{'shear rate' if r == 'x' else quantity} but its unit "
                                  f"{units[hits[0]]!r} is a {kinds[hits[0]]}")
     if role["group"] is None and specs["group"] is None:
         hits = [i for i in range(len(headers)) if names[i] == "group" and free(i)]
@@ -253,7 +276,7 @@ def assign_columns(headers, units, numeric, specs, where):
             warnings.append(f"columns not named: shear rate = {headers[rest[0]]!r}, "
                             f"stress = {headers[rest[1]]!r}")
         else:
-            missing = "shear-rate" if role["x"] is None else "stress"
+            missing = "shear-rate" if role["x"] is None else quantity
             flag = "--x-col" if role["x"] is None else "--y-col"
             raise InputError(f"{where}: cannot tell which column is the {missing}; columns are "
                              f"{headers} (give it with {flag})")

@@ -8,7 +8,7 @@ import numpy as np
 from alys.core.errors import InputError
 from alys.core.result import Result, make_provenance
 
-from .columns import assign_columns, column_units, quote, unit_factor
+from .columns import QUANTITIES, assign_columns, column_units, quote, unit_factor
 from .decode import MAX_FILE_BYTES, read_text
 from .table import cells, is_number, locate, split_body, to_floats
 
@@ -21,7 +21,7 @@ _CHUNK = 2 ** 16                 # rows parsed at a time: bounds the memory of s
 
 def read_flow_curves(path, *, x_col=None, y_col=None, group_col=None, err_col=None,
                      branches="split", min_points=_NPARAMS, allow_nonpositive_stress=False,
-                     max_bytes=MAX_FILE_BYTES):
+                     max_bytes=MAX_FILE_BYTES, quantity="stress"):
     """Read flow curves from a CSV, rheometer export or whitespace-separated text file.
 
     Parameters
@@ -45,6 +45,11 @@ def read_flow_curves(path, *, x_col=None, y_col=None, group_col=None, err_col=No
         Accept stresses <= 0 (only absolute-residual fits can use them).
     max_bytes : int
         Largest file read, default :data:`~numerics.fitting.data.MAX_FILE_BYTES` (200 MiB).
+    quantity : {'stress', 'modulus', 'time'}
+        What the second column holds against the shear rate: a stress (a flow curve,
+        ``sigma_M`` in Pa), the elastic modulus G0 measured under flow (``modulus`` in Pa,
+        named ``G0``, ``modulus``, ``G'``, ``storage``...) or the time of plastic events
+        (``tau`` in s, named ``tau``, ``time``...): the inputs of the scenario test.
 
     Returns
     -------
@@ -73,18 +78,18 @@ def read_flow_curves(path, *, x_col=None, y_col=None, group_col=None, err_col=No
         return parse_flow_curves(path.to_csv(index=False), where="<DataFrame>", x_col=x_col, y_col=y_col,
                                  group_col=group_col, err_col=err_col, branches=branches,
                                  min_points=min_points, allow_nonpositive_stress=allow_nonpositive_stress,
-                                 max_bytes=max_bytes)
+                                 max_bytes=max_bytes, quantity=quantity)
     where = os.fspath(path)
     text, encoding, digest = read_text(where, max_bytes=max_bytes)
     name = os.path.splitext(os.path.basename(where))[0]
     return _parse(text, where, name, dict(x=x_col, y=y_col, group=group_col, err=err_col),
                   branches, min_points, allow_nonpositive_stress,
-                  {"encoding": encoding, "sha256": digest, "method": "read_flow_curves"})
+                  {"encoding": encoding, "sha256": digest, "method": "read_flow_curves"}, quantity)
 
 
 def parse_flow_curves(text, *, where="<text>", default_sample="sample", x_col=None, y_col=None,
                       group_col=None, err_col=None, branches="split", min_points=_NPARAMS,
-                      allow_nonpositive_stress=False, max_bytes=MAX_FILE_BYTES):
+                      allow_nonpositive_stress=False, max_bytes=MAX_FILE_BYTES, quantity="stress"):
     """Parse flow curves from the text of a file; see :func:`read_flow_curves`.
 
     Parameters
@@ -95,7 +100,7 @@ def parse_flow_curves(text, *, where="<text>", default_sample="sample", x_col=No
         Name used in messages and provenance in place of a path.
     default_sample : str
         Sample name when the table has no sample column.
-    x_col, y_col, group_col, err_col, branches, min_points, allow_nonpositive_stress
+    x_col, y_col, group_col, err_col, branches, min_points, allow_nonpositive_stress, quantity
         As in :func:`read_flow_curves`.
     max_bytes : int
         Largest text accepted, in characters.
@@ -116,10 +121,14 @@ def parse_flow_curves(text, *, where="<text>", default_sample="sample", x_col=No
         raise InputError(f"{where}: text of {len(text)} characters, over the cap of {max_bytes}")
     return _parse(text, where, default_sample, dict(x=x_col, y=y_col, group=group_col, err=err_col),
                   branches, min_points, allow_nonpositive_stress,
-                  {"encoding": None, "sha256": None, "method": "parse_flow_curves"})
+                  {"encoding": None, "sha256": None, "method": "parse_flow_curves"}, quantity)
 
 
-def _parse(text, where, default_sample, specs, branches, min_points, allow_nonpositive, source):
+def _parse(text, where, default_sample, specs, branches, min_points, allow_nonpositive, source,
+           quantity="stress"):
+    if quantity not in QUANTITIES:
+        raise InputError(f"quantity must be one of {sorted(QUANTITIES)}, got {quantity!r}")
+    y_kind = QUANTITIES[quantity]["kind"]
     if branches not in _BRANCHES:
         raise InputError(f"branches must be one of {_BRANCHES}, got {branches!r}")
     if isinstance(min_points, bool) or not isinstance(min_points, (int, np.integer)) or min_points < 1:
@@ -130,11 +139,11 @@ def _parse(text, where, default_sample, specs, branches, min_points, allow_nonpo
     numeric = [i for i, t in enumerate(cells(lines[lay["start"]], lay["delim"]))
                if is_number(t, lay["decimal_comma"])]
     units = column_units(headers, lay["units"])
-    role, warnings = assign_columns(headers, units, numeric, specs, where)
+    role, warnings = assign_columns(headers, units, numeric, specs, where, quantity)
     warnings = lay["warnings"] + warnings
 
     factors, used = {}, {}
-    for r, kind in (("x", "rate"), ("y", "stress"), ("err", "stress")):
+    for r, kind in (("x", "rate"), ("y", y_kind), ("err", y_kind)):
         i = role[r]
         used[r] = units[i] if i is not None else None
         try:
@@ -155,13 +164,15 @@ def _parse(text, where, default_sample, specs, branches, min_points, allow_nonpo
               "factors": {r: factors[r] for r in ("x", "y", "err") if role[r] is not None},
               "branches": branches, "min_points": int(min_points),
               "allow_nonpositive_stress": bool(allow_nonpositive)}
+    if quantity != "stress":
+        params["quantity"] = quantity
     samples = _samples(values, numbers, groups, default_sample, branches, min_points, where,
-                       warnings, params, source["method"])
+                       warnings, params, source["method"], QUANTITIES[quantity]["key"])
     out = Result(samples=samples, columns=columns,
                  units={"x": used["x"], "y": used["y"], "err": used["err"],
                         "x_factor": factors["x"], "y_factor": factors["y"],
                         "err_factor": factors["err"] if role["err"] is not None else None,
-                        "converted_to": {"x": "1/s", "y": "Pa"}},
+                        "converted_to": {"x": "1/s", "y": QUANTITIES[quantity]["si"]}},
                  delimiter=_delim_name(lay["delim"]), decimal_comma=bool(lay["decimal_comma"]),
                  encoding=source["encoding"], header_line=lay["header_line"],
                  warnings=warnings, path=where)
@@ -214,7 +225,8 @@ def _bad_value(role, v, tokens, allow_nonpositive):
     return k, f"{what}, got {tok if len(tok) <= 40 else quote(tok)}"
 
 
-def _samples(values, numbers, groups, default, mode, min_points, where, warnings, params, method):
+def _samples(values, numbers, groups, default, mode, min_points, where, warnings, params, method,
+             key="sigma_M"):
     """Split the rows by sample and sweep branch; check each part."""
     if groups is None:
         parts = [(default, np.arange(len(numbers)))]
@@ -240,8 +252,7 @@ def _samples(values, numbers, groups, default, mode, min_points, where, warnings
                                  f"{rows.size} shear rates are equal ({x[0]:g} 1/s); a flow "
                                  "curve needs distinct rates")
             s = Result(sample=label, branch=branch, lines=lines.tolist(), gammadot=x,
-                       sigma_M=values["y"][rows],
-                       sigma_M_err=values["err"][rows] if "err" in values else None)
+                       **{key: values["y"][rows], key + "_err": values["err"][rows] if "err" in values else None})
             s._provenance = make_provenance(
                 {**params, "sample": label, "branch": branch,
                  "lines": [int(lines[0]), int(lines[-1])]}, method)
