@@ -32,6 +32,10 @@ steady_state, SteadyState, flow_curve, FlowCurve
 fit_hb, HBFit, window_scan, WindowScan, fit_model, ModelFit, read_flow_curves
     Herschel-Bulkley fits with window error bars, the model fit, data import
     (:mod:`alys.numerics.fitting`).
+test_scenario, ScenarioTest
+    The paper's test of the diffusive scenario on measured data: n = (1+psi1-psi2)/2
+    from G0(gammadot) and tau(gammadot), against the flow curve's own n
+    (:mod:`alys.numerics.fitting.scenario`).
 LatticeModel
     The 2-D elasto-plastic lattice model, eqs. (9)-(10) (:mod:`alys.numerics.lattice`).
 startup, creep, relaxation, saos, laos
@@ -102,6 +106,7 @@ _HOME = {
     "fit_hb": "alys.numerics.fitting", "window_scan": "alys.numerics.fitting", "HBFit": "alys.numerics.fitting",
     "WindowScan": "alys.numerics.fitting", "fit_model": "alys.numerics.fitting", "ModelFit": "alys.numerics.fitting",
     "read_flow_curves": "alys.numerics.fitting",
+    "test_scenario": "alys.numerics.fitting.scenario", "ScenarioTest": "alys.numerics.fitting.scenario",
     "LatticeModel": "alys.numerics.lattice",
     "verify": "alys.numerics.verify",
     "startup": "alys.numerics.transient", "creep": "alys.numerics.transient", "relaxation": "alys.numerics.transient",
