@@ -9,7 +9,8 @@ from __future__ import annotations
 
 __all__ = ["MIN_DPS", "MAX_DPS", "PRECISION_RANGE", "RTOL_RANGE", "DEFAULT_RTOL", "MAX_ORDER",
            "DEFAULT_ORDER", "TRANSIENT_RTOL_RANGE", "TRANSIENT_RTOL", "DEGREE_RANGE", "DEFAULT_DEGREE",
-           "NODES_RANGE", "DEFAULT_NODES", "MAX_POINTS", "MAX_TASKS"]
+           "NODES_RANGE", "DEFAULT_NODES", "MAX_POINTS", "MAX_TASKS", "DEFAULT_LATTICE_L", "LAOS_PERIODS_RANGE",
+           "LAOS_SAMPLES_RANGE", "LAOS_TOL_RANGE"]
 
 #: mpmath precision of the exact solver, in decimal digits (``dps=``, ``--precision``).
 MIN_DPS = 15
@@ -39,3 +40,12 @@ DEFAULT_NODES = 32
 #: Points of one scene's grid, and tasks of one scene.
 MAX_POINTS = 100_000
 MAX_TASKS = 1_000_000
+
+# scenes
+#: Lattice size of a scene without ``[lattice] L`` (the library's LatticeModel requires L).
+DEFAULT_LATTICE_L = 32
+#: LAOS (``laos(periods_max=, samples=, tol=)``): periods before giving up, samples per
+#: period, and the agreement of two successive periods (``0 < tol <= 0.1``: low end open).
+LAOS_PERIODS_RANGE = (1, 100_000)
+LAOS_SAMPLES_RANGE = (4, 4096)
+LAOS_TOL_RANGE = (0, 0.1)

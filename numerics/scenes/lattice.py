@@ -16,7 +16,12 @@ task whatever the scheduler. The table::
 plus ``g0``, ``psi1``, ``psi2``, ``g0_in``, ``dt``, ``preset``, ``E_mean``, ``E_min``, ``G_thr``,
 ``tau_f``, ``wavevector``, ``precision`` (``"float64"`` or ``"float32"``), ``backend``,
 ``first_strain``, ``first_discard`` and ``sample`` as in :class:`alys.numerics.lattice.LatticeModel`
-and :func:`alys.numerics.lattice.flow_curve`.
+and :func:`alys.numerics.lattice.flow_curve`. A key left out takes the library's default, read
+from those signatures (:func:`defaults`); ``L``, which the library requires, defaults to
+:data:`alys.core.limits.DEFAULT_LATTICE_L`.
+
+The scene kind is :class:`LatticeFlowCurve`: a ``kind = "flow_curve"`` scene that runs the
+lattice (:class:`alys.numerics.scenes.meanfield.FlowCurve` hands it over).
 
 The stream of a task is ``SeedSequence(seed, spawn_key=...)`` keyed by a hash of its other
 parameters but ``backend`` and ``precision`` (:func:`task_seed`): tasks that differ in a
@@ -26,26 +31,65 @@ their order or on the number of workers.
 """
 from __future__ import annotations
 
+import functools
 import hashlib
+import inspect
 import json
 import math
+from dataclasses import dataclass, replace
+from typing import Any, ClassVar
 
 import numpy as np
 
 from alys.core.errors import InputError
+from alys.core.limits import DEFAULT_LATTICE_L
 
-__all__ = ["LATTICE_KEYS", "LATTICE_GIVES", "NEEDS_LATTICE", "check_lattice", "task_seed", "run_lattice"]
+from .base import Scene
+
+__all__ = ["LATTICE_KEYS", "LATTICE_GIVES", "NEEDS_LATTICE", "LatticeFlowCurve", "check_lattice", "defaults",
+           "task_seed", "run_lattice"]
 
 #: Observables only the lattice gives (space or fluctuations); they select the lattice under ``auto``.
 NEEDS_LATTICE = ("spatial_correlations", "fluctuations")
 #: Observables a lattice scene may ask for.
 LATTICE_GIVES = ("sigma_M", "plastic_fraction") + NEEDS_LATTICE
-#: Defaults of the table (the library's defaults of LatticeModel and flow_curve).
-DEFAULTS = {"L": 32, "gamma_c": 0.01, "strain": 3.0, "discard": 1.0, "seed": 0, "g0": 1.0, "psi1": 0.0,
-            "psi2": 0.0, "g0_in": "full", "dt": 0.01, "preset": None, "E_mean": None, "E_min": None,
-            "G_thr": None, "tau_f": 1.0, "wavevector": "continuum", "precision": "float64", "backend": "auto",
-            "first_strain": None, "first_discard": None, "sample": 1e-3}
-LATTICE_KEYS = tuple(DEFAULTS) + ("seeds",)
+#: Keys of the table: of LatticeModel (``precision`` for its ``dtype``), then of the sweep.
+_MODEL_KEYS = ("L", "gamma_c", "g0", "psi1", "psi2", "g0_in", "dt", "preset", "E_mean", "E_min", "G_thr",
+               "tau_f", "wavevector", "precision", "backend")
+_SWEEP_KEYS = ("strain", "discard", "seed", "first_strain", "first_discard", "sample")
+#: The keys in the order of the messages (``seeds`` is a list of ``seed``).
+LATTICE_KEYS = ("L", "gamma_c", "strain", "discard", "seed", "g0", "psi1", "psi2", "g0_in", "dt", "preset",
+                "E_mean", "E_min", "G_thr", "tau_f", "wavevector", "precision", "backend", "first_strain",
+                "first_discard", "sample", "seeds")
+#: Values of ``precision`` and the dtypes they stand for.
+PRECISIONS = {"float64": np.float64, "float32": np.float32}
+
+
+@functools.lru_cache(maxsize=1)
+def _library_defaults():
+    from alys.numerics.lattice import LatticeModel
+    from alys.numerics.lattice.sweep import flow_curves
+    model = inspect.signature(LatticeModel.__init__).parameters
+    run = inspect.signature(flow_curves).parameters
+    out = {}
+    for key in LATTICE_KEYS[:-1]:
+        if key == "L":
+            out[key] = DEFAULT_LATTICE_L            # the library requires L
+        elif key == "precision":
+            out[key] = np.dtype(model["dtype"].default).name
+        else:
+            out[key] = (model if key in _MODEL_KEYS else run)[key].default
+    return out
+
+
+def defaults():
+    """The value of each key left out of ``[lattice]``: the library's default.
+
+    Read from the signatures of :class:`alys.numerics.lattice.LatticeModel` (``precision`` is
+    the name of its default ``dtype``) and :func:`alys.numerics.lattice.sweep.flow_curves`;
+    ``L``, which the library requires, is :data:`alys.core.limits.DEFAULT_LATTICE_L`.
+    """
+    return dict(_library_defaults())
 _INTEGERS = ("L", "seed")
 _STRINGS = ("g0_in", "preset", "wavevector", "precision", "backend")
 _RUN = ("strain", "discard", "seed", "first_strain", "first_discard", "sample")
@@ -70,7 +114,7 @@ def _typed(key, value, where, written):
 def _model_kwargs(spec):
     kw = {k: spec[k] for k in ("g0", "psi1", "psi2", "g0_in", "dt", "preset", "E_mean", "E_min", "G_thr",
                                "tau_f", "wavevector", "backend")}
-    kw["dtype"] = {"float64": np.float64, "float32": np.float32}[spec["precision"]]
+    kw["dtype"] = PRECISIONS[spec["precision"]]
     return kw
 
 
@@ -97,8 +141,9 @@ def _check_run(spec, where):
 
 def _check_model(spec, where, written, key=None):
     """Build the model once; an error names ``key``, or the key its message starts with."""
-    if spec["precision"] not in ("float64", "float32"):
-        raise where.error("lattice", "precision", f"must be 'float64' or 'float32', got {spec['precision']!r}")
+    if spec["precision"] not in PRECISIONS:
+        raise where.error("lattice", "precision", f"must be {' or '.join(map(repr, PRECISIONS))}, "
+                                                  f"got {spec['precision']!r}")
     try:
         lattice_model(spec)
     except InputError as err:
@@ -122,7 +167,7 @@ def check_lattice(data, where):
     Returns
     -------
     spec : dict
-        Every key of :data:`DEFAULTS`, at the first value of each list.
+        Every key (:func:`defaults` for those left out), at the first value of each list.
     axes : list of (str, list)
         ``(key, values)`` of each list-valued key (``seeds`` becomes ``seed``).
 
@@ -139,7 +184,7 @@ def check_lattice(data, where):
             raise where.error("lattice", key, f"is not a scene key (allowed in [lattice]: {', '.join(LATTICE_KEYS)})")
     if "seed" in data and "seeds" in data:
         raise where.error("lattice", "seeds", "and lattice.seed are both given: give one")
-    spec, axes, names = dict(DEFAULTS), [], {}
+    spec, axes, names = defaults(), [], {}
     for key, value in data.items():
         name = "seed" if key == "seeds" else key
         names[name] = key
@@ -256,3 +301,96 @@ def run_lattice(spec, gammadot, observables, seed, reason_of):
     curve = make_curve(model, runs, spec["strain"], spec["discard"], seed, gds)
     points = [_row(gd, r, spec, observables, reason_of) for gd, r in zip(gds, runs)]
     return points, curve
+
+
+def lattice_protocol(scene):
+    """What besides the ``[lattice]`` table keys a lattice task's stream: its rates."""
+    return {"gammadot": sorted((float(g) for g in scene.grid), reverse=True)}
+
+
+@dataclass(frozen=True, kw_only=True)
+class LatticeFlowCurve(Scene):
+    """A lattice flow curve: one downward rate sweep per task (``kind = "flow_curve"``, run by the lattice).
+
+    Read by :meth:`alys.numerics.scenes.meanfield.FlowCurve.read` when ``method = "lattice"``,
+    or ``"auto"`` with an observable only the lattice gives (:data:`NEEDS_LATTICE`). Swept
+    keys: those of ``[lattice]`` (``seeds`` sweeps ``seed``).
+
+    Attributes
+    ----------
+    grid_name : str
+        ``"gammadot"``.
+    grid : ndarray, shape (N,)
+        The rates (run downward).
+    lattice : dict
+        The checked ``[lattice]`` table, every key, at the first value of each list.
+    sigma : None
+    """
+
+    name: ClassVar[str] = "flow_curve"
+    top_keys: ClassVar[tuple] = ("model", "protocol", "lattice", "observables", "rtol", "method")
+    columns: ClassVar[tuple] = ("seed", "gammadot", "sigma_M", "sigma_M_err", "error_estimate", "method", "reason")
+    #: Observables of a lattice scene without ``observables``.
+    default_observables: ClassVar[tuple] = ("sigma_M",)
+
+    grid_name: str
+    grid: Any
+    lattice: dict
+    sigma: Any = None
+
+    @classmethod
+    def read(cls, data, where, source):
+        """A flow curve's reading (:meth:`alys.numerics.scenes.meanfield.FlowCurve.read`)."""
+        from .meanfield import FlowCurve
+        return FlowCurve.read(data, where, source)
+
+    @property
+    def runs(self):
+        return "lattice"
+
+    def at(self, combo):
+        return replace(self, axes=(), lattice={**self.lattice, **{k: v for (_, k), v in combo.items()}},
+                       raw=self.raw_at(combo))
+
+    def raw_at(self, combo):
+        raw = {k: dict(v) if isinstance(v, dict) else v for k, v in self.raw.items()}
+        for (table, key), value in combo.items():
+            if key == "seed":
+                raw[table].pop("seeds", None)
+            raw[table][key] = value
+        return raw
+
+    def task_parameters(self):
+        self.one_task("task_parameters()")
+        return {"kind": self.kind, "grid_name": self.grid_name, "grid": [float(x) for x in self.grid],
+                "observables": list(self.observables), "rtol": self.rtol, "method": self.method,
+                "runs": self.runs, "lattice": task_parameters(self.lattice)}
+
+    def provenance_parameters(self, task):
+        return task.task_parameters()["lattice"]
+
+    def run_task(self, seed=None):
+        """``(points, extras, curve)``; ``seed`` is the stream (default :func:`task_seed` of the task)."""
+        self.one_task("run_task()")
+        ss = task_seed(self.lattice, lattice_protocol(self)) if seed is None else seed
+        points, curve = run_lattice(self.lattice, self.grid, self.observables, ss, self._reason())
+        for p in points:
+            p["seed"] = self.lattice["seed"]
+        return points, {"seed": {"entropy": ss.entropy, "spawn_key": list(ss.spawn_key)}}, curve
+
+    def _reason(self):
+        rtol = self.rtol
+        if self.method == "lattice":
+            return lambda rel: "method given in the scene" + (
+                "" if rel <= rtol else "; its estimate (the statistical error) is above rtol")
+        asked = next(o for o in self.observables if o in NEEDS_LATTICE)
+        head = f"{asked!r} needs space or fluctuations, which mean field cannot give"
+        return lambda rel: (f"{head}; statistical error {rel:.1e}" +
+                            (" meets rtol" if rel <= rtol else " is above rtol (lengthen strain or add seeds)"))
+
+    def text(self, result, table):
+        model = f"lattice L={self.lattice['L']}"
+        if self.axes:
+            model = f"{len(result['curves'])} tasks over {', '.join(self.axis_names())}, first: {model}"
+        cols = [a for a in self.axis_names() if a not in self.columns] + list(self.columns)
+        return f"# {model}  rtol={result.rtol:g}\n" + table(result["points"], cols)

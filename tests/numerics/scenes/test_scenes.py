@@ -11,11 +11,11 @@ from alys.core.errors import InputError
 from alys.core.model import Dirac, Model
 from alys.numerics.meanfield import steady_state
 from alys.numerics.scenes import load_scene, run_scene
-from alys.numerics.scenes.spec import TRANSIENT_KINDS
+from alys.numerics.scenes.transient import TransientScene
 
 EXAMPLES = sorted((pathlib.Path(__file__).resolve().parents[3] / "examples").glob("*.toml"))
 #: The steady examples (the transient ones run in test_transient_scenes.py).
-STEADY_EXAMPLES = [p for p in EXAMPLES if load_scene(p).kind not in TRANSIENT_KINDS]
+STEADY_EXAMPLES = [p for p in EXAMPLES if not isinstance(load_scene(p), TransientScene)]
 
 ISSUE_SCENE = """\
 [model]

@@ -18,11 +18,13 @@ from alys.core.errors import InputError
 from alys.core.model import Model
 from alys.numerics.meanfield import steady_state
 from alys.numerics.scenes import load_scene, run_scene
-from alys.numerics.scenes.spec import TRANSIENT_KINDS, TRANSIENT_OBSERVABLES
+from alys.numerics.scenes import KINDS
+from alys.numerics.scenes.transient import TransientScene
 from alys.numerics.sweeps import ResultsStore, sweep
 
 EXAMPLES = pathlib.Path(__file__).resolve().parents[3] / "examples"
-TRANSIENT_EXAMPLES = sorted(p for p in EXAMPLES.glob("*.toml") if load_scene(p).kind in TRANSIENT_KINDS)
+TRANSIENT_KINDS = [name for name, cls in KINDS.items() if issubclass(cls, TransientScene)]
+TRANSIENT_EXAMPLES = sorted(p for p in EXAMPLES.glob("*.toml") if isinstance(load_scene(p), TransientScene))
 #: Keys that differ between two identical runs (the wall-clock time).
 CLOCK = ("wall_s",)
 
@@ -64,7 +66,7 @@ def test_each_kind_is_the_library_call(kind):
     result = run_scene({"model": {"alpha": 0.3}, "protocol": table})
     lib = call(m)
     kept = set(result["observables"])
-    dropped = set(TRANSIENT_OBSERVABLES[kind]) - kept
+    dropped = set(KINDS[kind].gives) - kept
     # the keys of `alys transient --json` (the library result's) but the arrays not asked for
     assert set(lib) - dropped <= set(result) and not dropped & set(result)
     for key in set(lib) - dropped - set(CLOCK):

@@ -1,0 +1,27 @@
+"""``kind = "creep"``: creep at an imposed stress (:func:`alys.numerics.transient.creep`).
+
+Keys: ``sigma`` (> 0), ``t_end`` (> 0), ``initial``, ``nodes``, ``degree``; ``rtol``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+from .transient import POSITIVE, TransientScene
+
+__all__ = ["Creep"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class Creep(TransientScene):
+    """Creep at imposed stress (see the module docstring)."""
+
+    name: ClassVar[str] = "creep"
+    function: ClassVar[str] = "creep"
+    keys: ClassVar[tuple] = ("sigma", "t_end", "initial")
+    required: ClassVar[tuple] = ("sigma", "t_end")
+    rules: ClassVar[dict] = {**TransientScene.rules, "sigma": POSITIVE}
+    gives: ClassVar[tuple] = ("gammadot", "strain", "sigma_M", "Sigma", "D", "Gamma", "Gamma_plus", "Gamma_minus")
+    default_observables: ClassVar[tuple] = ("gammadot", "strain")
+    forwards: ClassVar[tuple] = ("sigma", "t_end", "initial", "rtol", "nodes", "grid")
+    summary: ClassVar[tuple] = ("arrested", "fluidisation_time", "final", "steady_gammadot", "error_estimate")

@@ -1,0 +1,33 @@
+"""``kind = "relaxation"``: stress relaxation at ``gammadot = 0`` (:func:`alys.numerics.transient.relaxation`).
+
+Keys: ``t_end`` (> 0), ``initial`` (the state before, e.g. a steady flow that stops),
+``strain`` (a step strain at ``t = 0``), ``nodes``, ``degree``; ``rtol``. Needs
+``psi1 = psi2 = 0``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+from .transient import TransientScene, real
+
+__all__ = ["Relaxation"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class Relaxation(TransientScene):
+    """Stress relaxation (see the module docstring)."""
+
+    name: ClassVar[str] = "relaxation"
+    function: ClassVar[str] = "relaxation"
+    keys: ClassVar[tuple] = ("t_end", "initial", "strain")
+    required: ClassVar[tuple] = ("t_end",)
+    rules: ClassVar[dict] = {**TransientScene.rules, "strain": real()}
+    gives: ClassVar[tuple] = ("sigma_M", "D", "Gamma", "Gamma_plus", "Gamma_minus", "strain", "gammadot", "Sigma")
+    default_observables: ClassVar[tuple] = ("sigma_M", "D")
+    forwards: ClassVar[tuple] = ("t_end", "initial", "strain", "rtol", "nodes", "grid")
+    summary: ClassVar[tuple] = ("final", "t_half", "error_estimate")
+
+    @classmethod
+    def zero_rate(cls, values):
+        return f"kind = {cls.name!r}"

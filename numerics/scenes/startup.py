@@ -1,0 +1,40 @@
+"""``kind = "startup"``: start-up of steady shear at an imposed rate (:func:`alys.numerics.transient.startup`).
+
+Keys: ``gammadot`` or ``Sigma`` (exactly one, != 0), ``t_end`` (> 0), ``initial``
+(``steady:S``, ``rest:S`` or ``quench``), ``space_error`` (also run at degree ``p - 2``),
+``nodes``, ``degree``; ``rtol`` the time-step tolerance.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+from alys.core.errors import InputError
+
+from .transient import NONZERO, TransientScene, boolean
+
+__all__ = ["Startup"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class Startup(TransientScene):
+    """Start-up of steady shear (see the module docstring)."""
+
+    name: ClassVar[str] = "startup"
+    function: ClassVar[str] = "startup"
+    keys: ClassVar[tuple] = ("gammadot", "Sigma", "t_end", "initial", "space_error")
+    required: ClassVar[tuple] = ("t_end",)
+    rules: ClassVar[dict] = {**TransientScene.rules, "gammadot": NONZERO, "Sigma": NONZERO, "space_error": boolean}
+    gives: ClassVar[tuple] = ("sigma_M", "D", "Gamma", "Gamma_plus", "Gamma_minus", "strain", "gammadot", "Sigma")
+    default_observables: ClassVar[tuple] = ("sigma_M", "D", "Gamma", "strain")
+    forwards: ClassVar[tuple] = ("gammadot", "Sigma", "t_end", "initial", "rtol", "space_error", "nodes", "grid")
+    summary: ClassVar[tuple] = ("final", "overshoot", "steady_error", "error_estimate")
+
+    @classmethod
+    def check_keys(cls, proto, where):
+        given = [k for k in ("gammadot", "Sigma") if k in proto]
+        if len(given) == 2:
+            raise where.error("protocol", "gammadot", "and protocol.Sigma are both given: give exactly one")
+        if not given:
+            raise InputError(f"{where.source}: [protocol] of kind = 'startup' needs gammadot or Sigma "
+                             f"(the imposed rate)")
