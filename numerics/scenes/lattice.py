@@ -62,7 +62,7 @@ LATTICE_KEYS = ("L", "gamma_c", "strain", "discard", "seed", "g0", "psi1", "psi2
                 "E_mean", "E_min", "G_thr", "tau_f", "wavevector", "precision", "backend", "first_strain",
                 "first_discard", "sample", "seeds")
 #: Values of ``precision`` and the dtypes they stand for.
-PRECISIONS = {"float64": np.float64, "float32": np.float32}
+PRECISIONS = {np.dtype(t).name: t for t in (np.float64, np.float32)}
 
 
 @functools.lru_cache(maxsize=1)

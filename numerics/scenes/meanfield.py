@@ -215,9 +215,7 @@ class FlowCurve(Scene):
         grid = {self.grid_name: self.grid}
         if self.method == "auto":
             return auto_flow_curve(self.model, rtol=self.rtol, observables=self._mean_field(), **grid)
-        options = {"tol": max(self.rtol, 1e-15)} if self.method == "exact" else \
-            {"tol": min(max(self.rtol, 1e-13), 0.05)}
-        return flow_curve(self.model, method=self.method, **grid, **options)
+        return flow_curve(self.model, method=self.method, tol=solver_tol(self.method, self.rtol), **grid)
 
     def _mean_field(self):
         return tuple(o for o in self.observables if o not in ("exponent", "P"))
@@ -237,13 +235,22 @@ class FlowCurve(Scene):
         """``P(sigma)`` summed over thresholds at each point, from the exact solver."""
         from alys.numerics.meanfield import steady_state
         ss = steady_state(self.model, self.model.laws.Sigma(self.grid) if self.grid_name == "gammadot"
-                          else self.grid, method="exact", tol=max(self.rtol, 1e-15))
+                          else self.grid, method="exact", tol=solver_tol("exact", self.rtol))
         sigma = self.sigma
         if sigma is None:
             top = float(max(np.max(np.asarray(ss.slices, float)), 1.0))
             sigma = np.linspace(-top, top, P_POINTS)
         rows = [np.asarray(ss.P(sigma, point=n), float).tolist() for n in range(len(self.grid))]
         return {"sigma": np.asarray(sigma, float).tolist(), "P": rows, "method": "exact"}
+
+
+def solver_tol(method, rtol):
+    """The ``tol`` asked of a named solver for the scene's ``rtol``: ``rtol`` moved into the
+    solver's ``tol_range`` (:class:`alys.numerics.meanfield.SteadySolver`), half its upper
+    end when that end is open."""
+    from alys.numerics.meanfield import solver
+    lo, hi, hi_open, _ = solver(method).tol_range
+    return min(max(rtol, lo), hi / 2 if hi_open else hi)
 
 
 #: Points of P(sigma) when the scene gives no ``sigma``.
