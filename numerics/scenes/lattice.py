@@ -312,9 +312,10 @@ def lattice_protocol(scene):
 class LatticeFlowCurve(Scene):
     """A lattice flow curve: one downward rate sweep per task (``kind = "flow_curve"``, run by the lattice).
 
-    Read by :meth:`alys.numerics.scenes.meanfield.FlowCurve.read` when ``method = "lattice"``,
-    or ``"auto"`` with an observable only the lattice gives (:data:`NEEDS_LATTICE`). Swept
-    keys: those of ``[lattice]`` (``seeds`` sweeps ``seed``).
+    Not registered: :meth:`alys.numerics.scenes.meanfield.FlowCurve.read` reads it when
+    ``method = "lattice"``, or ``"auto"`` with an observable only the lattice gives
+    (:data:`NEEDS_LATTICE`), so it has no ``read`` of its own. Swept keys: those of
+    ``[lattice]`` (``seeds`` sweeps ``seed``).
 
     Attributes
     ----------
@@ -337,12 +338,6 @@ class LatticeFlowCurve(Scene):
     grid: Any
     lattice: dict
     sigma: Any = None
-
-    @classmethod
-    def read(cls, data, where, source):
-        """A flow curve's reading (:meth:`alys.numerics.scenes.meanfield.FlowCurve.read`)."""
-        from .meanfield import FlowCurve
-        return FlowCurve.read(data, where, source)
 
     @property
     def runs(self):

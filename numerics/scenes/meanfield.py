@@ -16,6 +16,9 @@ import numpy as np
 
 from alys.core.errors import InputError
 from alys.core.limits import DEFAULT_RTOL, RTOL_RANGE
+from alys.numerics.meanfield import METHODS as SOLVERS
+from alys.numerics.meanfield import flow_curve, solver, steady_state
+from alys.numerics.meanfield.auto import auto_flow_curve
 
 from . import tables
 from .base import Scene
@@ -31,13 +34,8 @@ NOT_YET = ("avalanches",)
 DEFAULT_OBSERVABLES = ("sigma_M", "D")
 
 
-def _methods():
-    from alys.numerics.meanfield import METHODS as SOLVERS
-    return ("auto",) + tuple(SOLVERS) + ("lattice",)
-
-
 #: Values of ``method``: ``auto``, the mean-field solvers, ``lattice``.
-METHODS = _methods()
+METHODS = ("auto",) + tuple(SOLVERS) + ("lattice",)
 #: ``[protocol]`` keys of the mean-field kinds.
 PROTOCOL_KEYS = ("kind", "Sigma", "gammadot", "sigma", "observables", "rtol", "method")
 
@@ -148,8 +146,7 @@ class FlowCurve(Scene):
         elif not uses_lattice:
             raise InputError(f"{source}: a scene needs a [model] table")
         if "kind" not in proto and not uses_lattice:
-            from .registry import KINDS
-            raise InputError(f"{where.source}: [protocol] needs kind (one of {', '.join(KINDS)})")
+            raise InputError(f"{where.source}: [protocol] needs kind (one of {', '.join(where.kinds)})")
         if uses_lattice and not cls.lattice_runs:
             raise where.error("protocol", "kind", f"the lattice runs kind = 'flow_curve', got {cls.name!r}")
         tables.unknown("protocol", proto, PROTOCOL_KEYS, where)
@@ -210,8 +207,6 @@ class FlowCurve(Scene):
 
     # -- the computation ----------------------------------------------------------------
     def _curve(self):
-        from alys.numerics.meanfield import flow_curve
-        from alys.numerics.meanfield.auto import auto_flow_curve
         grid = {self.grid_name: self.grid}
         if self.method == "auto":
             return auto_flow_curve(self.model, rtol=self.rtol, observables=self._mean_field(), **grid)
@@ -233,7 +228,6 @@ class FlowCurve(Scene):
 
     def _density(self):
         """``P(sigma)`` summed over thresholds at each point, from the exact solver."""
-        from alys.numerics.meanfield import steady_state
         ss = steady_state(self.model, self.model.laws.Sigma(self.grid) if self.grid_name == "gammadot"
                           else self.grid, method="exact", tol=solver_tol("exact", self.rtol))
         sigma = self.sigma
@@ -248,7 +242,6 @@ def solver_tol(method, rtol):
     """The ``tol`` asked of a named solver for the scene's ``rtol``: ``rtol`` moved into the
     solver's ``tol_range`` (:class:`alys.numerics.meanfield.SteadySolver`), half its upper
     end when that end is open."""
-    from alys.numerics.meanfield import solver
     lo, hi, hi_open, _ = solver(method).tol_range
     return min(max(rtol, lo), hi / 2 if hi_open else hi)
 

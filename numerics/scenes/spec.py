@@ -79,6 +79,7 @@ class _Where:
 
     def __init__(self, source, text):
         self.source, self.lines = source, (text.splitlines() if text is not None else None)
+        self.kinds = ()                 # the registered kind names (set by load_scene)
 
     def line(self, table, key):
         if self.lines is None:
@@ -153,4 +154,5 @@ def load_scene(path_or_dict, source=None):
         raise InputError(f"{source}: a scene needs a [protocol] table")
     if not isinstance(data["protocol"], dict):
         raise where.error("", "protocol", "must be a table [protocol]")
+    where.kinds = tuple(registry.KINDS)          # for a kind's message naming the registered kinds
     return registry.kind_of(data, where).read(data, where, source)
