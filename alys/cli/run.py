@@ -12,10 +12,13 @@ with a results store).
 """
 from __future__ import annotations
 
+from typing import Any
+
 from .common import emit, format_table
 
 
-def add(sub):
+def add(sub: Any) -> None:
+    """Add the ``run`` subcommand to the subparsers ``sub``."""
     p = sub.add_parser("run", help="run a scene: a TOML file with [model] and [protocol] (see examples/)")
     p.add_argument("scene", help="the scene file (TOML)")
     p.add_argument("--json", action="store_true", help="print JSON: {points: [...], provenance: {...}}")
@@ -23,7 +26,7 @@ def add(sub):
     p.set_defaults(func=run)
 
 
-def run(args):
+def run(args: Any) -> None:
     """Run the scene; its kind writes the text (:meth:`alys.numerics.scenes.Scene.text`)."""
     from alys.numerics.scenes import load_scene, run_scene
     scene = load_scene(args.scene)

@@ -40,8 +40,9 @@ and implements
     ``curve`` the library's result object behind them.
 ``collect(tasks)``
     The :class:`~.result.SceneResult` of the tasks ``[(values, task, (points, extras,
-    curve)), ...]`` (``task`` the scene of :meth:`expand`), with its provenance (the default: points with their task's values,
-    the first task's extras, or one record per task).
+    curve)), ...]`` (``task`` the scene of :meth:`expand`), with its provenance. The
+    default: points with their task's values, the one task's extras or one record per
+    task, the provenance of :meth:`Scene.collect`.
 ``text(result, table)``
     The text of ``alys run``; ``table(rows, columns)`` formats a table (the CLI's).
 
@@ -53,7 +54,7 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import Any, Callable, ClassVar, Iterator
 
 from alys.core.errors import InputError
 from alys.core.result import make_provenance
@@ -105,23 +106,23 @@ class Scene:
 
     # -- the contract -------------------------------------------------------------------
     @classmethod
-    def read(cls, data, where, source):
+    def read(cls, data: dict, where: Any, source: str) -> Scene:
         """Check the tables ``data`` and return the scene (see the module docstring)."""
         raise NotImplementedError(f"{cls.__name__}.read")
 
-    def at(self, combo):
+    def at(self, combo: dict) -> Scene:
         """The task at ``combo`` (``{(table, key): value}``), a scene without axes."""
         raise NotImplementedError(f"{type(self).__name__}.at")
 
-    def task_parameters(self):
+    def task_parameters(self) -> dict:
         """Everything that fixes a task's numbers, JSON-ready (a scene without axes)."""
         raise NotImplementedError(f"{type(self).__name__}.task_parameters")
 
-    def run_task(self, seed=None):
+    def run_task(self, seed: Any = None) -> tuple[list, dict, Any]:
         """``(points, extras, curve)`` of this task (a scene without axes)."""
         raise NotImplementedError(f"{type(self).__name__}.run_task")
 
-    def text(self, result, table):
+    def text(self, result: SceneResult, table: Callable[[list, list], str]) -> str:
         """The text of ``alys run``: the points as a table, the swept keys first."""
         cols = [a for a in self.axis_names() if a not in self.columns] + list(self.columns)
         return f"# {self.kind}\n" + table(result["points"], cols)
@@ -130,29 +131,29 @@ class Scene:
     columns: ClassVar[tuple] = ("method",)
 
     @property
-    def runs(self):
+    def runs(self) -> str:
         """The method that runs (the kind's ``method`` unless it says otherwise)."""
         return self.method
 
     @property
-    def uses_lattice(self):
+    def uses_lattice(self) -> bool:
         """Whether the lattice runs (``runs == "lattice"``)."""
         return self.runs == "lattice"
 
     # -- shared -------------------------------------------------------------------------
-    def axis_names(self):
+    def axis_names(self) -> list[str]:
         """Short names of the swept keys (``table.key`` where two tables sweep one key name)."""
         keys = [k for _, k, _ in self.axes]
         return [k if keys.count(k) == 1 else f"{t}.{k}" for t, k, _ in self.axes]
 
-    def combinations(self):
+    def combinations(self) -> Iterator[tuple[dict, dict]]:
         """``(values, combo)`` per task in grid order: the swept values by :meth:`axis_names`,
         and by ``(table, key)``."""
         names, where = self.axis_names(), [(t, k) for t, k, _ in self.axes]
         for combo in itertools.product(*(values for _, _, values in self.axes)):
             yield dict(zip(names, combo)), dict(zip(where, combo))
 
-    def expand(self):
+    def expand(self) -> list[tuple[dict, Scene]]:
         """The grid: one ``(values, Scene)`` per combination of the swept keys.
 
         Returns
@@ -166,19 +167,19 @@ class Scene:
             return [({}, self)]
         return [(values, self.at(combo)) for values, combo in self.combinations()]
 
-    def raw_at(self, combo):
+    def raw_at(self, combo: dict) -> dict:
         """The tables of the task at ``combo``: a copy of :attr:`raw` with the swept values set."""
         raw = {k: dict(v) if isinstance(v, dict) else v for k, v in self.raw.items()}
         for (table, key), value in combo.items():
             raw[table][key] = value
         return raw
 
-    def one_task(self, what):
+    def one_task(self, what: str) -> None:
         """Raise unless this scene is one task (no axes)."""
         if self.axes:
             raise InputError(f"{what} is for one task: expand() the scene first")
 
-    def collect(self, tasks):
+    def collect(self, tasks: list) -> SceneResult:
         """The SceneResult of ``[(values, task, (points, extras, curve)), ...]`` (see the contract).
 
         The provenance holds the first task's :meth:`provenance_parameters`, :attr:`runs`,
@@ -194,16 +195,17 @@ class Scene:
                                           scene=self.source, kind=self.kind, methods=methods, **extra)
         return out
 
-    def provenance_parameters(self, task):
+    def provenance_parameters(self, task: Scene) -> dict:
         """The ``parameters`` of the provenance, from the first task (default: its task parameters)."""
         return task.task_parameters()
 
-    def result_of(self, tasks, record=lambda values, out: {"values": values, **out[1]}):
+    def result_of(self, tasks: list, record: Callable[[dict, tuple], dict] | None = None) -> SceneResult:
         """The SceneResult of the task outputs, without provenance.
 
         ``points`` carry their task's values; one task's record (``record(values, output)``)
         is merged into the result, several go to ``tasks``.
         """
+        record = record or (lambda values, out: {"values": values, **out[1]})
         points, curves, records = [], [], []
         for values, _, out in tasks:
             points += [{**values, **p} for p in out[0]]
@@ -218,6 +220,6 @@ class Scene:
         result._skip = ("curve", "curves") + tuple(self.json_skip)
         return result
 
-    def axes_record(self):
+    def axes_record(self) -> dict:
         """``{name: [values]}`` of the swept keys (for the provenance)."""
         return {n: list(v) for n, (_, _, v) in zip(self.axis_names(), self.axes)}

@@ -39,5 +39,5 @@ class Laos(TransientScene):
     not_arrays: ClassVar[tuple] = ("harmonics",)
 
     @classmethod
-    def zero_rate(cls, values):
+    def zero_rate(cls, values: dict) -> str | None:
         return f"kind = {cls.name!r}"

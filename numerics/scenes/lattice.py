@@ -37,7 +37,7 @@ import inspect
 import json
 import math
 from dataclasses import dataclass, replace
-from typing import Any, ClassVar
+from typing import Any, Callable, ClassVar
 
 import numpy as np
 
@@ -82,7 +82,7 @@ def _library_defaults():
     return out
 
 
-def defaults():
+def defaults() -> dict:
     """The value of each key left out of ``[lattice]``: the library's default.
 
     Read from the signatures of :class:`alys.numerics.lattice.LatticeModel` (``precision`` is
@@ -303,7 +303,7 @@ def run_lattice(spec, gammadot, observables, seed, reason_of):
     return points, curve
 
 
-def lattice_protocol(scene):
+def lattice_protocol(scene: Scene) -> dict:
     """What besides the ``[lattice]`` table keys a lattice task's stream: its rates."""
     return {"gammadot": sorted((float(g) for g in scene.grid), reverse=True)}
 
@@ -340,14 +340,15 @@ class LatticeFlowCurve(Scene):
     sigma: Any = None
 
     @property
-    def runs(self):
+    def runs(self) -> str:
         return "lattice"
 
-    def at(self, combo):
+    def at(self, combo: dict) -> LatticeFlowCurve:
         return replace(self, axes=(), lattice={**self.lattice, **{k: v for (_, k), v in combo.items()}},
                        raw=self.raw_at(combo))
 
-    def raw_at(self, combo):
+    def raw_at(self, combo: dict) -> dict:
+        """The task's tables; a swept ``seeds`` becomes the task's ``seed``."""
         raw = {k: dict(v) if isinstance(v, dict) else v for k, v in self.raw.items()}
         for (table, key), value in combo.items():
             if key == "seed":
@@ -355,16 +356,16 @@ class LatticeFlowCurve(Scene):
             raw[table][key] = value
         return raw
 
-    def task_parameters(self):
+    def task_parameters(self) -> dict:
         self.one_task("task_parameters()")
         return {"kind": self.kind, "grid_name": self.grid_name, "grid": [float(x) for x in self.grid],
                 "observables": list(self.observables), "rtol": self.rtol, "method": self.method,
                 "runs": self.runs, "lattice": task_parameters(self.lattice)}
 
-    def provenance_parameters(self, task):
+    def provenance_parameters(self, task: Scene) -> dict:
         return task.task_parameters()["lattice"]
 
-    def run_task(self, seed=None):
+    def run_task(self, seed: np.random.SeedSequence | None = None) -> tuple[list, dict, Any]:
         """``(points, extras, curve)``; ``seed`` is the stream (default :func:`task_seed` of the task)."""
         self.one_task("run_task()")
         ss = task_seed(self.lattice, lattice_protocol(self)) if seed is None else seed
@@ -383,7 +384,8 @@ class LatticeFlowCurve(Scene):
         return lambda rel: (f"{head}; statistical error {rel:.1e}" +
                             (" meets rtol" if rel <= rtol else " is above rtol (lengthen strain or add seeds)"))
 
-    def text(self, result, table):
+    def text(self, result: Any, table: Callable[[list, list], str]) -> str:
+        """The header (lattice size, tasks, rtol) and one row per rate and seed."""
         model = f"lattice L={self.lattice['L']}"
         if self.axes:
             model = f"{len(result['curves'])} tasks over {', '.join(self.axis_names())}, first: {model}"

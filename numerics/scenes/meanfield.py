@@ -10,7 +10,7 @@ curve hands it over, so one ``kind`` serves both. Swept keys: those of ``[model]
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Any, ClassVar
+from typing import Any, Callable, ClassVar
 
 import numpy as np
 
@@ -40,7 +40,7 @@ METHODS = ("auto",) + tuple(SOLVERS) + ("lattice",)
 PROTOCOL_KEYS = ("kind", "Sigma", "gammadot", "sigma", "observables", "rtol", "method")
 
 
-def _method(top, proto, where, has_lattice):
+def _method(top: dict, proto: dict, where: Any, has_lattice: bool) -> str:
     table, method = tables.pick(top, proto, "method", METHODS[0])
     if method not in METHODS:
         raise where.error(table, "method", f"must be one of {', '.join(METHODS)}, got {method!r}")
@@ -51,7 +51,7 @@ def _method(top, proto, where, has_lattice):
     return method
 
 
-def _observable(o, method, has_lattice, table, where):
+def _observable(o: str, method: str, has_lattice: bool, table: str | None, where: Any) -> None:
     if o in NOT_YET:
         raise where.error(table, "observables", f"{o!r} is not computed yet")
     if method == "lattice":
@@ -68,7 +68,7 @@ def _observable(o, method, has_lattice, table, where):
         raise where.error(table, "observables", f"has unknown {o!r} (allowed: {', '.join(known)})")
 
 
-def options(top, proto, where, has_lattice):
+def options(top: dict, proto: dict, where: Any, has_lattice: bool) -> tuple[tuple, float, str]:
     """``(observables, rtol, method)`` of a flow curve, from ``[protocol]`` or the top level."""
     method = _method(top, proto, where, has_lattice)
     default = LatticeFlowCurve.default_observables if method == "lattice" else DEFAULT_OBSERVABLES
@@ -86,7 +86,7 @@ def options(top, proto, where, has_lattice):
     return obs, tables.real_in(table, "rtol", rtol, RTOL_RANGE, where), method
 
 
-def _grid_of(proto, where, lattice):
+def _grid_of(proto: dict, where: Any, lattice: bool) -> tuple[str, np.ndarray]:
     """``(name, grid)``: ``Sigma`` or ``gammadot`` (exactly one), checked."""
     given = [k for k in ("Sigma", "gammadot") if k in proto]
     if len(given) == 2:
@@ -133,7 +133,7 @@ class FlowCurve(Scene):
     model_values: dict = None
 
     @classmethod
-    def read(cls, data, where, source):
+    def read(cls, data: dict, where: Any, source: str) -> Scene:
         """Check a flow curve's tables; a scene that runs the lattice is a :class:`LatticeFlowCurve`."""
         tables.unknown("", data, cls.top_keys, where)
         proto = data["protocol"]
@@ -166,12 +166,12 @@ class FlowCurve(Scene):
         tables.check_count(axes, source)
         return cls(axes=axes, sigma=sigma, model_values=values, **common)
 
-    def at(self, combo):
+    def at(self, combo: dict) -> FlowCurve:
         values = {**self.model_values, **{k: v for (_, k), v in combo.items()}}
         return replace(self, axes=(), model=tables.build_model(values, tables.Checked(self.source)),
                        model_values=values, raw=self.raw_at(combo))
 
-    def task_parameters(self):
+    def task_parameters(self) -> dict:
         self.one_task("task_parameters()")
         params = {"kind": self.kind, "grid_name": self.grid_name, "grid": [float(x) for x in self.grid],
                   "observables": list(self.observables), "rtol": self.rtol, "method": self.method,
@@ -181,7 +181,9 @@ class FlowCurve(Scene):
         params["model"] = self.model.to_dict()
         return params
 
-    def run_task(self, seed=None):
+    def run_task(self, seed: Any = None) -> tuple[list, dict, Any]:
+        """``(points, extras, curve)``: the flow curve's records with their ``reason``; ``P``,
+        ``exponent`` when asked for (``seed`` is unused: mean field draws nothing)."""
         self.one_task("run_task()")
         extras = {}
         curve = self._curve()
@@ -191,15 +193,16 @@ class FlowCurve(Scene):
             extras["exponent"] = _exponent(self.model)
         return self._points(curve), extras, curve
 
-    def provenance_parameters(self, task):
+    def provenance_parameters(self, task: Scene) -> dict:
         return task.task_parameters()["model"]
 
-    def text(self, result, table):
+    def text(self, result: Any, table: Callable[[list, list], str]) -> str:
+        """The header (model, tasks, rtol), the points, and the exponent when asked for."""
         return self.header(result, result.curve.model.key()) + table(
             result["points"], [a for a in self.axis_names() if a not in self.columns] + list(self.columns)) + (
             f"\n# exponent {result['exponent']:g}" if "exponent" in result else "")
 
-    def header(self, result, model):
+    def header(self, result: Any, model: str) -> str:
         """The first line of the text: the model (or lattice), the tasks, ``rtol``."""
         if self.axes:
             model = f"{len(result['curves'])} tasks over {', '.join(self.axis_names())}, first: {model}"
@@ -238,7 +241,7 @@ class FlowCurve(Scene):
         return {"sigma": np.asarray(sigma, float).tolist(), "P": rows, "method": "exact"}
 
 
-def solver_tol(method, rtol):
+def solver_tol(method: str, rtol: float) -> float:
     """The ``tol`` asked of a named solver for the scene's ``rtol``: ``rtol`` moved into the
     solver's ``tol_range`` (:class:`alys.numerics.meanfield.SteadySolver`), half its upper
     end when that end is open."""
@@ -250,7 +253,7 @@ def solver_tol(method, rtol):
 P_POINTS = 101
 
 
-def _exponent(model):
+def _exponent(model: Any) -> float:
     from alys.asymptotics import expand        # the symbolic engine, only when the exponent is asked for
     try:
         return float(expand(model).exponent)

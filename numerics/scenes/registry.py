@@ -6,6 +6,8 @@ Adding a kind is one module with a :class:`~.base.Scene` subclass (its contract 
 """
 from __future__ import annotations
 
+from typing import Any
+
 from alys.core.errors import InputError
 
 from .base import Scene
@@ -35,7 +37,7 @@ SPELLED = {"transient": "one of startup, creep, relaxation, saos, laos", "step_s
            "step_strain": "relaxation with a strain", "oscillatory": "saos or laos"}
 
 
-def register(cls):
+def register(cls: type) -> type:
     """Register the scene kind ``cls`` under ``cls.name`` (usable as a class decorator).
 
     Parameters
@@ -64,7 +66,7 @@ def register(cls):
     return cls
 
 
-def kind_of(data, where):
+def kind_of(data: dict, where: Any) -> type:
     """The class of the scene ``data`` (a dict with a ``[protocol]`` table).
 
     ``kind`` left out means ``flow_curve`` when the scene has a ``[lattice]`` table.

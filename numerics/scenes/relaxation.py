@@ -29,5 +29,5 @@ class Relaxation(TransientScene):
     summary: ClassVar[tuple] = ("final", "t_half", "error_estimate")
 
     @classmethod
-    def zero_rate(cls, values):
+    def zero_rate(cls, values: dict) -> str | None:
         return f"kind = {cls.name!r}"

@@ -5,13 +5,17 @@ them on workers with a results store, see :func:`alys.numerics.sweeps.sweep`.
 """
 from __future__ import annotations
 
+import pathlib
+from typing import Any
+
 from .base import Scene
+from .result import SceneResult
 from .spec import load_scene
 
 __all__ = ["run_scene", "run_task"]
 
 
-def run_task(scene, seed=None):
+def run_task(scene: Scene, seed: Any = None) -> tuple[list, dict, Any]:
     """One task of a scene (a scene without swept keys).
 
     Parameters
@@ -35,7 +39,7 @@ def run_task(scene, seed=None):
     return scene.run_task(seed)
 
 
-def run_scene(path_or_dict):
+def run_scene(path_or_dict: str | pathlib.Path | dict | Scene) -> SceneResult:
     """Run a scene (a TOML file or its dict) and return what it asks for.
 
     Parameters

@@ -33,5 +33,5 @@ class Saos(TransientScene):
     grids: ClassVar[tuple] = ("omega",)
 
     @classmethod
-    def zero_rate(cls, values):
+    def zero_rate(cls, values: dict) -> str | None:
         return None if "around_Sigma" in values else "saos around an arrested state"

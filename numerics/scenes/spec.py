@@ -125,7 +125,7 @@ def _read(path_or_dict):
     return data, _Where(str(path), text), str(path)
 
 
-def load_scene(path_or_dict, source=None):
+def load_scene(path_or_dict: str | pathlib.Path | dict, source: str | None = None) -> Scene:
     """Read and check a scene.
 
     Parameters

@@ -7,7 +7,7 @@ Keys: ``gammadot`` or ``Sigma`` (exactly one, != 0), ``t_end`` (> 0), ``initial`
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 from alys.core.errors import InputError
 
@@ -31,7 +31,7 @@ class Startup(TransientScene):
     summary: ClassVar[tuple] = ("final", "overshoot", "steady_error", "error_estimate")
 
     @classmethod
-    def check_keys(cls, proto, where):
+    def check_keys(cls, proto: dict, where: Any) -> None:
         given = [k for k in ("gammadot", "Sigma") if k in proto]
         if len(given) == 2:
             raise where.error("protocol", "gammadot", "and protocol.Sigma are both given: give exactly one")

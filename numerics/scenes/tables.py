@@ -9,6 +9,7 @@ it with the library: nothing here restates a library range or default.
 from __future__ import annotations
 
 import math
+from typing import Any, Callable
 
 import numpy as np
 
@@ -25,7 +26,7 @@ _DISTRIBUTIONS = ("thresholds", "residual")
 _LAWS = ("g0", "psi1", "tau0", "psi2")
 
 
-def unknown(table, data, allowed, where):
+def unknown(table: str, data: dict, allowed: tuple, where: Any) -> None:
     """Raise naming the first key of ``data`` not in ``allowed``."""
     for key in data:
         if key not in allowed:
@@ -33,7 +34,7 @@ def unknown(table, data, allowed, where):
                                           f"{', '.join(allowed)})")
 
 
-def pick(top, proto, key, default):
+def pick(top: dict, proto: dict, key: str, default: Any) -> tuple[str | None, Any]:
     """``(table, value)`` of ``key`` from ``[protocol]``, else the top level, else ``(None, default)``."""
     for table, data in (("protocol", proto), ("", top)):
         if key in data:
@@ -41,7 +42,7 @@ def pick(top, proto, key, default):
     return None, default
 
 
-def listed(table, key, value, where, read=lambda v: v):
+def listed(table: str, key: str, value: Any, where: Any, read: Callable[[Any], Any] = lambda v: v) -> list:
     """The values of a key that may be a list: each read by ``read``, no list empty, no repeats.
 
     Returns
@@ -58,7 +59,7 @@ def listed(table, key, value, where, read=lambda v: v):
     return items
 
 
-def build_model(values, where):
+def build_model(values: dict, where: Any) -> Model:
     """The :class:`~alys.core.model.Model` of one value per ``[model]`` key.
 
     Only the keys given reach the model, so its defaults (thresholds, residual, laws) are
@@ -85,7 +86,7 @@ def build_model(values, where):
         raise where.error("model", "alpha", f"is invalid: {err}") from None
 
 
-def model_table(data, where):
+def model_table(data: Any, where: Any) -> tuple[Model, dict, list]:
     """``(model, values, axes)`` of ``[model]``: the model at the first value of each key,
     those values, and ``(key, values)`` of each list-valued key (every value checked)."""
     if not isinstance(data, dict):
@@ -113,7 +114,7 @@ def model_table(data, where):
     return model, values, axes
 
 
-def grid(value, table, key, where, log=True):
+def grid(value: Any, table: str, key: str, where: Any, log: bool = True) -> np.ndarray:
     """A list of finite numbers (``> 0`` when ``log``), or a range table ``{start, stop, num}``
     (log-spaced when ``log``) of at most :data:`~alys.core.limits.MAX_POINTS` points."""
     if isinstance(value, dict):
@@ -133,7 +134,8 @@ def grid(value, table, key, where, log=True):
     return numbers(value, table, key, where, positive=log)
 
 
-def numbers(values, table, key, where, positive=True):
+def numbers(values: list, table: str, key: str, where: Any, positive: bool = True) -> np.ndarray:
+    """``values`` as a float array, each finite (and ``> 0`` when ``positive``)."""
     out = []
     for v in values:
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or (positive and v <= 0):
@@ -143,21 +145,21 @@ def numbers(values, table, key, where, positive=True):
     return np.array(out)
 
 
-def check_count(axes, source):
+def check_count(axes: tuple, source: str) -> None:
     """Raise if the swept keys make more than :data:`~alys.core.limits.MAX_TASKS` tasks."""
     count = math.prod(len(v) for _, _, v in axes)
     if count > MAX_TASKS:
         raise InputError(f"{source}: the swept keys make {count} tasks (at most {MAX_TASKS})")
 
 
-def observables(table, obs, where):
+def observables(table: str | None, obs: Any, where: Any) -> tuple:
     """A non-empty list of names, duplicates dropped (order kept)."""
     if not isinstance(obs, list) or not obs or not all(isinstance(o, str) for o in obs):
         raise where.error(table, "observables", f"must be a non-empty list of names, got {obs!r}")
     return tuple(dict.fromkeys(obs))
 
 
-def real_in(table, key, value, bounds, where, what=""):
+def real_in(table: str | None, key: str, value: Any, bounds: tuple, where: Any, what: str = "") -> float:
     """``value`` as a float in the closed range ``bounds`` (from :mod:`alys.core.limits`)."""
     lo, hi = bounds
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not lo <= value <= hi:
@@ -168,8 +170,8 @@ def real_in(table, key, value, bounds, where, what=""):
 class Checked:
     """A ``where`` for values checked already (a task's, made by ``at``): names the source."""
 
-    def __init__(self, source):
+    def __init__(self, source: str):
         self.source = source
 
-    def error(self, table, key, why):
+    def error(self, table: str, key: str, why: str) -> InputError:
         return InputError(f"{self.source}: {table}.{key} {why}")

@@ -21,7 +21,7 @@ from __future__ import annotations
 import inspect
 import math
 from dataclasses import dataclass, replace
-from typing import Any, ClassVar
+from typing import Any, Callable, ClassVar
 
 import numpy as np
 
@@ -31,7 +31,7 @@ from alys.core.model import Laws
 
 from . import tables
 from .base import TOP_KEYS, Scene
-from .result import TransientRun
+from .result import SceneResult, TransientRun
 
 __all__ = ["TransientScene", "transient_record", "GRID_KEYS", "initial_state", "boolean", "integer", "real"]
 
@@ -41,7 +41,7 @@ GRID_KEYS = ("nodes", "degree")
 
 
 # -- readers of one protocol value: (key, value, where) -> value ----------------------------
-def initial_state(key, v, where):
+def initial_state(key: str, v: Any, where: Any) -> str:
     """An initial-state spec, read by :func:`alys.numerics.transient.parse_initial` (its spelling)."""
     from alys.numerics.transient import parse_initial       # the solver's own reading of the spec
     if not isinstance(v, str):
@@ -52,14 +52,14 @@ def initial_state(key, v, where):
         raise where.error("protocol", key, f"is invalid: {err}") from None
 
 
-def boolean(key, v, where):
+def boolean(key: str, v: Any, where: Any) -> bool:
     """``true`` or ``false``."""
     if not isinstance(v, bool):
         raise where.error("protocol", key, f"must be true or false, got {v!r}")
     return v
 
 
-def integer(bounds):
+def integer(bounds: tuple[int, int]) -> Callable[[str, Any, Any], int]:
     """A reader of an integer in the closed range ``bounds`` (from :mod:`alys.core.limits`)."""
     lo, hi = bounds
 
@@ -70,7 +70,7 @@ def integer(bounds):
     return read
 
 
-def real(rule="", ok=lambda x: True):
+def real(rule: str = "", ok: Callable[[float], bool] = lambda x: True) -> Callable[[str, Any, Any], float]:
     """A reader of a finite number for which ``ok`` holds (``rule`` says it in words)."""
     def read(key, v, where):
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not ok(v):
@@ -83,7 +83,7 @@ POSITIVE = real(" > 0", lambda x: x > 0)
 NONZERO = real(" != 0", lambda x: x != 0)
 
 
-def transient_record(result, scene):
+def transient_record(result: dict, scene: TransientScene) -> dict:
     """The keys of ``alys transient --json`` that a scene keeps: all but the arrays not asked for.
 
     Parameters
@@ -154,23 +154,23 @@ class TransientScene(Scene):
 
     # -- reading ------------------------------------------------------------------------
     @classmethod
-    def protocol_keys(cls):
+    def protocol_keys(cls) -> tuple:
         """The ``[protocol]`` keys of the protocol (besides kind, observables, rtol, method)."""
         return cls.keys + GRID_KEYS
 
     @classmethod
-    def library(cls):
+    def library(cls) -> Callable:
         """The :mod:`alys.numerics.transient` function of the protocol."""
         import alys.numerics.transient as transient
         return getattr(transient, cls.function)
 
     @classmethod
-    def library_default(cls, name):
+    def library_default(cls, name: str) -> Any:
         """The default of argument ``name`` of the library function (its signature's)."""
         return inspect.signature(cls.library()).parameters[name].default
 
     @classmethod
-    def read(cls, data, where, source):
+    def read(cls, data: dict, where: Any, source: str) -> TransientScene:
         kind = cls.name
         if "lattice" in data:
             raise where.error("", "lattice", f"is for lattice flow curves, not kind = {kind!r}")
@@ -190,7 +190,7 @@ class TransientScene(Scene):
                    arguments=cls.call(values, rtol), **cls.grid_of(values))
 
     @classmethod
-    def options(cls, top, proto, where):
+    def options(cls, top: dict, proto: dict, where: Any) -> tuple[tuple, float, str]:
         """``(observables, rtol, method)`` from ``[protocol]`` or the top level."""
         kind = cls.name
         table, method = tables.pick(top, proto, "method", "transient")
@@ -214,7 +214,7 @@ class TransientScene(Scene):
         return obs, tables.real_in(table, "rtol", rtol, TRANSIENT_RTOL_RANGE, where, what), method
 
     @classmethod
-    def read_protocol(cls, proto, where):
+    def read_protocol(cls, proto: dict, where: Any) -> tuple[dict, list]:
         """``(values, axes)`` of ``[protocol]``: the first value of each key, and the lists."""
         kind = cls.name
         allowed = ("kind",) + cls.protocol_keys() + ("observables", "rtol", "method")
@@ -240,16 +240,16 @@ class TransientScene(Scene):
         return values, axes
 
     @classmethod
-    def check_keys(cls, proto, where):
+    def check_keys(cls, proto: dict, where: Any) -> None:
         """Rules between keys (a protocol's hook; none by default)."""
 
     @classmethod
-    def zero_rate(cls, values):
+    def zero_rate(cls, values: dict) -> str | None:
         """What passes through ``gammadot = 0`` (for the message), or None (a protocol's hook)."""
         return None
 
     @classmethod
-    def check_zero_rate(cls, values, model, model_axes, where):
+    def check_zero_rate(cls, values: dict, model: Any, model_axes: list, where: Any) -> None:
         """Protocols through ``gammadot = 0`` need ``psi1 = psi2 = 0`` (eq. (3) is 0 or infinite there)."""
         what = cls.zero_rate(values)
         if what is None:
@@ -262,7 +262,7 @@ class TransientScene(Scene):
                                                 f"G0(gammadot) or tau(gammadot) of eq. (3) is 0 or infinite")
 
     @classmethod
-    def call(cls, values, rtol):
+    def call(cls, values: dict, rtol: float) -> dict:
         """The keyword arguments of the library function: each of :attr:`forwards`, as given or
         the function's default."""
         out = {}
@@ -276,14 +276,14 @@ class TransientScene(Scene):
         return out
 
     @classmethod
-    def grid_of(cls, values):
+    def grid_of(cls, values: dict) -> dict:
         """``{"grid_name", "grid"}`` of the scene (the first key of :attr:`grids`, if any)."""
         if not cls.grids:
             return {}
         return {"grid_name": cls.grids[0], "grid": np.array(values[cls.grids[0]])}
 
     # -- tasks --------------------------------------------------------------------------
-    def at(self, combo):
+    def at(self, combo: dict) -> TransientScene:
         model_combo = {k: v for (t, k), v in combo.items() if t == "model"}
         model_values = {**self.model_values, **model_combo}
         model = tables.build_model(model_values, tables.Checked(self.source)) if model_combo else self.model
@@ -292,15 +292,15 @@ class TransientScene(Scene):
                        arguments=self.call(values, self.rtol), raw=self.raw_at(combo), **self.grid_of(values))
 
     @property
-    def runs(self):
+    def runs(self) -> str:
         return "transient"
 
-    def task_parameters(self):
+    def task_parameters(self) -> dict:
         self.one_task("task_parameters()")
         return {"kind": self.kind, "protocol": dict(self.arguments), "observables": list(self.observables),
                 "method": self.method, "runs": self.runs, "model": self.model.to_dict()}
 
-    def run_task(self, seed=None):
+    def run_task(self, seed: Any = None) -> tuple[list, dict, TransientRun]:
         """``(points, extras, TransientRun)``: one row per time (or frequency), the summary keys."""
         self.one_task("run_task()")
         result = self.library()(self.model, **self.arguments)
@@ -312,7 +312,7 @@ class TransientScene(Scene):
         extras = {k: v for k, v in record.items() if k not in columns}
         return points, extras, TransientRun(self.model, result, record)
 
-    def collect(self, tasks):
+    def collect(self, tasks: list) -> SceneResult:
         """The SceneResult: the record of one task, or one per task; the library's provenance."""
         out = self.result_of(tasks, record=lambda values, output: {"values": values, **output[2].record})
         provenance = dict(tasks[0][2][2].result.provenance())
@@ -321,7 +321,7 @@ class TransientScene(Scene):
         out._provenance = {**provenance, "scene": self.source, "kind": self.kind}
         return out
 
-    def text(self, result, table):
+    def text(self, result: SceneResult, table: Callable[[list, list], str]) -> str:
         """A table of the arrays, then the summary of each task."""
         cols = self.axis_names() + [self.axis] + [o for o in result.observables if o not in self.not_arrays]
         rtol = f"  rtol={result.rtol:g}" if self.time_steps else ""

@@ -1,11 +1,13 @@
 """The tasks of a sweep: one per combination of a scene's swept keys, keyed by a parameter hash.
 
 A task is one :class:`alys.numerics.scenes.Scene` without swept keys (an item of
-:meth:`Scene.expand`): it computes the protocol's whole grid (a mean-field flow curve, or
-one downward lattice rate sweep). Its key is the SHA-256 of its full parameters
-(:meth:`Scene.task_parameters`: model or lattice table, grid, observables, method, rtol)
-and the package version; ``pkey`` is the same hash without the version (for
-``reuse_any_version``).
+:meth:`Scene.expand`, made from the scene's checked values: the scene is read once): it
+computes the protocol's whole grid (a mean-field flow curve, one downward lattice rate
+sweep, one transient run). Its key is the SHA-256 of its full parameters
+(:meth:`Scene.task_parameters`, which its kind defines: model or lattice table, grid,
+observables, method, rtol, a transient protocol's library arguments) and the package
+version; ``pkey`` is the same hash without the version (for ``reuse_any_version``). A
+worker is sent the task's tables as plain data (:meth:`Task.payload`) and reads them once.
 """
 from __future__ import annotations
 
@@ -72,12 +74,13 @@ class Task:
         """The scene's ``rtol``."""
         return self.scene.rtol
 
-    def payload(self):
-        """What a worker needs: the task's tables as plain data (rebuilt and checked there)."""
+    def payload(self) -> dict:
+        """What a worker needs: the task's tables as plain data (read and checked there once;
+        no object crosses the executor, so nothing a worker gets is unpickled)."""
         return {"scene": to_jsonable(self.scene.raw), "source": self.scene.source, "key": self.key}
 
 
-def tasks(scene, version=None):
+def tasks(scene: str | Scene | dict, version: str | None = None) -> list[Task]:
     """The tasks of ``scene`` (path, dict or Scene), in grid order (``version``: default this one).
 
     Returns

@@ -186,8 +186,9 @@ def sweep(scene, store, map=None, *, retry_failed=False, reuse_any_version=False
     Parameters
     ----------
     scene : str, pathlib.Path, dict or Scene
-        Its list-valued ``[model]`` and ``[lattice]`` keys are swept (one task per
-        combination; :mod:`alys.numerics.scenes.spec`).
+        Its list-valued keys (of ``[model]``, ``[lattice]``, or a transient ``[protocol]``:
+        each kind says which, :mod:`alys.numerics.scenes.base`) are swept, one task per
+        combination (:meth:`~alys.numerics.scenes.Scene.expand`, from the scene read once).
     store : str, os.PathLike or ResultsStore
         The SQLite file of the study (created when missing).
     map : None, callable, or executor
