@@ -18,6 +18,7 @@ runs. A scalar key given as a list is swept, as a ``[model]`` key is.
 """
 from __future__ import annotations
 
+import functools
 import inspect
 import math
 from dataclasses import dataclass, replace
@@ -81,6 +82,12 @@ def real(rule: str = "", ok: Callable[[float], bool] = lambda x: True) -> Callab
 
 POSITIVE = real(" > 0", lambda x: x > 0)
 NONZERO = real(" != 0", lambda x: x != 0)
+
+
+@functools.lru_cache(maxsize=None)
+def _signature_defaults(function: Callable) -> dict:
+    """``{argument: default}`` of ``function`` (read once per function)."""
+    return {k: p.default for k, p in inspect.signature(function).parameters.items()}
 
 
 def transient_record(result: dict, scene: TransientScene) -> dict:
@@ -167,7 +174,7 @@ class TransientScene(Scene):
     @classmethod
     def library_default(cls, name: str) -> Any:
         """The default of argument ``name`` of the library function (its signature's)."""
-        return inspect.signature(cls.library()).parameters[name].default
+        return _signature_defaults(cls.library())[name]
 
     @classmethod
     def read(cls, data: dict, where: Any, source: str) -> TransientScene:
