@@ -146,7 +146,7 @@ def _check_model(spec, where, written, key=None):
                                                   f"got {spec['precision']!r}")
     try:
         lattice_model(spec)
-    except InputError as err:
+    except (InputError, ValueError) as err:             # ValueError: numpy refuses the size
         if key is None:
             head = str(err).split()[0] if str(err).split() else ""
             named = [k for k in written.values() if k == head or head.startswith(f"{k}=")]

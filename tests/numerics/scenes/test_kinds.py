@@ -352,3 +352,39 @@ def test_transient_kinds_all_run_the_same_base():
         assert math.isnan(load_scene({"model": {"alpha": 0.3}, "protocol": {"kind": cls.name,
                                                                              **MINIMAL[cls.name]}}).rtol) \
             == (not cls.time_steps)
+
+
+# -- any table: a scene or one line ------------------------------------------------------------
+#: Values of every TOML type (and some a dict scene can hold), good and bad.
+VALUES = [None, True, 0, -1, 1, 2.5, float("nan"), float("inf"), 1e300, "", "x", "quench", "dirac:0.3", [], [1, 2],
+          [1, 1], ["a"], {}, {"start": 1, "stop": 2, "num": 3}, {"a": 1}, [[1]], 10 ** 30]
+KEYS = ["kind", "Sigma", "gammadot", "sigma", "observables", "rtol", "method", "t_end", "initial", "omega", "gamma0",
+        "around", "around_Sigma", "degree", "nodes", "samples", "tol", "strain", "space_error", "Sigma0", "periods_max"]
+
+
+def test_any_table_gives_a_scene_or_one_line_input_error():
+    """1500 seeded random scenes: each loads or raises one InputError of one line (rejects a
+    TypeError from a list-valued kind, a ValueError from numpy, a message over lines)."""
+    import random
+    rng = random.Random(23)
+    loaded = 0
+    for _ in range(1500):
+        kind = rng.choice(list(KINDS) + VALUES)
+        base = MINIMAL.get(kind, {"Sigma": [1e-3]}) if isinstance(kind, str) and rng.random() < 0.5 else {}
+        data = {"protocol": {"kind": kind, **base}}
+        for key in rng.sample(KEYS, rng.randint(0, 3)):
+            data["protocol"][key] = rng.choice(VALUES)
+        if rng.random() < 0.8:
+            data["model"] = {"alpha": rng.choice([0.3, 0.3, 0.3] + VALUES)}
+            if rng.random() < 0.3:
+                data["model"][rng.choice(["psi1", "residual", "g0", "beta"])] = rng.choice(VALUES)
+        if rng.random() < 0.2:
+            data["lattice"] = {"L": rng.choice([8, 8] + VALUES)}
+        if rng.random() < 0.2:
+            data[rng.choice(["observables", "rtol", "method", "extra"])] = rng.choice(VALUES)
+        try:
+            load_scene(data)
+            loaded += 1
+        except InputError as err:
+            assert "\n" not in str(err) and str(err), data
+    assert loaded > 20, loaded
