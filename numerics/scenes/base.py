@@ -124,8 +124,17 @@ class Scene:
 
     def text(self, result: SceneResult, table: Callable[[list, list], str]) -> str:
         """The text of ``alys run``: the points as a table, the swept keys first."""
-        cols = [a for a in self.axis_names() if a not in self.columns] + list(self.columns)
-        return f"# {self.kind}\n" + table(result["points"], cols)
+        return f"# {self.kind}\n" + table(result["points"], self.table_columns())
+
+    def table_columns(self) -> list[str]:
+        """The columns of the text table: the swept keys (but those among :attr:`columns`), then :attr:`columns`."""
+        return [a for a in self.axis_names() if a not in self.columns] + list(self.columns)
+
+    def heading(self, result: SceneResult, first: str) -> str:
+        """``# first  rtol=R``; with swept keys ``# N tasks over a, b, first: first  rtol=R``."""
+        if self.axes:
+            first = f"{len(result['curves'])} tasks over {', '.join(self.axis_names())}, first: {first}"
+        return f"# {first}  rtol={result.rtol:g}\n"
 
     #: Columns of the text table (after the swept keys).
     columns: ClassVar[tuple] = ("method",)

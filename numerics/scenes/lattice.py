@@ -288,9 +288,10 @@ def run_lattice(spec, gammadot, observables, seed, reason_of):
     points : list of dict
         One per rate, decreasing: ``gammadot``, ``sigma_M``, ``sigma_M_err`` (its block-averaged
         standard error), ``error_estimate`` (the relative statistical error), ``plastic_fraction``,
-        ``G0`` and ``gamma_c_eff`` at the rate (eq. (3)), ``method = "lattice"``, ``reason``; with ``fluctuations`` also ``sigma_M_std`` (standard
-        deviation of the steady stress) and ``chi = L^2 var``; with ``spatial_correlations`` the
-        stress autocorrelation ``C(r)`` of the rate's final configuration.
+        ``G0`` and ``gamma_c_eff`` at the rate (eq. (3)), ``method = "lattice"``, ``reason``;
+        with ``fluctuations`` also ``sigma_M_std`` (standard deviation of the steady stress)
+        and ``chi = L^2 var``; with ``spatial_correlations`` the stress autocorrelation
+        ``C(r)`` of the rate's final configuration.
     curve : numerics.lattice.LatticeFlowCurve
     """
     from alys.numerics.lattice.sweep import make_curve, sweep
@@ -386,8 +387,4 @@ class LatticeFlowCurve(Scene):
 
     def text(self, result: Any, table: Callable[[list, list], str]) -> str:
         """The header (lattice size, tasks, rtol) and one row per rate and seed."""
-        model = f"lattice L={self.lattice['L']}"
-        if self.axes:
-            model = f"{len(result['curves'])} tasks over {', '.join(self.axis_names())}, first: {model}"
-        cols = [a for a in self.axis_names() if a not in self.columns] + list(self.columns)
-        return f"# {model}  rtol={result.rtol:g}\n" + table(result["points"], cols)
+        return self.heading(result, f"lattice L={self.lattice['L']}") + table(result["points"], self.table_columns())

@@ -198,15 +198,9 @@ class FlowCurve(Scene):
 
     def text(self, result: Any, table: Callable[[list, list], str]) -> str:
         """The header (model, tasks, rtol), the points, and the exponent when asked for."""
-        return self.header(result, result.curve.model.key()) + table(
-            result["points"], [a for a in self.axis_names() if a not in self.columns] + list(self.columns)) + (
-            f"\n# exponent {result['exponent']:g}" if "exponent" in result else "")
-
-    def header(self, result: Any, model: str) -> str:
-        """The first line of the text: the model (or lattice), the tasks, ``rtol``."""
-        if self.axes:
-            model = f"{len(result['curves'])} tasks over {', '.join(self.axis_names())}, first: {model}"
-        return f"# {model}  rtol={result.rtol:g}\n"
+        exponent = f"\n# exponent {result['exponent']:g}" if "exponent" in result else ""
+        return (self.heading(result, result.curve.model.key()) + table(result["points"], self.table_columns())
+                + exponent)
 
     # -- the computation ----------------------------------------------------------------
     def _curve(self):
