@@ -1,15 +1,19 @@
 """The contract of a scene kind, and what every kind shares.
 
-A *scene kind* is a subclass of :class:`Scene` registered under its ``name``, the value of
-``[protocol] kind`` (:mod:`.registry`). The flow curve, steady state, lattice and transient
-protocols are kinds; adding one is one new module with its class and one line in
-:data:`alys.numerics.scenes.registry.KINDS` (or :func:`~.registry.register` from outside
-the package). An instance is a checked scene: it is read once (:meth:`Scene.read`), and its
-tasks (:meth:`Scene.expand`) are made from its checked values, never by reading tables again.
+A *scene kind* is a frozen ``kw_only`` dataclass subclassing :class:`Scene`, registered
+under its ``name``, the value of ``[protocol] kind`` (:mod:`.registry`). Adding one is one
+new module with its class and one line in :data:`alys.numerics.scenes.registry.KINDS` (or
+:func:`~.registry.register` from outside the package). The flow curve and steady state of
+mean field and the five transient protocols are kinds; the lattice flow curve is a class of
+its own (:class:`~.lattice.LatticeFlowCurve`) that the ``flow_curve`` kind hands over to
+when ``method = "lattice"`` (or ``auto`` needs it), since the user asks for the lattice by
+method, not by kind. An instance is a checked scene: it is read once (:meth:`Scene.read`),
+and its tasks (:meth:`Scene.expand`) are made from its checked values, never by reading
+tables again.
 
 The contract
 ------------
-A kind sets these class attributes:
+A kind sets the class attributes
 
 ``name`` : str
     The value of ``protocol.kind``.
@@ -17,7 +21,8 @@ A kind sets these class attributes:
     The tables and keys allowed at the top of the file (its table schema; ``[protocol]``'s
     keys are checked by :meth:`read`).
 
-and implements
+adds its own fields (a grid, the checked values of its keys, ...) to those of
+:class:`Scene`, and implements
 
 ``read(data, where, source)`` (classmethod)
     Check the tables (``data``, as read from TOML) and return the scene. Values a library
@@ -38,17 +43,21 @@ and implements
     Compute the task: ``(points, extras, curve)``, ``points`` a list of JSON-ready dicts
     (one per grid point or time, each with ``method``), ``extras`` what is not per point,
     ``curve`` the library's result object behind them.
+
+It may override
+
 ``collect(tasks)``
     The :class:`~.result.SceneResult` of the tasks ``[(values, task, (points, extras,
     curve)), ...]`` (``task`` the scene of :meth:`expand`), with its provenance. The
     default: points with their task's values, the one task's extras or one record per
-    task, the provenance of :meth:`Scene.collect`.
+    task, and the provenance of :meth:`Scene.collect`.
 ``text(result, table)``
-    The text of ``alys run``; ``table(rows, columns)`` formats a table (the CLI's).
-
-and may override ``runs`` (the method that runs: ``"auto"``, ``"lattice"``, ``"transient"``,
-...), ``json_skip`` (keys of the result left out of its JSON) and ``raw_at`` (the task's
-tables as plain data, sent to workers).
+    The text of ``alys run``; ``table(rows, columns)`` formats a table (the CLI's, passed
+    in: the library does not import the CLI). The default: the points under ``columns``.
+``runs``, ``json_skip``, ``raw_at``
+    The method that runs (``"auto"``, ``"lattice"``, ``"transient"``, ...; default the
+    ``method``), keys of the result left out of its JSON, and the task's tables as plain
+    data (what a worker is sent; default :attr:`raw` with the swept values set).
 """
 from __future__ import annotations
 
