@@ -388,3 +388,13 @@ def test_any_table_gives_a_scene_or_one_line_input_error():
         except InputError as err:
             assert "\n" not in str(err) and str(err), data
     assert loaded > 5, loaded                   # the fuzz reaches valid scenes too
+
+
+def test_alys_run_with_a_list_kind_exits_2_in_one_line(tmp_path, capsys):
+    """The CLI's face of the unknown kind: exit 2 and one line (the old code crashed with exit 1)."""
+    from alys.cli import main
+    path = tmp_path / "k.toml"
+    path.write_text('[model]\nalpha = 0.3\n[protocol]\nkind = ["startup", "creep"]\nt_end = 1\n')
+    assert main(["run", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and f"k.toml:4: protocol.kind must be one of {', '.join(KINDS)}" in err
