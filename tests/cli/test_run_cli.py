@@ -61,7 +61,7 @@ def test_run_bad_scene_exits_2_one_line(capsys, tmp_path):
 
 
 def test_flowcurve_auto_json_equals_the_library(capsys):
-    status = main(["flowcurve", "--alpha", "0.3", "--Sigma", "1e-6", "1e-2", "--method", "auto",
+    status = main(["flowcurve", "--alpha", "0.3", "--reduced-rate", "1e-6", "1e-2", "--method", "auto",
                    "--rtol", "1e-20", "--json"])
     out, err = capsys.readouterr()
     assert status == 0 and err == ""

@@ -1,12 +1,17 @@
-"""Every example scene gives, bit for bit, what the code at 103dad1 gave (before scene kinds
-became registered classes): its tasks and store keys, its result, curves and provenance,
-and the text and JSON of ``alys run``.
+"""Every example scene gives, bit for bit, its recorded snapshot: its tasks and store keys, its
+result, curves and provenance, and the text and JSON of ``alys run``.
 
-The snapshots were written by ``record_examples.py`` (in this folder) at 103dad1; the test
-runs the same function on the code under test. It rejects any change in the last bit of a
+The snapshots were written by ``record_examples.py`` (in this folder) at 103dad1, before
+scene kinds became registered classes, and the refactor reproduced them bit for bit. They
+were recorded again once after it, for two intended changes: text tables print the digits
+a value's error allows, and a gammadot scene takes tau at the given shear rate rather
+than at the one recovered from Sigma (a last-bit change in D and Gamma). The test runs
+the same function on the code under test. It rejects any change in the last bit of a
 number, in a dtype, in a key or its order, in a task's parameters or store key (an old
 store would no longer be reused), or in a line of the CLI's output. Wall-clock times are
-left out. The figure scenes run at a tiny size (the full-size tasks are compared too).
+left out, and so is the package version (the snapshot's version reads as the
+version under test: a new version changes that string and nothing else). The figure
+scenes run at a tiny size (the full-size tasks are compared too).
 """
 from __future__ import annotations
 
@@ -16,8 +21,13 @@ import pathlib
 
 import pytest
 
+from alys.core._version import __version__
+
 HERE = pathlib.Path(__file__).resolve().parent
-STORED = json.loads((HERE / "data" / "examples_103dad1.json").read_text())["examples"]
+#: The version string the snapshots were recorded under.
+RECORDED_VERSION = "0.3.0.dev0+src"
+STORED = json.loads((HERE / "data" / "examples.json").read_text()
+                    .replace(RECORDED_VERSION, __version__))["examples"]
 
 
 def recorder():
