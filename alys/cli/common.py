@@ -174,8 +174,8 @@ def format_table(rows, columns, errors=None):
         The keys to show, in order; also the header.
     errors : dict, optional
         Column -> the key of its absolute error in the row: the value is printed to the
-        digits its error allows (:func:`significant_digits`). Other floats get 6
-        significant digits.
+        digits its error allows (:func:`significant_digits`). Default: ``c + "_err"`` for
+        every column ``c`` whose rows hold one. Other floats get 6 significant digits.
 
     Returns
     -------
@@ -192,7 +192,8 @@ def format_table(rows, columns, errors=None):
             s
     0.2208278
     """
-    errors = errors or {}
+    if errors is None:
+        errors = {c: c + "_err" for c in columns if any(c + "_err" in r for r in rows)}
 
     def fmt(row, c):
         v = row.get(c, "")

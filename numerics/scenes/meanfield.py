@@ -199,8 +199,10 @@ class FlowCurve(Scene):
     def text(self, result: Any, table: Callable[[list, list], str]) -> str:
         """The header (model, tasks, rtol), the points, and the exponent when asked for."""
         exponent = f"\n# exponent {result['exponent']:g}" if "exponent" in result else ""
-        return (self.heading(result, result.curve.model.key()) + table(result["points"], self.table_columns())
-                + exponent)
+        cols = self.table_columns()
+        if self.grid_name == "gammadot" and "gammadot" not in cols:   # the rates the scene asked for
+            cols = ["gammadot"] + cols
+        return self.heading(result, result.curve.model.key()) + table(result["points"], cols) + exponent
 
     # -- the computation ----------------------------------------------------------------
     def _curve(self):

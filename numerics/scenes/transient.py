@@ -329,12 +329,13 @@ class TransientScene(Scene):
         return out
 
     def text(self, result: SceneResult, table: Callable[[list, list], str]) -> str:
-        """A table of the arrays, then the summary of each task."""
+        """A table of the arrays, then the summary of each task, as ``#`` comment lines (so that
+        ``pandas.read_csv(comment="#", sep=r"\\s+")`` reads the table alone)."""
         cols = self.axis_names() + [self.axis] + [o for o in result.observables if o not in self.not_arrays]
         rtol = f"  rtol={result.rtol:g}" if self.time_steps else ""
         lines = [f"# {result.curve.model.key()}  {self.kind}{rtol}", table(result["points"], cols)]
         for record in result.get("tasks", [result]):
             head = f"# {record['values']}" if "values" in record else "#"
-            lines += [head] + [f"{k}: {record.get(k)}" for k in self.summary]
+            lines += [head] + [f"# {k}: {record.get(k)}" for k in self.summary]
         return "\n".join(lines)
 

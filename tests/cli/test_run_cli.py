@@ -96,3 +96,19 @@ def test_run_lattice_scene(capsys, tmp_path):
     assert main(["run", str(path)]) == 0
     out = capsys.readouterr().out
     assert out.startswith("# 2 tasks over seed, first: lattice L=8") and "gammadot" in out
+
+
+@pytest.mark.parametrize("scene", ["saos_spectrum.toml", "herschel_bulkley_gammadot.toml", "flow_curve_auto.toml"])
+def test_text_output_reads_back_with_pandas(scene, capsys):
+    """Rejects a footer that is not a comment, an unquoted text cell holding a space, and a
+    gammadot scene whose table lacks the shear rates it was asked for."""
+    pd = pytest.importorskip("pandas")
+    import io
+    import os
+    path = os.path.join(os.path.dirname(__file__), "..", "..", "examples", scene)
+    assert main(["run", path]) == 0
+    out = capsys.readouterr().out
+    df = pd.read_csv(io.StringIO(out), comment="#", sep=r"\s+")
+    assert len(df) >= 3 and not df.isna().all(axis=1).any()
+    if "gammadot" in scene:
+        assert "gammadot" in df.columns
