@@ -43,6 +43,7 @@ ALTERNATIVE = 0.5
 #: The JSON keys of a test, in order (``windows`` of the fits stay in Python).
 KEYS = ("psi1", "psi1_err", "psi2", "psi2_err", "psi2_assumed", "n_predicted", "n_predicted_err",
         "n_measured", "n_measured_err", "alternative", "verdict", "needed_err", "window", "points",
+        "power_law_runs",
         "valid", "condition", "message", "units")
 UNITS = {"shear_rate": "1/s", "stress": "Pa", "modulus": "Pa", "tau": "s", "window": "1/s"}
 
@@ -55,7 +56,9 @@ class ScenarioTest(Result):
     ``alternative`` (1/2), ``verdict`` (PASS, FAIL or INCONCLUSIVE), ``needed_err`` (the
     error of ``n`` at which prediction and alternative could be told apart:
     ``|n_predicted - 1/2| / (2 PASS_SIGMAS)``), ``window`` (shear rates, 1/s),
-    ``points`` (per input, in the window), ``valid`` and ``condition`` (the validity
+    ``points`` (per input, in the window), ``power_law_runs`` (per power law, the ``z``
+    of a runs test of its residuals' signs: below -3 it is no power law over the window
+    and the verdict is INCONCLUSIVE), ``valid`` and ``condition`` (the validity
     condition of the low-rate expansion, from the asymptotic engine), ``message``
     (why, in one line), ``units``; and the fits: ``modulus_fit``, ``time_fit``
     (:class:`~.powerlaw.PowerLawFit` or None), ``flow_scan``
@@ -161,6 +164,26 @@ def _in(s, lo, hi, name, min_points):
     return x[keep], y[keep]
 
 
+def _runs_z(fit):
+    """Wald-Wolfowitz runs test of the signs of a power-law fit's log residuals: ``z`` score.
+
+    A power law with independent noise leaves residuals whose signs change at random: about
+    ``1 + 2 n+ n- / N`` runs. A curve that is no power law over the window (it bends, or
+    wobbles) leaves long runs of one sign, so ``z`` is far below 0; ``z < -PASS_SIGMAS``
+    happens by chance for about 0.1 % of power laws. Returns 0 when one sign is missing.
+    """
+    r = np.log(fit.tau) - (np.log(fit.prefactor) - fit.exponent * np.log(fit.x))
+    signs = r[r != 0] > 0
+    n_pos, n_neg = int(signs.sum()), int((~signs).sum())
+    n = n_pos + n_neg
+    if n_pos == 0 or n_neg == 0:
+        return 0.0
+    runs = 1 + int(np.count_nonzero(signs[1:] != signs[:-1]))
+    mean = 1 + 2 * n_pos * n_neg / n
+    var = (mean - 1) * (mean - 2) / (n - 1)
+    return (runs - mean) / math.sqrt(var) if var > 0 else 0.0
+
+
 def _condition(psi1, psi2):
     """Validity of the low-rate expansion for these exponents, as the asymptotic engine states it."""
     from alys.asymptotics.rates import rate_law      # the symbolic engine, only for this
@@ -232,13 +255,19 @@ def test_scenario(flow, modulus, time=None, *, window=None, min_points=5, show_p
         psi2, psi2_err = time_fit.exponent, time_fit.error
     else:
         time_fit, psi2, psi2_err = None, 0.0, 0.0
+    bends = {"G0": _runs_z(mod_fit)}
+    if time_fit is not None:
+        bends["tau"] = _runs_z(time_fit)
     n_pred = (1 + psi1 - psi2) / 2
     n_pred_err = math.hypot(psi1_err, psi2_err) / 2
     scan = window_scan(*cut["flow curve"], min_points=min_points, show_progress=show_progress)
     n_meas, n_meas_err = scan.n_ref, scan.n_total_err
     error = math.hypot(n_meas_err, n_pred_err)
-    # an undetermined n (infinite error) cannot decide: INCONCLUSIVE, never FAIL
-    outcome = verdict(n_meas, n_pred, error, ALTERNATIVE) if math.isfinite(error) else "INCONCLUSIVE"
+    # an undetermined n (infinite error), or a G0 or tau that is no power law over the
+    # window, cannot decide: INCONCLUSIVE, never a FAIL of the scenario
+    bent = [name for name, z in bends.items() if z < -PASS_SIGMAS]
+    outcome = (verdict(n_meas, n_pred, error, ALTERNATIVE) if math.isfinite(error) and not bent
+               else "INCONCLUSIVE")
     needed = abs(n_pred - ALTERNATIVE) / (2 * PASS_SIGMAS)
     valid, condition = _condition(psi1, psi2)
 
@@ -248,13 +277,13 @@ def test_scenario(flow, modulus, time=None, *, window=None, min_points=5, show_p
     elif outcome == "FAIL":
         message = (f"n = {n_meas:.3g} ± {n_meas_err:.2g} disagrees with (1+psi1-psi2)/2 = {n_pred:.3g} ± "
                    f"{n_pred_err:.2g} by more than {PASS_SIGMAS:g} combined error bars")
+    elif bent:
+        message = "; ".join(f"{name} is not one power law over the window: its residuals run in long "
+                            f"stretches of one sign (runs test z = {bends[name]:.1f})" for name in bent)
+        message += " (restrict --window to where it is one, or the scenario does not apply)"
     else:
         message = (f"n = {n_meas:.3g} agrees with both the prediction {n_pred:.3g} and 1/2 within "
                    f"{PASS_SIGMAS:g} x {error:.2g}: an error of n below {needed:.2g} would decide")
-    worst = max((("psi1", mod_fit), ("psi2", time_fit)), key=lambda f: -1 if f[1] is None else f[1].error)
-    if worst[1] is not None and worst[1].error_window > 3 * max(worst[1].error_fit, 1e-12) and worst[1].error > 0.1:
-        message += (f"; {worst[0]}'s error {worst[1].error:.2g} is mostly its drift over windows: "
-                    f"{'G0' if worst[0] == 'psi1' else 'tau'} is not one power law over the window")
     if time is None:
         message += "; psi2 = 0 assumed (no tau(gammadot) given)"
     if not valid:
@@ -264,6 +293,7 @@ def test_scenario(flow, modulus, time=None, *, window=None, min_points=5, show_p
                        n_measured_err=n_meas_err, alternative=ALTERNATIVE, verdict=outcome,
                        needed_err=needed, window=[lo, hi],
                        points={name: int(c[0].size) for name, c in cut.items()},
+                       power_law_runs=bends,
                        valid=valid, condition=condition, message=message, units=dict(UNITS),
                        modulus_fit=mod_fit, time_fit=time_fit, flow_scan=scan,
                        success=True, method="scenario test")
