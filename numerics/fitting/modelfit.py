@@ -181,9 +181,15 @@ class ModelFit(Result):
     alpha_over_alpha_c, alpha_over_alpha_c_err : float
         Distance to the critical coupling, ``a / alpha_c(xi)``.
     regime : str
-        ``'below'`` or ``'above'`` alpha_c (``'critical'`` only on equality), by the
-        fitted value; ``regime_sigma = (1 - alpha/alpha_c) / error`` says how many
-        standard errors below alpha_c it lies (negative: above).
+        ``'below'`` or ``'above'`` alpha_c when the data decide it at
+        :data:`REGIME_CONFIDENCE`, else ``'undecided'``; ``regime_confidence`` is the
+        confidence (1 - p of a likelihood-ratio test of alpha = alpha_c, a profile
+        likelihood; the Wald statistic with ``partial``), ``regime_method`` which;
+        ``regime_sigma = (1 - alpha/alpha_c) / error`` the covariance's view.
+    hb : dict
+        The Herschel-Bulkley fit of the same points (``yield_stress``, ``n``, ``redchi``,
+        ``aic``, ``bic``); ``aic``, ``bic`` of the model fit and ``preferred`` (``'model'``
+        or ``'HB'``, by AIC) say which description the data prefer.
     sigma_Y, sigma_Y_err : float
         Model yield stress: ``sigma_M`` at ``Sigma = 1e-14 sigma_c`` below alpha_c
         (relative error ~1e-7 from the ``Sigma**(1/2)`` term), 0 above.
@@ -205,7 +211,9 @@ class ModelFit(Result):
     success, status, message
         ``status`` 0: converged; 1: no degrees of freedom; 2: a parameter at a bound of
         its search box (named in ``message``), so the model cannot describe the data
-        inside it.
+        inside it; 3: the regime is ``above`` while the HB fit of the same points has a
+        yield stress more than 3 errors from 0; 4: the reduced chi-square is more than
+        :data:`CHI2_RATIO` times HB's. Only status 0 is a success.
     method : str
         Start and optimiser used.
     nfev, njev, nsolve : int
@@ -256,8 +264,10 @@ class ModelFit(Result):
         derived = [(label, self[nm], self[nm + "_err"])
                    for nm, label in (("a", "alpha/sigma_c^2"), ("alpha_c", "alpha_c"),
                                      ("alpha_over_alpha_c", "alpha/alpha_c"), ("sigma_Y", "sigma_Y"))]
-        derived.append(f"    regime:           {self.regime} alpha_c ({abs(self.regime_sigma):.3g} standard "
-                       f"errors {'below' if self.regime_sigma > 0 else 'above'})")
+        derived.append(f"    regime:           {self.regime} alpha_c (confidence {self.regime_confidence:.3g}, "
+                       f"{self.regime_method})")
+        derived.append(f"    against HB:       AIC {self.aic:.1f} vs {self.hb['aic']:.1f}, reduced chi-square "
+                       f"{self.redchi:.3g} vs {self.hb['redchi']:.3g}: the data prefer {self.preferred}")
         return format_report(model, stats, variables, derived, self.bootstrap,
                              (self.param_names, self.correl))
 
@@ -282,7 +292,8 @@ class ModelFit(Result):
         """The scalar fields as a plain dict (for JSON and tables)."""
         keys = ["sigma_c", "sigma_c_err", "alpha", "alpha_err", "G0tau", "G0tau_err", "x0",
                 "x0_err", "alpha_c", "alpha_c_err", "alpha_over_alpha_c",
-                "alpha_over_alpha_c_err", "regime", "regime_sigma", "sigma_Y", "sigma_Y_err", "redchi",
+                "alpha_over_alpha_c_err", "regime", "regime_confidence", "regime_sigma", "sigma_Y", "sigma_Y_err",
+                "redchi", "aic", "bic", "preferred", "hb",
                 "ndata", "residual_kind", "success", "message", "wall_s"]
         out = {k: self[k] for k in keys}
         if self.get("bootstrap"):
@@ -395,16 +406,23 @@ def fit_model(gammadot, sigma=None, sigma_err=None, *, partial=False, residuals=
     cov_p, cond = covariance(prob.jac(p), scale)
     d = _derived(prob, p, cov_p)
     status, message = _status(opt, p, lo, hi, d["names"], d["correl"], nfree, a_max, xi_max)
+    ratio = d["alpha_over_alpha_c"]
+    regime, confidence, how_regime = _regime(prob, p, lo, hi, max_nfev, ratio, d["alpha_over_alpha_c_err"],
+                                             float(np.sum(r * r)), nfree)
+    hb = _against_hb(x, y, err, residuals, float(np.sum(r * r)), N, npar)
+    if status == 0:
+        status, message = _contradiction(regime, redchi, hb, message)
 
     boot = _bootstrap(prob, p, lo, hi, max_nfev, nboot, seed) if nboot else None
     sc, s, a, xi = prob.unpack(p)
-    ratio, ratio_err = d["alpha_over_alpha_c"], d["alpha_over_alpha_c_err"]
+    ratio_err = d["alpha_over_alpha_c_err"]
     out = ModelFit(
         **{k: d[k] for k in ("sigma_c", "sigma_c_err", "alpha", "alpha_err", "G0tau", "G0tau_err",
                              "x0", "x0_err", "a", "a_err", "xi", "xi_err", "alpha_c", "alpha_c_err",
                              "alpha_over_alpha_c", "alpha_over_alpha_c_err")},
-        regime="below" if ratio < 1 else "above" if ratio > 1 else "critical",
+        regime=regime, regime_confidence=confidence, regime_method=how_regime,
         regime_sigma=(1 - ratio) / ratio_err if ratio_err > 0 else math.copysign(math.inf, 1 - ratio),
+        hb=hb, aic=hb["aic_model"], bic=hb["bic_model"], preferred=hb["preferred"],
         sigma_Y=d["sigma_Y"], sigma_Y_err=d["sigma_Y_err"],
         param_names=d["names"], covar=d["covar"], correl=d["correl"], cond=cond,
         redchi=redchi, chisqr=chisqr, ndata=N, nfree=nfree, partial=bool(partial),
@@ -468,6 +486,75 @@ def _derived(prob, p, cov_p):
     else:
         out["sigma_Y"], out["sigma_Y_err"] = 0.0, 0.0
     return out
+
+
+#: Confidence at which the regime is called (1 - p of the likelihood-ratio test).
+REGIME_CONFIDENCE = 0.95
+#: Reduced chi-square of the model fit, over HB's on the same points, above which the
+#: fit is not a success: HB describes the same data far better.
+CHI2_RATIO = 4.0
+
+
+def _regime(prob, p, lo, hi, max_nfev, ratio, ratio_err, chisq, nfree):
+    """``(regime, confidence, method)``: below, above or undecided, by a likelihood ratio.
+
+    Full relaxation: the fit is repeated with ``alpha = alpha_c`` (``a`` pinned), and
+    ``D = (chi2(alpha_c) - chi2_min) / (chi2_min / nfree)`` is compared with the chi-square
+    law of one degree of freedom (a profile likelihood): the regime is the side of the
+    best fit when ``P(chi2_1 > D) < 1 - REGIME_CONFIDENCE``, else ``undecided``. With
+    ``partial`` (alpha_c moves with x0) the Wald statistic ``(1 - ratio) / error`` is used.
+    """
+    from scipy.stats import chi2, norm
+    side = "below" if ratio < 1 else "above" if ratio > 1 else "critical"
+    if prob.partial or nfree <= 0:
+        z = abs(1 - ratio) / ratio_err if ratio_err > 0 else math.inf
+        conf = float(1 - 2 * norm.sf(z))
+        how = "Wald statistic of alpha/alpha_c"
+    else:
+        ac = alpha_c(0.0)
+        plo, phi = lo.copy(), hi.copy()
+        plo[2], phi[2] = ac * (1 - 1e-9), ac * (1 + 1e-9)
+        start = np.array(p, float)
+        start[2] = ac
+        try:
+            pinned = _optimise(prob, start, plo, phi, max_nfev)
+            D = max(float(np.sum(pinned.fun ** 2)) - chisq, 0.0) / max(chisq / nfree, 1e-300)
+            conf = float(1 - chi2.sf(D, 1))
+        except SolverError:
+            conf = 0.0
+        how = "profile likelihood at alpha = alpha_c"
+    return (side if conf >= REGIME_CONFIDENCE else "undecided"), conf, how
+
+
+def _against_hb(x, y, err, residuals, chisq, N, k):
+    """The Herschel-Bulkley fit of the same points, and AIC/BIC of both descriptions."""
+    from .hb import fit_hb
+    hb = fit_hb(x, y, err, residuals=residuals)
+    chi_hb = float(np.sum(np.asarray(hb.residuals) ** 2))
+
+    def crit(chi, npar):
+        fit = chi if err is not None else N * math.log(max(chi, 1e-300) / N)
+        return fit + 2 * npar, fit + npar * math.log(N)
+    aic_m, bic_m = crit(chisq, k)
+    aic_h, bic_h = crit(chi_hb, 3)
+    return {"yield_stress": hb.sigma_y, "yield_stress_err": hb.sigma_y_err, "n": hb.n, "n_err": hb.n_err,
+            "redchi": hb.redchi, "aic": aic_h, "bic": bic_h, "aic_model": aic_m, "bic_model": bic_m,
+            "preferred": "model" if aic_m < aic_h else "HB"}
+
+
+def _contradiction(regime, redchi, hb, message):
+    """``(status, message)``: 3 when the regime contradicts a significant HB yield stress,
+    4 when the model's chi-square is far above HB's on the same points, else unchanged."""
+    sy, sy_err = hb["yield_stress"], hb["yield_stress_err"]
+    z = sy / sy_err if sy_err > 0 else (math.inf if sy > 0 else 0.0)
+    if regime == "above" and z > 3:
+        return 3, (f"the fit puts alpha above alpha_c (no yield stress) but the HB fit of the same points "
+                   f"has sigma_y = {sy:.4g} ± {sy_err:.2g} ({z:.0f} error bars from 0): the mean-field model "
+                   "does not describe this curve")
+    if hb["redchi"] > 0 and redchi > CHI2_RATIO * hb["redchi"]:
+        return 4, (f"its reduced chi-square {redchi:.3g} is {redchi / hb['redchi']:.0f}x HB's {hb['redchi']:.3g} "
+                   f"on the same points (AIC {hb['aic_model']:.1f} against {hb['aic']:.1f}): the data prefer HB")
+    return 0, message
 
 
 def _status(opt, p, lo, hi, names, correl, nfree, a_max, xi_max):

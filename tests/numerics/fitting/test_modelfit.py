@@ -172,14 +172,17 @@ def dinkgreve():
 
 
 @pytest.mark.parametrize("sample", ["phi_0.8", "phi_0.72"])
-def test_real_emulsion_fits_below_alpha_c(dinkgreve, sample):
+def test_real_emulsion_fits_below_alpha_c_but_hb_describes_it_better(dinkgreve, sample):
+    """The model lands below alpha_c, with the HB yield stress; but HB fits the same points
+    with a reduced chi-square over 4 times smaller, so the fit says so and is no success."""
     s = dinkgreve[sample]
     f = fit_model(s.gammadot, s.sigma_M, source=f"dinkgreve2015_fig2.csv:{sample}")
     hb = fit_hb(s.gammadot, s.sigma_M)
-    assert f.success, f.message
+    assert not f.success and f.status == 4 and "the data prefer HB" in f.message
+    assert f.preferred == "HB" and f.aic > f.hb["aic"] and f.redchi > 4 * f.hb["redchi"]
     assert f.provenance()["parameters"]["source"].endswith(sample)
     assert f.regime == "below" and 0.5 < f.alpha_over_alpha_c < 1
-    assert f.regime_sigma > 2                            # significantly below alpha_c
+    assert f.regime_confidence > 0.95 and f.regime_sigma > 2      # significantly below alpha_c
     # The model's yield stress is close to HB's; its 1/2 law + Newtonian crossover
     # describes an n ~ 0.6 curve to a few per cent.
     assert f.sigma_Y == pytest.approx(hb.sigma_y, rel=0.25)
@@ -189,11 +192,15 @@ def test_real_emulsion_fits_below_alpha_c(dinkgreve, sample):
         assert 0 < f[name + "_err"] < 0.2 * f[name], name
 
 
-def test_real_emulsion_near_jamming_has_no_yield_branch(dinkgreve):
-    """phi = 0.65, the most dilute sample: the fit lands above alpha_c (sigma_Y = 0)."""
-    s = dinkgreve["phi_0.65"]
+@pytest.mark.parametrize("sample", ["phi_0.65", "phi_0.66"])
+def test_real_emulsion_near_jamming_is_no_success_against_a_significant_yield_stress(dinkgreve, sample):
+    """phi = 0.65, 0.66 (issue 26): the fit lands above alpha_c (sigma_Y = 0) while HB finds a
+    yield stress 27-31 error bars from 0 on the same points: a contradiction, not a success."""
+    s = dinkgreve[sample]
     f = fit_model(s.gammadot, s.sigma_M)
-    assert f.success and f.regime == "above" and f.sigma_Y == 0.0 and f.regime_sigma < -2
+    assert f.regime == "above" and f.sigma_Y == 0.0
+    assert not f.success and f.status == 3 and "does not describe this curve" in f.message
+    assert f.hb["yield_stress"] > 3 * f.hb["yield_stress_err"]
 
 
 def test_real_carbopol_partial_relaxation():
@@ -343,3 +350,16 @@ def test_time_per_fit(capsys):
             print(f"\n  modelfit {'partial' if partial else 'full'}: {dt:.2f} s, {nsolve} solver calls",
                   end="")
     assert all(dt < 30 for _, dt, _ in rows)
+
+
+@pytest.mark.parametrize("a, noise, expected", [(0.3, 0.01, "below"), (0.75, 0.01, "above"),
+                                                (0.5, 0.05, "undecided")])
+def test_the_regime_is_called_only_when_the_data_decide_it(a, noise, expected):
+    """Rejects a regime read off the sign of a point estimate: at alpha = alpha_c with 5 %
+    noise (the data fix alpha/alpha_c to 0.4 %) the profile likelihood cannot tell below from above."""
+    rng = np.random.default_rng(np.random.SeedSequence(11))
+    y = model_stress(X, **truth(a)) * (1 + noise * rng.standard_normal(X.size))
+    f = fit_model(X, y)
+    assert f.regime == expected, (f.regime, f.regime_confidence, f.alpha_over_alpha_c)
+    assert (f.regime_confidence >= 0.95) == (expected != "undecided")
+    assert f.regime_method == "profile likelihood at alpha = alpha_c"
