@@ -32,6 +32,9 @@ steady_state, SteadyState, flow_curve, FlowCurve
 fit_hb, HBFit, window_scan, WindowScan, fit_model, ModelFit, read_flow_curves
     Herschel-Bulkley fits with window error bars, the model fit, data import
     (:mod:`alys.numerics.fitting`).
+predict, Prediction
+    What a fitted model predicts for a protocol, in Pa, 1/s, s and rad/s
+    (:mod:`alys.numerics.fitting.predict`).
 test_scenario, ScenarioTest
     The paper's test of the diffusive scenario on measured data: n = (1+psi1-psi2)/2
     from G0(gammadot) and tau(gammadot), against the flow curve's own n
@@ -107,6 +110,7 @@ _HOME = {
     "WindowScan": "alys.numerics.fitting", "fit_model": "alys.numerics.fitting", "ModelFit": "alys.numerics.fitting",
     "read_flow_curves": "alys.numerics.fitting",
     "test_scenario": "alys.numerics.fitting.scenario", "ScenarioTest": "alys.numerics.fitting.scenario",
+    "predict": "alys.numerics.fitting.predict", "Prediction": "alys.numerics.fitting.predict",
     "LatticeModel": "alys.numerics.lattice",
     "verify": "alys.numerics.verify",
     "startup": "alys.numerics.transient", "creep": "alys.numerics.transient", "relaxation": "alys.numerics.transient",

@@ -28,8 +28,8 @@ from alys.numerics.fitting.scenario import test_scenario
 HERE = os.path.dirname(os.path.abspath(__file__))
 
 
-def replicate(psi1, psi2, noise, seed, rates):
-    rng = np.random.default_rng(np.random.SeedSequence([seed, 20261223]))
+def replicate(psi1, psi2, noise, seed, rates, case):
+    rng = np.random.default_rng(np.random.SeedSequence([seed, case, 20261223]))     # a stream per case
     model = alys.Model(0.3, laws=alys.Laws(g0=1, psi1=psi1, tau0=1, psi2=psi2))
     sigma = alys.flow_curve(model, gammadot=rates).sigma_M
 
@@ -63,9 +63,9 @@ def main(argv=None):
              f"1/s; noise {args.noise:g} (relative, Gaussian) on the stress, G0 and tau. Coverage of the 95 % "
              "interval `value ± 1.96 error`, with its binomial standard error; the target is 90-99 %.", "",
              "| psi1 | psi2 | n | cover psi1 | cover psi2 | cover n | verdicts | s/replicate |", "|---|---|---|---|---|---|---|---|"]
-    for psi1, psi2 in cases:
+    for case, (psi1, psi2) in enumerate(cases):
         t0 = time.perf_counter()
-        runs = [replicate(psi1, psi2, args.noise, seed, rates) for seed in range(args.replicates)]
+        runs = [replicate(psi1, psi2, args.noise, seed, rates, case) for seed in range(args.replicates)]
         dt = (time.perf_counter() - t0) / len(runs)
         n_true = (1 + psi1 - psi2) / 2
         cells = []

@@ -50,11 +50,11 @@ import alys.core._version as _version
 from alys.core.errors import InputError, SolverError
 from alys.core.io import atomic_write
 
-from . import coefficients, derive, fit, flowcurve, lattice, run, scenario, sweep, transient, verify
+from . import coefficients, derive, fit, flowcurve, lattice, predict, run, scenario, sweep, transient, verify
 
 __all__ = ["main", "build_parser", "EXIT_OK", "EXIT_BUG", "EXIT_INPUT", "EXIT_SOLVER", "EXIT_PIPE"]
 
-COMMANDS = [verify, flowcurve, coefficients, derive, fit, scenario, lattice, run, sweep, transient]
+COMMANDS = [verify, flowcurve, coefficients, derive, fit, scenario, predict, lattice, run, sweep, transient]
 
 EXIT_OK, EXIT_BUG, EXIT_INPUT, EXIT_SOLVER, EXIT_INTERRUPT, EXIT_PIPE = 0, 1, 2, 3, 130, 141
 
