@@ -106,8 +106,10 @@ class ScenarioTest(Result):
 def _series(data, quantity, name):
     """``(gammadot, values, source)`` of one input: a path, DataFrame, read sample or pair."""
     key = {"stress": "sigma_M", "modulus": "modulus", "time": "tau"}[quantity]
-    if isinstance(data, tuple) and len(data) == 2:
+    err = None
+    if isinstance(data, tuple) and len(data) in (2, 3):
         x, y, source = data[0], data[1], "arrays"
+        err = data[2] if len(data) == 3 else None
     elif hasattr(data, "gammadot") and (key in data if isinstance(data, dict) else hasattr(data, key)):
         x, y, source = data.gammadot, data[key] if isinstance(data, dict) else getattr(data, key), "sample"
     else:
@@ -117,6 +119,7 @@ def _series(data, quantity, name):
                              "takes one curve per input")
         sample = table.samples[0]
         x, y, source = sample.gammadot, sample[key], str(table.path)
+        err = sample.get(key + "_err")
     try:
         x, y = np.asarray(x, float), np.asarray(y, float)
     except (TypeError, ValueError):
@@ -132,7 +135,12 @@ def _series(data, quantity, name):
         raise InputError(f"{name}: {what} must be > 0 (a power law is fitted in log-log), "
                          f"got {y[y <= 0][0]:g}")
     order = np.argsort(x, kind="stable")
-    return x[order], y[order], source
+    if err is not None:
+        err = np.asarray(err, float)
+        if err.shape != y.shape or not (np.isfinite(err).all() and (err > 0).all()):
+            raise InputError(f"{name}: errors must be finite, > 0 and one per point")
+        err = err[order]
+    return x[order], y[order], source, err
 
 
 def _window(series, window):
@@ -156,12 +164,13 @@ def _window(series, window):
 
 
 def _in(s, lo, hi, name, min_points):
-    x, y, _ = s
+    """``(x, y, err)`` of one input inside the window (``err`` None without errors)."""
+    x, y, _, err = s
     keep = (x >= lo * (1 - 1e-12)) & (x <= hi * (1 + 1e-12))
     if np.unique(x[keep]).size < min_points:
         raise InputError(f"{name}: {np.unique(x[keep]).size} distinct shear rate(s) in the shared window "
                          f"[{lo:g}, {hi:g}] 1/s, fewer than min_points = {min_points}")
-    return x[keep], y[keep]
+    return x[keep], y[keep], None if err is None else err[keep]
 
 
 def _runs_z(fit):
@@ -203,10 +212,11 @@ def test_scenario(flow, modulus, time=None, *, window=None, min_points=5, show_p
 
     Parameters
     ----------
-    flow : str, path-like, pandas.DataFrame, sample or (gammadot, sigma)
+    flow : str, path-like, pandas.DataFrame, sample or (gammadot, sigma[, sigma_err])
         The flow curve: a file read by :func:`~.data.read_flow_curves` (units from its
-        header), a DataFrame with such column names, a read sample, or two arrays
-        (1/s, Pa).
+        header, an error column if it has one), a DataFrame with such column names, a
+        read sample, or two or three arrays (1/s, Pa, Pa). With errors the fits are
+        weighted and their covariances are not rescaled.
     modulus : same kinds
         G0(gammadot) measured under flow, in Pa (``quantity="modulus"`` of the reader).
     time : same kinds, optional
@@ -248,7 +258,7 @@ def test_scenario(flow, modulus, time=None, *, window=None, min_points=5, show_p
     lo, hi = _window(series, window)
     cut = {name: _in(s, lo, hi, name, min_points) for name, s in series.items()}
 
-    mod_fit = fit_power_law(*cut["G0"], min_points=min_points)      # G0 = C gammadot^(-a): psi1 = -a
+    mod_fit = fit_power_law(*cut["G0"], min_points=min_points)     # (x, y, err): weighted when err is given      # G0 = C gammadot^(-a): psi1 = -a
     psi1, psi1_err = -mod_fit.exponent, mod_fit.error
     if time is not None:
         time_fit = fit_power_law(*cut["tau"], min_points=min_points)  # tau = C gammadot^(-psi2)
