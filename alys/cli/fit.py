@@ -102,17 +102,22 @@ def run(args):
     errors = {"yield_stress": "yield_stress_err", "consistency": "consistency_err", "n": "n_err"}
     text = head + "\n" + format_table(rows, cols, errors=errors)
     if args.model or args.partial:
-        mcols = ["sample", "sigma_c", "sigma_c_err", "alpha", "alpha_err", "G0tau", "G0tau_err",
-                 "x0", "x0_err", "alpha_over_alpha_c", "alpha_over_alpha_c_err", "regime",
-                 "sigma_Y", "redchi"]
-        text += ("\n\n# mean-field model: sigma_M = sigma_c F(alpha/sigma_c^2, x0/sigma_c; "
-                 "G0tau gammadot/sigma_c)\n"
-                 + format_table([{**r["model"], "sample": r["sample"]} for r in out], mcols))
+        mcols = ["sample", "regime", "regime_confidence", "alpha_over_alpha_c", "alpha_over_alpha_c_err",
+                 "yield_stress", "redchi", "redchi_hb", "preferred", "status"]
+        mrows = [{**r["model"], "sample": r["sample"], "yield_stress": r["model"]["sigma_Y"],
+                  "redchi_hb": r["model"]["hb"]["redchi"]} for r in out]
+        notes = "".join(f"\n# {r['sample']}: {r['model']['message']}" for r in out if not r["model"]["success"])
+        text += ("\n\n# mean-field model: sigma_M = sigma_c F(alpha/sigma_c^2, x0/sigma_c; G0tau gammadot/sigma_c); "
+                 "regime by a profile likelihood at alpha_c; preferred by AIC against HB"
+                 + notes + "\n" + format_table(mrows, mcols))
     if args.plot:
         save_plot(lambda ax: _draw(ax, fits), args.plot)
     emit(args, {"samples": out, "units": UNITS}, text)
-    failed = [r["sample"] for r in out if not (r["success"] and r.get("model", {}).get("success", True))]
-    if failed:   # valid input on which a fit could not succeed: the solver status
+    # valid input on which a fit could not succeed: the solver status. A model the data
+    # reject (status 3, 4: it contradicts HB's yield stress or fits far worse) is a finding,
+    # printed in the table, not a failure of the command.
+    failed = [r["sample"] for r in out if not r["success"] or r.get("model", {}).get("status", 0) in (1, 2)]
+    if failed:
         print(f"alys fit: fit did not succeed for {', '.join(map(str, failed))} (see 'message')", file=sys.stderr)
         return 3
     return 0

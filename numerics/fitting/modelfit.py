@@ -294,7 +294,7 @@ class ModelFit(Result):
                 "x0_err", "alpha_c", "alpha_c_err", "alpha_over_alpha_c",
                 "alpha_over_alpha_c_err", "regime", "regime_confidence", "regime_sigma", "sigma_Y", "sigma_Y_err",
                 "redchi", "aic", "bic", "preferred", "hb",
-                "ndata", "residual_kind", "success", "message", "wall_s"]
+                "ndata", "residual_kind", "success", "status", "message", "wall_s"]
         out = {k: self[k] for k in keys}
         if self.get("bootstrap"):
             out["bootstrap_std"] = dict(zip(self.bootstrap.names, self.bootstrap.std))
