@@ -27,12 +27,16 @@ def test_the_readme_is_short_and_opens_with_its_two_commands():
     assert first[0].startswith("pip install . && alys verify") and "pytest" in first[1]
 
 
-@pytest.mark.parametrize("block", _blocks("python"))
-def test_python_examples(block):
+def test_python_examples(monkeypatch):
+    """The blocks run in order in one session, from the repository's root, as a reader would."""
     pytest.importorskip("pandas")
-    test = doctest.DocTestParser().get_doctest(block, {}, "README", "README.md", 0)
+    monkeypatch.chdir(ROOT)
+    session = {}
     runner = doctest.DocTestRunner(optionflags=doctest.NORMALIZE_WHITESPACE | doctest.ELLIPSIS)
-    runner.run(test)
+    for k, block in enumerate(_blocks("python")):
+        test = doctest.DocTestParser().get_doctest(block, session, f"README block {k}", "README.md", 0)
+        runner.run(test, clear_globs=False)
+        session.update(test.globs)        # a DocTest runs on a copy of the names it is given
     assert runner.summarize(verbose=False).failed == 0
 
 
