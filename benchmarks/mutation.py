@@ -26,8 +26,8 @@ PROPS = "tests/properties"
 BVP_T = "tests/numerics/meanfield/test_bvp.py"
 EXP_T = "tests/asymptotics/test_expansion.py"
 FIT_T = "tests/numerics/fitting"
-NEW_FILES = ("tests/numerics/meanfield/test_bvp_mutants.py", "tests/asymptotics/test_expansion_mutants.py",
-             "tests/numerics/lattice/test_lattice_mutants.py", "tests/numerics/fitting/test_fit_mutants.py")
+NEW_FILES = ("tests/numerics/meanfield/test_bvp_error_estimate.py", "tests/asymptotics/test_expansion_mutants.py",
+             "tests/numerics/lattice/test_transition_rules.py", "tests/numerics/fitting/test_hb_uncertainty.py")
 
 #: (name, module, file, original snippet, mutated snippet, tests to run)
 MUTANTS = [
@@ -35,48 +35,48 @@ MUTANTS = [
      '"1/min": 1.0 / 60.0,', '"1/min": 60.0,', ["tests/numerics/fitting", "tests/cli/test_data_cli.py"]),
     ("rate-law-drops-psi2", "rate law", "asymptotics/rates.py",
      "n = sigma_exponent * e", "n = sigma_exponent * (1 + laws.psi1)",
-     ["tests/asymptotics", f"{PROPS}/test_prop_meanfield.py", f"{PROPS}/test_prop_tools.py"]),
+     ["tests/asymptotics", f"{PROPS}/test_meanfield_laws.py", f"{PROPS}/test_testing_tools.py"]),
     ("rate-amplitude-g0tau0", "rate law", "asymptotics/rates.py",
      "amplitude=None if amplitude is None else amplitude * g0t0 ** sigma_exponent,",
      "amplitude=None if amplitude is None else amplitude * g0t0,",
-     ["tests/asymptotics", f"{PROPS}/test_prop_meanfield.py"]),
+     ["tests/asymptotics", f"{PROPS}/test_meanfield_laws.py"]),
     ("exact-drops-quadrature-error", "exact solver", "numerics/meanfield/exact.py",
      'out["error_estimate"] = np.maximum(out["error_estimate"], quad)',
      'out["error_estimate"] = out["error_estimate"]',
-     ["tests/numerics/meanfield", f"{PROPS}/test_prop_meanfield.py"]),
+     ["tests/numerics/meanfield", f"{PROPS}/test_meanfield_laws.py"]),
     ("exact-drops-condition", "exact solver", "numerics/meanfield/exact.py",
      "    return eps * (ROUNDING * (1 + cond_root) + ROUNDING_MOMENT * cond_moment)\n",
      "    return eps * (ROUNDING + 0 * cond_root + 0 * cond_moment)\n",
-     ["tests/numerics/meanfield", f"{PROPS}/test_prop_meanfield.py"]),
+     ["tests/numerics/meanfield", f"{PROPS}/test_meanfield_laws.py"]),
     ("window-error-drops-drift", "fits", "numerics/fitting/window.py",
      "n_ref=ref.n, n_stat=ref.n_err, n_sys=n_sys, n_total_err=total,",
      "n_ref=ref.n, n_stat=ref.n_err, n_sys=n_sys, n_total_err=ref.n_err,",
-     ["tests/numerics/fitting", f"{PROPS}/test_prop_tools.py"]),
+     ["tests/numerics/fitting", f"{PROPS}/test_testing_tools.py"]),
     ("verdict-ignores-alternative", "verify", "numerics/verify/table.py",
      'return "INCONCLUSIVE" if passes(measured, alternative, error) else "PASS"', 'return "PASS"',
      ["tests/numerics/verify"]),
     ("propagator-zero-mode", "lattice", "numerics/lattice/propagator.py",
      'G[0, 0] = -1.0 if control == "strain" else 0.0', "G[0, 0] = 0.0",
-     ["tests/numerics/lattice", f"{PROPS}/test_prop_lattice_cli.py"]),
+     ["tests/numerics/lattice", f"{PROPS}/test_lattice_invariants.py"]),
     # --- BVP solver (numerics/meanfield/bvp*.py)
     # flips the sign of the odd-even tail coupling in the s = c Robin condition: wrong tails
     ("bvp-robin-sign", "bvp", "numerics/meanfield/bvp_problem.py",
      'Cb[r + rows, self.iB[last]] = -q["ukap"] * scale', 'Cb[r + rows, self.iB[last]] = q["ukap"] * scale',
-     [BVP_T, "tests/numerics/meanfield/test_bvp_mutants.py"]),
+     [BVP_T, "tests/numerics/meanfield/test_bvp_error_estimate.py"]),
     # counts the tail mass twice in the normalisation: P no longer integrates to 1
     ("bvp-tail-mass-doubled", "bvp", "numerics/meanfield/bvp_problem.py",
      'Cb[r, self.iA[last]] = q["R"] / (2 * self.Z)', 'Cb[r, self.iA[last]] = q["R"] / self.Z',
-     [BVP_T, "tests/numerics/meanfield/test_bvp_mutants.py"]),
+     [BVP_T, "tests/numerics/meanfield/test_bvp_error_estimate.py"]),
     # the reference of the embedded pair is solved on the same threshold slices (continuous rho):
     # the quadrature error of the slices is not seen, estimate too small
     ("bvp-estimate-reference-on-the-same-slices", "bvp", "numerics/meanfield/bvp.py",
      "else Geometry(model, 2 * nodes)", "else Geometry(model, nodes)",
-     [BVP_T, "tests/numerics/meanfield/test_bvp_mutants.py"]),
+     [BVP_T, "tests/numerics/meanfield/test_bvp_error_estimate.py"]),
     # the embedded-pair estimate loses its factor 2: below the true error where the reference
     # is only a few times more accurate than the returned solve
     ("bvp-embedded-factor-dropped", "bvp", "numerics/meanfield/bvp.py",
      "err = EMBEDDED * abs(", "err = abs(",
-     [BVP_T, "tests/numerics/meanfield/test_bvp_mutants.py"]),
+     [BVP_T, "tests/numerics/meanfield/test_bvp_error_estimate.py"]),
     # --- asymptotic expansion (asymptotics/*)
     # off-by-one in the D tau exponent 2 l / s of the balance
     ("balance-D-exponent-off-by-one", "expansion", "asymptotics/balance.py",
@@ -99,21 +99,21 @@ MUTANTS = [
     # accumulated strain ignores the plastic (TMP) part: sites recover at the wrong time
     ("lattice-acc-drops-plastic", "lattice", "numerics/lattice/kernels.py",
      "acc[j] += abs(d[j] + tmp[j])", "acc[j] += abs(d[j])",
-     ["tests/numerics/lattice", "tests/numerics/lattice/test_lattice_mutants.py"]),
+     ["tests/numerics/lattice", "tests/numerics/lattice/test_transition_rules.py"]),
     # recovery needs acc > threshold: a zero recovery strain no longer recovers at once
     ("lattice-recovery-strict", "lattice", "numerics/lattice/kernels.py",
      "if acc[j] >= rec_thr[j]:", "if acc[j] > rec_thr[j]:",
-     ["tests/numerics/lattice", "tests/numerics/lattice/test_lattice_mutants.py"]),
+     ["tests/numerics/lattice", "tests/numerics/lattice/test_transition_rules.py"]),
     # --- fits (numerics/fitting/hb.py, window.py)
     # d sigma / d n = A x^n log x loses its A: eval_uncertainty wrong unless A == 1
     ("hb-uncertainty-drops-A", "fits", "numerics/fitting/hb.py",
      "G = np.column_stack([np.ones_like(P), P, self.A * P * np.log(x)])",
      "G = np.column_stack([np.ones_like(P), P, P * np.log(x)])",
-     [FIT_T, "tests/numerics/fitting/test_fit_mutants.py"]),
+     [FIT_T, "tests/numerics/fitting/test_hb_uncertainty.py"]),
     # statistical and drift errors added linearly instead of in quadrature
     ("window-total-linear", "fits", "numerics/fitting/window.py",
      "total = math.hypot(ref.n_err, n_sys)", "total = ref.n_err + n_sys",
-     [FIT_T, "tests/numerics/fitting/test_fit_mutants.py"]),
+     [FIT_T, "tests/numerics/fitting/test_hb_uncertainty.py"]),
 ]
 
 
