@@ -1,13 +1,17 @@
-"""alys.core.progress: the stderr bar (tqdm optional) and ``get_map`` over injected pools."""
+"""alys.core.progress: the one meaning of ``progress=`` (reporter), the stderr bar (tqdm
+optional), and ``get_map`` kept for earlier code over the one pool convention."""
 from __future__ import annotations
 
 import io
 import sys
 from concurrent.futures import ThreadPoolExecutor
 
+import warnings
+
 import pytest
 
-from alys.core.progress import _Bar, get_map, progress
+from alys.core.errors import InputError
+from alys.core.progress import _Bar, get_map, legacy_callback, progress, reporter
 
 
 def _square(x):
@@ -91,5 +95,56 @@ def test_get_map_prefers_the_map_method():
 
 @pytest.mark.parametrize("bad", [3, "map", object()])
 def test_get_map_rejects_what_cannot_map(bad):
-    with pytest.raises(TypeError, match="pool must be"):
+    """Rejects a pool that cannot map accepted (one-line InputError naming pool=)."""
+    with pytest.raises(InputError, match="pool must be") as info:
         get_map(bad)
+    assert "\n" not in str(info.value)
+
+
+# ----------------------------------------------------------------------------- progress=: one meaning
+
+def test_reporter_true_draws_a_bar(monkeypatch):
+    """Rejects progress=True drawing nothing once the delay has passed."""
+    stream = io.StringIO()
+    with reporter(True, 2, "job", delay=0.0, stream=stream) as r:
+        r.update()
+        r.update()
+    assert r.n == 2 and "job [" in stream.getvalue() and stream.getvalue().endswith("\n")
+
+
+@pytest.mark.parametrize("off", [False, None])
+def test_reporter_false_and_none_are_silent(off, monkeypatch):
+    """Rejects progress=False or None writing anything."""
+    stream = io.StringIO()
+    monkeypatch.setattr(sys, "stderr", stream)
+    with reporter(off, 3, "job", delay=0.0) as r:
+        r.update(3)
+    assert r.n == 3 and stream.getvalue() == ""
+
+
+def test_reporter_calls_a_callable_with_done_and_total():
+    """Rejects a callable called with anything but (done, total) after every unit."""
+    seen = []
+    with reporter(lambda done, total: seen.append((done, total)), 3) as r:
+        r.update()
+        r.update(2)
+    assert seen == [(1, 3), (3, 3)]
+
+
+@pytest.mark.parametrize("bad", ["yes", 1, 0.5, [1]])
+def test_reporter_refuses_what_is_no_progress(bad):
+    """Rejects progress= values that are neither a bool, None nor a callable (1 is not True)."""
+    with pytest.raises(InputError, match="progress must be True, False or a callable"):
+        reporter(bad, 1)
+
+
+def test_legacy_callback_tells_one_argument_callables():
+    """Rejects mistaking a (done, total) callable for the earlier one-argument kind, or the reverse."""
+    with pytest.warns(DeprecationWarning, match="progress"):
+        assert legacy_callback(lambda row: None, "the row", "f") is not None
+    with pytest.warns(DeprecationWarning):
+        assert legacy_callback([].append, "the row", "f") is not None
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for new in (lambda done, total: None, lambda *a: None, print, True, False, None):
+            assert legacy_callback(new, "the row", "f") is None

@@ -1,18 +1,33 @@
-"""Progress bars and injected parallelism for long runs.
+"""Progress of long runs: the one meaning of ``progress=``, and the stderr bar.
+
+Every entry point of alys that runs for long takes ``progress=`` with one meaning
+(:func:`reporter`):
+
+``True``
+    A bar on stderr (tqdm when installed, a plain text bar otherwise), silent until the
+    run has lasted two seconds, so quick runs print nothing.
+``False`` or ``None``
+    Nothing.
+a callable
+    Called in the calling process as ``progress(done, total)`` (two ints) each time a
+    unit of work ends (a verify row, a sweep task, a study run, a batch of lattice steps).
 
 ``progress``
-    A bar on stderr: tqdm when it is installed, a plain text bar otherwise. Both are
-    silent until a run has lasted ``delay`` seconds, so quick runs print nothing.
+    The bar itself.
 ``get_map``
-    A ``map``-like callable from whatever the caller passes as ``pool=`` (emcee's
-    convention): nothing, a callable, or an executor/pool with a ``.map`` method.
+    Kept here for earlier code; the pool convention lives in :mod:`alys.core.pool`.
 """
 from __future__ import annotations
 
+import inspect
 import sys
 import time
+import warnings
+from typing import Any, Callable, Optional
 
-__all__ = ["progress", "get_map"]
+from .pool import get_map
+
+__all__ = ["progress", "reporter", "Reporter", "legacy_callback", "get_map"]
 
 
 class _Bar:
@@ -105,42 +120,120 @@ def progress(total, desc="", enabled=True, delay=2.0, stream=None):
     return _Bar(total, desc, delay=delay, stream=stream)
 
 
-def get_map(pool=None):
-    """A ``map``-like callable from ``pool``.
+_bar = progress
+
+
+class Reporter:
+    """What :func:`reporter` returns: ``update(k=1)``, ``close()``, a context manager.
+
+    Attributes
+    ----------
+    n, total : int
+        Units done and in all.
+    """
+
+    def __init__(self, total: int, callback: Optional[Callable[[int, int], Any]] = None, bar=None):
+        self.n, self.total = 0, int(total)
+        self._callback, self._bar = callback, bar
+
+    def update(self, k: int = 1) -> None:
+        """Count ``k`` more units done and report."""
+        self.n += k
+        if self._bar is not None:
+            self._bar.update(k)
+        if self._callback is not None:
+            self._callback(self.n, self.total)
+
+    def close(self) -> None:
+        """End the bar's line, if one was drawn."""
+        if self._bar is not None:
+            self._bar.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def reporter(progress: Any, total: int, desc: str = "", delay: float = 2.0, stream=None,
+             name: str = "progress") -> Reporter:
+    """The :class:`Reporter` of a ``progress=`` argument (see the module docstring).
 
     Parameters
     ----------
-    pool : None, callable or object with a ``.map`` method
-        ``None`` gives the builtin ``map`` (serial, in this process). An object with
-        a ``.map`` method gives that method: ``concurrent.futures.Executor``
-        (``ThreadPoolExecutor``, ``ProcessPoolExecutor``), ``multiprocessing.Pool``,
-        dask's or mpi4py's executors. Any other callable with ``map``'s signature
-        ``f(function, iterable)`` is used as it is.
+    progress : bool, None or callable
+        ``True``: a bar on stderr after ``delay`` s; ``False``/``None``: nothing; a
+        callable: ``progress(done, total)`` after every unit.
+    total : int
+        Units of the whole run.
+    desc : str
+        Label of the bar.
+    delay : float
+        Seconds of silence before the bar's first draw.
+    stream : file-like, optional
+        Where the bar draws (default stderr).
+    name : str
+        The keyword named in the error message.
 
     Returns
     -------
-    callable
-        ``f(function, iterable)`` returning an iterable of results in input order.
+    Reporter
 
     Raises
     ------
-    TypeError
-        ``pool`` is none of the above.
+    InputError
+        ``progress`` is none of these.
 
     Examples
     --------
-    >>> from concurrent.futures import ThreadPoolExecutor
-    >>> list(get_map()(abs, [-1, 2]))
-    [1, 2]
-    >>> with ThreadPoolExecutor(2) as ex:
-    ...     list(get_map(ex)(abs, [-3, 4]))
-    [3, 4]
+    >>> seen = []
+    >>> with reporter(lambda done, total: seen.append((done, total)), 2) as r:
+    ...     r.update(); r.update()
+    >>> seen
+    [(1, 2), (2, 2)]
     """
-    if pool is None:
-        return map
-    method = getattr(pool, "map", None)
-    if callable(method):
-        return method
-    if callable(pool):
-        return pool
-    raise TypeError(f"pool must be a map-like callable or have a .map method, got {pool!r}")
+    if progress is None or progress is False:
+        return Reporter(total)
+    if progress is True:
+        return Reporter(total, bar=_bar(total, desc, delay=delay, stream=stream))
+    if callable(progress):
+        return Reporter(total, callback=progress)
+    from .errors import InputError
+    raise InputError(f"{name} must be True, False or a callable progress(done, total), got {progress!r}")
+
+
+def legacy_callback(progress: Any, what: str, where: str) -> Optional[Callable]:
+    """``progress`` if it is a callable of the earlier, one-argument kind, else None (warned).
+
+    Earlier versions called ``progress`` with one object (``what``: a verify row, a sweep
+    state dict). Such a callable still gets it for one version, with a
+    ``DeprecationWarning``; one that takes ``(done, total)`` gets the new call.
+
+    Parameters
+    ----------
+    progress : object
+        The ``progress=`` argument.
+    what : str
+        What the old call passed, for the warning.
+    where : str
+        The function, for the warning.
+    """
+    if not callable(progress) or isinstance(progress, bool):
+        return None
+    try:
+        sig = inspect.signature(progress)
+    except (TypeError, ValueError):              # a builtin without a signature: the new call
+        return None
+    try:
+        sig.bind(0, 0)
+        return None
+    except TypeError:
+        pass
+    try:
+        sig.bind(0)
+    except TypeError:
+        return None
+    warnings.warn(f"{where}: a progress callable taking one argument ({what}) is deprecated; progress is now "
+                  f"called as progress(done, total)", DeprecationWarning, stacklevel=3)
+    return progress
