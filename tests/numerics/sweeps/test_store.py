@@ -1,5 +1,7 @@
-"""The results store: refuses foreign, corrupt and newer files and leaves them untouched;
-exports CSV and JSON; a FlowCurve view; nothing pickled."""
+"""The results store (and through it the one store interface, alys.core.store): refuses
+foreign, corrupt, newer and other-kind files and leaves them untouched; paths that store
+nothing; validates every row read; takes over stale claims; exports CSV and JSON; a
+FlowCurve view; nothing pickled."""
 from __future__ import annotations
 
 import csv
@@ -15,7 +17,7 @@ import pytest
 
 from alys.core.errors import InputError
 from alys.numerics.sweeps import SCHEMA_VERSION, ResultsStore, sweep
-from alys.numerics.sweeps.store import APPLICATION_ID
+from alys.numerics.sweeps.store import APPLICATION_ID, STALE_S as STALE
 
 
 def fingerprint(path):
@@ -209,3 +211,122 @@ def test_flow_curve_plot(filled):
     fig, ax = plt.subplots()
     assert curve.plot(ax=ax) is ax and ax.get_xscale() == "log"
     plt.close(fig)
+
+
+# ----------------------------------------------------------------------------- the one store interface
+
+@pytest.mark.parametrize("where", ["", ":memory:", "/dev/null", "file:x?mode=memory"])
+def test_a_path_that_stores_nothing_is_refused(where):
+    """Rejects a store path that would take results and keep none (issue 25: --store :memory:, "")."""
+    with pytest.raises(InputError) as info:
+        ResultsStore(where)
+    assert "\n" not in str(info.value) and ("stores nothing" in str(info.value) or "not a regular file"
+                                            in str(info.value))
+
+
+def test_a_fifo_is_refused_before_any_read(tmp_path):
+    """Rejects opening (and blocking on) a FIFO."""
+    fifo = tmp_path / "pipe.sqlite"
+    os.mkfifo(fifo)
+    with pytest.raises(InputError, match="not a regular file"):
+        ResultsStore(fifo)
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes read-only files")
+def test_a_read_only_store_says_so_before_any_work(filled):
+    """Rejects a sweep that would compute first and fail at the first write."""
+    os.chmod(filled, 0o444)
+    try:
+        with pytest.raises(InputError, match="cannot be written"):
+            ResultsStore(filled)
+    finally:
+        os.chmod(filled, 0o644)
+
+
+def _damage(path, statement, *args):
+    db = sqlite3.connect(path)
+    db.execute(statement, args)
+    db.commit()
+    db.close()
+
+
+@pytest.mark.parametrize("statement, match", [
+    ("UPDATE points SET data = '{broken' WHERE i = 0", "malformed JSON"),
+    ("UPDATE points SET data = '[1, 2]' WHERE i = 0", "is not a JSON object"),
+    ("UPDATE points SET data = '{\"x\": NaN}' WHERE i = 0", "malformed JSON"),
+    ("UPDATE tasks SET params = 'nope'", "malformed JSON"),
+    ("UPDATE tasks SET axes = '[]'", "not a JSON object"),
+    ("UPDATE tasks SET method = x'00ff'", "expected text"),
+])
+def test_malformed_rows_are_one_line_errors_naming_the_file(filled, mean_field_scene, statement, match):
+    """Rejects a traceback (or a silently wrong result) on a row the store did not write."""
+    _damage(filled, statement)
+    with pytest.raises(InputError, match=match) as info:
+        with ResultsStore(filled) as store:
+            store.rows()
+    assert "\n" not in str(info.value) and str(filled) in str(info.value)
+    with pytest.raises(InputError, match=match):
+        sweep(mean_field_scene, filled, progress=False)          # the sweep reads its results back
+
+
+def test_a_wrong_tasks_table_is_refused(tmp_path):
+    """Rejects a store of the right schema whose tasks table lacks a column (issue 25)."""
+    path = tmp_path / "s.sqlite"
+    ResultsStore(path).close()
+    _damage(path, "DROP TABLE tasks")
+    _damage(path, "CREATE TABLE tasks (key TEXT PRIMARY KEY, status TEXT)")
+    refused(path, "table tasks has no column pkey")
+
+
+def test_a_verify_resume_store_is_not_a_results_store(tmp_path):
+    """Rejects mixing the two kinds of store that share one interface and one application id."""
+    from alys.numerics.verify import ResumeStore
+    path = tmp_path / "verify.partial.sqlite"
+    ResumeStore(path).close()
+    message = refused(path, "an alys verify resume store")
+    assert "not an alys results store" in message
+
+
+def _owner(db, token, host, beat, pid=1):
+    db.execute("INSERT INTO owners VALUES (?, ?, ?, ?, ?)", (token, host, pid, "t", beat))
+
+
+@pytest.mark.parametrize("beat, taken", [
+    (lambda now: now, False),                              # a live owner elsewhere: busy
+    (lambda now: now + 3600.0, True),                      # from the future: stale, not waited on
+    (lambda now: now - 2 * STALE, True),                   # stopped beating
+    (lambda now: -1e300, True),                            # implausibly old
+    (lambda now: "soon", True),                            # not a number
+])
+def test_stale_claims_are_taken_over_not_waited_on(tmp_path, mean_field_scene, beat, taken):
+    """Rejects waiting for ever on a claim whose heartbeat is from the future, too old or malformed."""
+    import time
+    from alys.numerics.sweeps import tasks
+    task = tasks(mean_field_scene)[0]
+    with ResultsStore(tmp_path / "s.sqlite") as store:
+        mine = store.register()
+        _owner(store._db, "far:1:a", "elsewhere", beat(time.time()))
+        assert store.claim(task, "far:1:a") == "claimed"
+        assert store.claim(task, mine) == ("claimed" if taken else "busy")
+        store.unregister(mine)
+
+
+def test_a_claim_of_an_unknown_owner_is_stale(tmp_path, mean_field_scene):
+    """Rejects a claim whose owner is not registered (a foreign or forged claim) blocking a sweep."""
+    from alys.numerics.sweeps import tasks
+    task = tasks(mean_field_scene)[0]
+    path = tmp_path / "s.sqlite"
+    with ResultsStore(path) as store:
+        assert store.claim(task, "nobody:0:x") == "claimed"
+    result = sweep(mean_field_scene, path, progress=False)
+    assert result.failed == 0 and result.computed == 4
+
+
+def test_sqlite_errors_are_one_line(filled):
+    """Rejects a raw sqlite3 traceback from a read of a broken store."""
+    with ResultsStore(filled) as store:
+        store._db.execute("DROP TABLE points")
+        with pytest.raises(InputError, match="cannot read its points") as info:
+            store.points("x")
+    assert str(filled) in str(info.value)
+
