@@ -11,11 +11,17 @@ written in its own transaction, so a killed sweep resumes with nothing lost.
 swept values, ``gammadot``, ``seed``, ``sigma_M``, ``sigma_M_err``, ``error_estimate``,
 ``method``, ...). A failed task is reported (exit status 3) and rerun with
 ``--retry-failed``; it never stops the others.
+
+The local pool's workers end with this process (:func:`alys.core.pool.worker_pool`):
+SIGTERM and Ctrl-C stop them at once, release this sweep's claims and exit 143 and 130
+with one line; after SIGKILL their watchdogs end them.
 """
 from __future__ import annotations
 
 import contextlib
+import signal
 import sys
+import threading
 
 from .common import UsageError, emit, format_table, integer
 
@@ -29,7 +35,7 @@ def add(sub):
     p.add_argument("--store", required=True, metavar="FILE", help="the study's SQLite results store (created when missing)")
     where = p.add_mutually_exclusive_group()
     where.add_argument("--workers", type=integer("--workers", 1, 4096), default=None, metavar="N",
-                       help="run on a local process pool of N workers (default: in this process)")
+                       help="run on a local process pool of N workers (default, and N = 1: in this process)")
     where.add_argument("--scheduler", default=None, metavar="ADDRESS",
                        help="run on the dask scheduler at ADDRESS (tcp://host:8786; needs alys[dask])")
     p.add_argument("--retry-failed", action="store_true", help="rerun the tasks that failed before")
@@ -44,12 +50,9 @@ def add(sub):
 def executor(args):
     """The executor the flags ask for (None: in this process)."""
     if args.workers is not None:
-        import concurrent.futures
-        import multiprocessing
+        from alys.core.pool import worker_pool
         # forkserver: the sweep runs a heartbeat thread, and forking a threaded process is unsafe
-        methods = multiprocessing.get_all_start_methods()
-        ctx = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
-        with concurrent.futures.ProcessPoolExecutor(args.workers, mp_context=ctx) as pool:
+        with worker_pool(args.workers, context="forkserver") as pool:
             yield pool
         return
     if args.scheduler is not None:
@@ -60,6 +63,14 @@ def executor(args):
             client.close()
         return
     yield None
+
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread so that the pool and the claims are released on the way out."""
+
+
+def _on_sigterm(signum, frame):
+    raise _Terminated()
 
 
 def connect(address):
@@ -79,9 +90,19 @@ def run(args):
     from alys.numerics.scenes import load_scene
     from alys.numerics.sweeps import sweep
     scene = load_scene(args.scene)
-    with executor(args) as ex:
-        result = sweep(scene, args.store, map=ex, retry_failed=args.retry_failed,
-                       reuse_any_version=args.reuse_any_version, progress=not args.json or sys.stderr.isatty())
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _on_sigterm) if main_thread else None
+    try:
+        with executor(args) as ex:
+            result = sweep(scene, args.store, pool=ex, retry_failed=args.retry_failed,
+                           reuse_any_version=args.reuse_any_version, progress=not args.json or sys.stderr.isatty())
+    except KeyboardInterrupt as err:
+        print(f"alys sweep: interrupted; finished tasks are kept in {args.store} (rerun to resume)",
+              file=sys.stderr, flush=True)
+        return 128 + (signal.SIGTERM if isinstance(err, _Terminated) else signal.SIGINT)
+    finally:
+        if main_thread:
+            signal.signal(signal.SIGTERM, previous)
     payload = result.to_json()
     provenance = payload.pop("provenance")
     cols = [n for n in scene.axis_names()] + (["seed"] if scene.runs == "lattice" and "seed" not in

@@ -1,4 +1,4 @@
-"""``sweep(scene, store, map=None)``: a scene's grid on any executor, through a results store.
+"""``sweep(scene, store, pool=None)``: a scene's grid on any executor, through a results store.
 
 Each task (:mod:`.grid`) is looked up in the store first: a done task is reused, a task
 that failed before is reported (and rerun with ``retry_failed=True``), a task another
@@ -14,6 +14,8 @@ import time
 
 from alys.core.errors import InputError
 from alys.core.io import to_jsonable
+from alys.core.pool import pool_keyword
+from alys.core.progress import legacy_callback
 from alys.core.result import Result, make_provenance
 
 from alys.numerics.scenes import Scene, load_scene
@@ -63,14 +65,17 @@ class Progress:
     ----------
     total : int
     report : bool or callable
-        True: a line on stderr, redrawn at most five times a second once the sweep has
-        lasted ``delay`` seconds; False: nothing; a callable gets a dict (``done``,
-        ``total``, ``computed``, ``reused``, ``failed``, ``eta_s``) after every task.
+        The one meaning of ``progress=`` (:func:`alys.core.progress.reporter`). True: a
+        line on stderr, redrawn at most five times a second once the sweep has lasted
+        ``delay`` seconds; False or None: nothing; a callable: ``report(done, total)``
+        after every task. A callable of one argument gets the earlier dict (``done``,
+        ``total``, ``computed``, ``reused``, ``failed``, ``eta_s``), with a DeprecationWarning.
     delay : float
     """
 
     def __init__(self, total, report=True, delay=2.0, stream=None):
         self.total, self.report, self.delay = total, report, delay
+        self._legacy = legacy_callback(report, "a state dict", "sweep")
         self.stream = sys.stderr if stream is None else stream
         self.counts = {"computed": 0, "reused": 0, "failed": 0}
         self.t0, self._last, self._drawn = time.perf_counter(), 0.0, False
@@ -87,7 +92,10 @@ class Progress:
         """Count one task as ``"computed"``, ``"reused"`` or ``"failed"``, and report."""
         self.counts[status] += 1
         if callable(self.report):
-            self.report(self.state())
+            if self._legacy is not None:
+                self._legacy(self.state())
+            else:
+                self.report(sum(self.counts.values()), self.total)
             return
         now = time.perf_counter()
         if self.report and now - self.t0 >= self.delay and (now - self._last > 0.2 or
@@ -180,7 +188,8 @@ def _result(state, scene, run):
     return out
 
 
-def sweep(scene, store, map=None, *, retry_failed=False, reuse_any_version=False, progress=True, window=None):
+def sweep(scene, store, pool=None, *, retry_failed=False, reuse_any_version=False, progress=True, window=None,
+          map=None):
     """Run the grid of ``scene`` through the results store ``store``.
 
     Parameters
@@ -190,9 +199,9 @@ def sweep(scene, store, map=None, *, retry_failed=False, reuse_any_version=False
         combination; :mod:`alys.numerics.scenes.spec`).
     store : str, os.PathLike or ResultsStore
         The SQLite file of the study (created when missing).
-    map : None, callable, or executor
-        Where tasks run (:func:`alys.numerics.sweeps.executors.runner`): None for the built-in map
-        in this process; a ``concurrent.futures`` executor; any object with ``.submit`` or
+    pool : None, callable, or executor
+        Where tasks run (the one pool convention, :func:`alys.core.pool.as_pool`): None in
+        this process; a ``concurrent.futures`` executor; any object with ``.submit`` or
         ``.map`` (dask's ``client.get_executor()``, ``mpi4py.futures.MPIPoolExecutor``); a
         map-like callable. Results never depend on it: each task's stream is keyed by the
         task (:func:`alys.numerics.scenes.lattice.task_seed`).
@@ -201,10 +210,12 @@ def sweep(scene, store, map=None, *, retry_failed=False, reuse_any_version=False
     reuse_any_version : bool
         Reuse a done task written by another package version.
     progress : bool or callable
-        Tasks done of total, ETA and failures on stderr (after 2 s), or a callable given a
-        dict after every task (:class:`Progress`).
+        Tasks done of total, ETA and failures on stderr (after 2 s), nothing, or a callable
+        ``progress(done, total)`` after every task (:class:`Progress`).
     window : int, optional
         Tasks in flight on a submit-style executor (default two per worker).
+    map : deprecated
+        The earlier name of ``pool`` (a ``DeprecationWarning``; removed in the next version).
 
     Returns
     -------
@@ -220,7 +231,7 @@ def sweep(scene, store, map=None, *, retry_failed=False, reuse_any_version=False
     tasks = make_tasks(scene)
     if len({t.key for t in tasks}) != len(tasks):
         raise InputError(f"{scene.source}: two combinations of the swept keys give the same task")
-    run = runner(map, window)
+    run = runner(pool_keyword(pool, map, "map", "sweep"), window, name="pool" if map is None else "map")
     st = store if isinstance(store, ResultsStore) else ResultsStore(store)
     bar = Progress(len(tasks), progress)
     token = st.register()
