@@ -1,7 +1,9 @@
 """``alys verify``: every predicted exponent beside its measured value.
 
-Finished rows are kept in ``OUT/verify.partial.json`` while the run goes on; a rerun
-with the same ``--out`` reuses those of the same check definition and package version.
+Finished rows are kept in ``OUT/verify.partial.sqlite`` (the resume store) while the run
+goes on; a rerun with the same ``--out`` reuses those of the same check definition and
+package version. A resume file of an earlier version (``verify.partial.json``) is
+refused (exit 2) with the advice to delete it.
 SIGTERM and Ctrl-C stop the worker processes at once and exit 143 and 130.
 """
 from __future__ import annotations
@@ -69,11 +71,15 @@ def run(args):
     previous = signal.signal(signal.SIGTERM, _on_sigterm) if main_thread else None
     try:
         with worker_pool(args.workers) as pool:
-            result = verify(quick=args.quick, lattice=not args.no_lattice, pool=pool, progress=show, out=store)
+            result = verify(quick=args.quick, lattice=not args.no_lattice, pool=pool, on_row=show, out=store)
     except KeyboardInterrupt as err:
         print(f"alys verify: interrupted; {len(store)} finished rows kept in {store.path} "
               "(rerun with the same --out to reuse them)", file=sys.stderr, flush=True)
+        store.close()
         return 128 + (signal.SIGTERM if isinstance(err, _Terminated) else signal.SIGINT)
+    except BaseException:
+        store.close()
+        raise
     finally:
         if main_thread:
             signal.signal(signal.SIGTERM, previous)

@@ -6,12 +6,14 @@ import subprocess
 import sys
 import textwrap
 import time
+from dataclasses import dataclass
 
 import pytest
 
 from alys import cli
 from alys.numerics import verify as V
-from alys.numerics.verify import checks
+from alys.numerics.verify import catalog, checks
+from alys.numerics.verify.table import MeanFieldRow
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
@@ -52,7 +54,7 @@ def test_cli_writes_json_and_csv(tmp_path, capsys):
     csv = [line for line in lines if not line.startswith("#")]
     assert csv[0].startswith("prediction,case,predicted,measured,error")
     assert len(csv) == 1 + len(payload["rows"])
-    assert not (tmp_path / "verify.partial.json").exists()
+    assert not any(p.name.startswith("verify.partial") for p in tmp_path.iterdir())     # the resume store is gone
 
 
 @pytest.fixture
@@ -82,17 +84,57 @@ def test_workers_must_be_a_whole_number_at_least_1(value, capsys, no_work):
     assert status == 2 and "--workers" in capsys.readouterr().err
 
 
-def test_a_rerun_says_how_many_rows_it_reused(tmp_path, capsys):
-    def stop_after_two(row, done=[]):
-        done.append(row)
-        if len(done) == 2:
+@pytest.fixture
+def stand_ins(stand_in_check, monkeypatch):
+    """The catalog replaced by three quick stand-in checks (no solver); yields the cases measured."""
+    measured = []
+
+    @dataclass(frozen=True)
+    class Quick(stand_in_check):
+        def measure(self, curves=None):
+            measured.append(self.case)
+            return MeanFieldRow.build(self, predicted=0.5, measured=0.5, error=0.01, error_fit=0.01,
+                                      error_window=0.0, window=self.window, wall_s=0.0)
+
+    monkeypatch.setattr(catalog, "CHECKS", [Quick("1/2", f"stand-in {i}", quick=True) for i in range(3)])
+    return measured
+
+
+def test_a_rerun_says_how_many_rows_it_reused(tmp_path, capsys, stand_ins):
+    """Rejects a rerun that recomputes the rows of the interrupted run, or does not say it reused them."""
+    def stop_after_two(row):
+        if len(stand_ins) == 2:
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        V.verify(quick=True, lattice=False, out=str(tmp_path), progress=stop_after_two)
+        V.verify(quick=True, lattice=False, out=str(tmp_path), on_row=stop_after_two)
+    stand_ins.clear()
     assert cli.main(["verify", "--quick", "--no-lattice", "--workers", "1", "--out", str(tmp_path)]) == 0
     captured = capsys.readouterr()
     assert "2 finished rows" in captured.err and "2 reused" in captured.out
+    assert stand_ins == ["stand-in 2"]
+    assert not (tmp_path / "verify.partial.sqlite").exists()
+
+
+def test_an_earlier_json_resume_file_exits_2_in_one_line(tmp_path, capsys, no_work):
+    """Rejects a traceback, or a run that ignores the earlier resume file."""
+    (tmp_path / "verify.partial.json").write_text("{}")
+    assert cli.main(["verify", "--quick", "--no-lattice", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "verify.partial.json" in err[0] and "delete it" in err[0]
+
+
+def test_a_damaged_resume_store_exits_2_in_one_line(tmp_path, capsys, stand_ins):
+    """Rejects a traceback on a resume store whose rows were damaged."""
+    import sqlite3
+    V.verify(quick=True, out=str(tmp_path))
+    with sqlite3.connect(tmp_path / "verify.partial.sqlite") as db:
+        db.execute("UPDATE rows SET record = 'garbage'")
+    assert cli.main(["verify", "--quick", "--no-lattice", "--workers", "1", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert "Traceback" not in "".join(err) and "holds 3 finished rows" in err[0]
+    assert len(err) == 2 and "verify.partial.sqlite" in err[1] and "malformed JSON" in err[1]
+    assert "delete it to start over" in err[1]
 
 
 # ----------------------------------------------------------------------------- worker processes

@@ -1,4 +1,4 @@
-"""``alys.numerics.verify``: the pass rule, the declared checks, rows, and resuming a run."""
+"""``alys.numerics.verify``: the pass rule, the declared checks and rows (resuming: test_resume.py)."""
 import json
 from dataclasses import dataclass, replace
 
@@ -37,23 +37,6 @@ class Disagreeing(V.LatticeCheck):
                                 window=self.window, wall_s=0.0)
 
 
-QUICK_MEAN_FIELD = [c for c in V.CHECKS if c.quick and c.kind == "mean-field"]
-
-
-@pytest.fixture
-def count_measures(monkeypatch):
-    """Count the calls of MeanFieldCheck.measure (runs in this process: pool=None)."""
-    calls = []
-    real = V.MeanFieldCheck.measure
-
-    def counted(self, curves=None):
-        calls.append(self.case)
-        return real(self, curves)
-
-    monkeypatch.setattr(V.MeanFieldCheck, "measure", counted)
-    return calls
-
-
 def test_pass_rule_is_three_error_bars(fixed):
     assert V.passes(0.529, 0.5, 0.01)
     assert not V.passes(0.5301, 0.5, 0.01)
@@ -83,9 +66,10 @@ def test_quick_mean_field_rows_pass_and_are_labelled():
     assert prov["parameters"]["quick"] and not prov["parameters"]["lattice"] and prov["tol"] == V.PASS_SIGMAS
 
 
-def test_lattice_rows_do_not_change_the_exit_status_unless_strict():
-    result = V.verify(quick=True, lattice=True, checks=QUICK_MEAN_FIELD + [Disagreeing("1/2", "fake", 0.01,
-                                                                                       quick=True)])
+def test_lattice_rows_do_not_change_the_exit_status_unless_strict(fixed):
+    """Rejects a failing lattice row failing the run, or passing the strict run."""
+    result = V.verify(quick=True, lattice=True, checks=[fixed("1/2", "mean field", quick=True),
+                                                        Disagreeing("1/2", "fake", 0.01, quick=True)])
     rows = [r for r in result.rows if r["kind"] == "lattice"]
     assert rows and not any(r["pass"] for r in rows)
     assert result.ok and not result.strict_ok
@@ -124,67 +108,6 @@ def test_rows_survive_a_record_round_trip():
     assert type(back) is LatticeRow and np.isnan(back["measured"]) and not back["pass"]
     assert back.provenance() == json.loads(json.dumps(row.provenance()))
     assert back.details()["sigma_err"] == [0.1, 0.2]       # JSON keeps the earlier key
-
-
-def test_resume_reuses_every_finished_row(tmp_path, count_measures):
-    first = V.verify(quick=True, lattice=False, out=str(tmp_path))
-    assert len(count_measures) == 3 and first.reused == 0
-    count_measures.clear()
-    again = V.verify(quick=True, lattice=False, out=str(tmp_path))
-    assert count_measures == [] and again.reused == 3
-    assert [dict(r) for r in again.rows] == [dict(r) for r in first.rows]
-    assert [r.provenance() for r in again.rows] == [r.provenance() for r in first.rows]
-
-
-def test_an_interrupted_run_resumes_with_its_finished_rows(tmp_path, count_measures):
-    def interrupt_after_two(row):
-        if len(count_measures) == 2:
-            raise KeyboardInterrupt
-
-    with pytest.raises(KeyboardInterrupt):
-        V.verify(quick=True, lattice=False, out=str(tmp_path), progress=interrupt_after_two)
-    count_measures.clear()
-    result = V.verify(quick=True, lattice=False, out=str(tmp_path))
-    assert result.reused == 2 and len(count_measures) == 1 and result.ok
-
-
-def test_another_version_or_other_parameters_are_not_reused(tmp_path, count_measures):
-    V.verify(quick=True, lattice=False, out=V.ResumeStore(tmp_path, version="1.0"))
-    count_measures.clear()
-    other = V.verify(quick=True, lattice=False, out=V.ResumeStore(tmp_path, version="1.1"))
-    assert other.reused == 0 and len(count_measures) == 3
-    count_measures.clear()
-    quick = [c.reduced() for c in QUICK_MEAN_FIELD]
-    changed = [replace(quick[0], grid=V.Grid(1e-10, 1e-6, 8))] + quick[1:]
-    result = V.verify(lattice=False, checks=changed, out=V.ResumeStore(tmp_path, version="1.1"))
-    assert result.reused == 2 and count_measures == [changed[0].case]
-    assert result.rows[0]["window"] == [1e-10, 1e-6]
-
-
-def test_a_file_that_is_not_a_store_is_ignored(tmp_path):
-    (tmp_path / "verify.partial.json").write_text('{"rows": [1, 2]}')
-    store = V.ResumeStore(tmp_path)
-    assert len(store) == 0 and store.get("anything") is None
-    (tmp_path / "verify.partial.json").write_text("not json")
-    assert len(V.ResumeStore(tmp_path)) == 0
-
-
-@pytest.mark.parametrize("kind", ["map-like", "executor"])
-def test_pool_is_a_map_like_callable_or_an_executor(fixed, kind, monkeypatch):
-    from concurrent.futures import ThreadPoolExecutor
-    entries = [fixed("1/2", f"entry {i}", measured=m) for i, m in enumerate([0.5, 0.51, 0.52, 0.6])]
-    monkeypatch.setattr(catalog, "CHECKS", entries)
-    calls = []
-
-    def mapper(fn, items):
-        calls.append(kind)
-        return map(fn, items)
-
-    with ThreadPoolExecutor(2) as executor:
-        result = V.verify(pool=mapper if kind == "map-like" else executor)
-    assert [r["case"] for r in result.rows] == [c.case for c in entries]     # table order, however they finish
-    assert [r["pass"] for r in result.rows] == [True, True, True, False]
-    assert calls == ([kind] if kind == "map-like" else [])
 
 
 def test_figures_are_chosen_by_row_type(fixed):
