@@ -10,11 +10,11 @@ bracketed by creep runs at ``sigma_Y -+ delta`` (:func:`yield_bracket`), since L
 Martens and Barrat (PRL 120, 028004, 2018) report an age-dependent static yield stress.
 
 Runs are independent tasks (:func:`run_task`, a module-level function of plain data),
-so ``map=`` can be the builtin, ``Executor.map`` or an Executor itself.
+run on the user's ``pool=`` (the one pool convention, :func:`alys.core.pool.as_pool`):
+None, an Executor, an object with ``.map`` or a map-like callable.
 """
 from __future__ import annotations
 
-import builtins
 import math
 import time
 from dataclasses import dataclass, field
@@ -24,6 +24,8 @@ import numpy as np
 from alys.core.errors import InputError
 from alys.core.io import atomic_write, to_jsonable
 from alys.core.model import Dirac, Discrete, Laws, Model
+from alys.core.pool import as_pool, pool_keyword
+from alys.core.progress import reporter
 from alys.core.result import Result, SolverError, make_provenance
 from alys.asymptotics import expand
 from alys.numerics.transient.protocols import creep, startup, steady_rate
@@ -148,12 +150,6 @@ def tasks(plan, cases=None):
     return out
 
 
-def _mapper(map):
-    if map is None:
-        return builtins.map
-    return map.map if hasattr(map, "submit") else map
-
-
 def _hb_exponent(creep_runs, sigma_Y, min_points):
     """HB exponent where ``b`` is measured: ``sigma - sigma_Y ~ gammadot_ss**n`` over the creep stresses.
 
@@ -228,19 +224,35 @@ class StudyResult(Result):
         return doc
 
 
-def run_study(plan=DEFAULT, map=None, path=None):
-    """Run every task of ``plan`` through ``map`` and measure every case and initial state.
+def run_study(plan=DEFAULT, pool=None, path=None, *, progress=False, map=None):
+    """Run every task of ``plan`` on ``pool`` and measure every case and initial state.
 
     Parameters
     ----------
     plan : Plan
-    map : callable or concurrent.futures.Executor, optional
-        ``map(run_task, tasks)``; default the builtin (serial).
+    pool : None, executor, object with ``.map``, or map-like callable, optional
+        Where the runs go (:func:`alys.core.pool.as_pool`); default in this process.
+        Results never depend on it.
     path : str, optional
         Where to write the JSON result atomically.
+    progress : bool or callable, optional
+        :func:`alys.core.progress.reporter`: ``True`` a bar on stderr, ``False`` nothing
+        (default), a callable ``progress(done, total)`` after every run.
+    map : deprecated
+        The earlier name of ``pool`` (a ``DeprecationWarning``; removed in the next version).
+
+    Returns
+    -------
+    StudyResult
     """
     t0 = time.perf_counter()
-    runs = list(_mapper(map)(run_task, tasks(plan)))
+    runner = as_pool(pool_keyword(pool, map, "map", "run_study"), name="pool" if map is None else "map")
+    todo = tasks(plan)
+    runs = [None] * len(todo)
+    with reporter(progress, len(todo), "fluidisation study") as bar:
+        for i, run in runner.run(run_task, enumerate(todo)):
+            runs[i] = run
+            bar.update()
     rows = []
     for case in plan.cases:
         for init in plan.initial:

@@ -28,7 +28,7 @@ import numpy as np
 
 from alys.core._version import __version__
 from alys.core.errors import InputError
-from alys.core.progress import progress as _progress
+from alys.core.progress import reporter as _reporter
 from alys.core.result import make_provenance
 from alys.numerics.stats import blocking_error
 from . import checkpoint as _ck
@@ -309,8 +309,8 @@ class Engine:
             ``resume``.
         max_wall_s : float, optional
             Stop (status 1) after this wall time.
-        show : bool, optional
-            Progress bar on stderr (default on, shown after a few seconds).
+        show : bool or callable, optional
+            ``progress=`` (:func:`alys.core.progress.reporter`); None: on, a bar after a few seconds.
         """
         t_start = _now()
         if checkpoint is not None:
@@ -326,8 +326,7 @@ class Engine:
         next_rec = (self.k // self.every + 1) * self.every
         last_ck = _now()
         status, message = 0, "finished"
-        bar = _progress(int(self.total.sum()), f"lattice L={self.L} B={B}",
-                        enabled=True if show is None else bool(show))
+        bar = _reporter(True if show is None else show, int(self.total.sum()), f"lattice L={self.L} B={B}")
         done_prev = int(self.k.sum())
         bar.update(done_prev)
         it = 0

@@ -15,7 +15,7 @@ import numpy as np
 
 from alys.core._version import __version__
 from alys.core.io import atomic_write, to_jsonable
-from alys.core.progress import get_map
+from alys.core.pool import as_pool
 from alys.core.result import Result, make_provenance
 from alys.numerics.fitting.plots import plot_flow_curve
 from ._checks import seed_record, seed_sequence
@@ -148,7 +148,7 @@ def flow_curves(models, gammadot=DEFAULT_RATES, strain=3.0, discard=1.0, seed=0,
     else:
         opts["log"] = None if pool is not None else log
         jobs = [([m], gds, strain, discard, [s], opts) for m, s in zip(models, seeds)]
-        per = [p[0] for p in get_map(pool)(sweep_job, jobs)]
+        per = [p[0] for p in as_pool(pool).map(sweep_job, jobs)]
     return [make_curve(m, per[b], strain, discard, seeds[b], gds) for b, m in enumerate(models)]
 
 

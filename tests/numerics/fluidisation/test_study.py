@@ -18,7 +18,7 @@ SMALL = Plan(rates=tuple(np.logspace(-2, -1, 4)), distances=tuple(np.logspace(-1
 def study(tmp_path_factory):
     path = tmp_path_factory.mktemp("fl") / "study.json"
     with ThreadPoolExecutor(2) as ex:
-        out = run_study(SMALL, map=ex, path=str(path))
+        out = run_study(SMALL, pool=ex, path=str(path))
     return out, path
 
 
