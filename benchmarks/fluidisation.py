@@ -443,7 +443,7 @@ def main(argv=None):
         from alys.numerics.fluidisation.study import DEFAULT, QUICK, run_study
         t0 = time.time()
         with ProcessPoolExecutor(args.workers) as ex:
-            result = run_study(QUICK if args.quick else DEFAULT, map=ex)
+            result = run_study(QUICK if args.quick else DEFAULT, pool=ex)
         doc = result.to_json(os.path.join(OUT, "fluidisation_quick.json" if args.quick else "fluidisation.json"))
         print(f"study: {time.time() - t0:.0f} s on {platform.node()} ({os.cpu_count()} cpus, "
               f"load {os.getloadavg()[0]:.1f})", file=sys.stderr)

@@ -42,7 +42,7 @@ def lattice_scene(n):
 def timed_sweep(scene, pool, folder, tag):
     path = os.path.join(folder, f"{tag}.sqlite")
     t0, c0 = time.perf_counter(), time.process_time()
-    result = sweep(scene, path, map=pool, progress=False)
+    result = sweep(scene, path, pool=pool, progress=False)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     assert result.computed == result.total and result.failed == 0
     if pool is None:

@@ -25,6 +25,7 @@ import time
 import warnings
 from typing import Any, Callable, Optional
 
+from .errors import InputError
 from .pool import get_map
 
 __all__ = ["progress", "reporter", "Reporter", "legacy_callback", "get_map"]
@@ -199,7 +200,6 @@ def reporter(progress: Any, total: int, desc: str = "", delay: float = 2.0, stre
         return Reporter(total, bar=_bar(total, desc, delay=delay, stream=stream))
     if callable(progress):
         return Reporter(total, callback=progress)
-    from .errors import InputError
     raise InputError(f"{name} must be True, False or a callable progress(done, total), got {progress!r}")
 
 
