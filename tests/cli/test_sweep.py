@@ -1,10 +1,16 @@
 """``alys sweep``: the issue's lattice scene, JSON keys, reuse on rerun, --workers, failures
-(exit 3, --retry-failed), --reuse-any-version, and refused stores (exit 2, one line)."""
+(exit 3, --retry-failed), --reuse-any-version, refused stores (exit 2, one line), and
+workers that end with the sweep (SIGTERM, Ctrl-C, SIGKILL)."""
 from __future__ import annotations
 
 import json
+import os
 import pathlib
+import signal
 import sqlite3
+import subprocess
+import sys
+import time
 
 import pytest
 
@@ -124,3 +130,98 @@ def test_usage_errors(capsys, tmp_path):
     assert main(["sweep", str(scene), "--store", "s", "--workers", "0"]) == 2
     assert main(["sweep", str(scene), "--store", "s", "--workers", "2", "--scheduler", "tcp://x:1"]) == 2
     assert "not allowed with" in capsys.readouterr().err
+
+
+# ----------------------------------------------------------------------------- worker processes
+
+#: Three lattice tasks of minutes each: the workers are busy when the signal comes.
+SLOW = """\
+[lattice]
+L = 16
+gamma_c = 0.02
+strain = 400.0
+discard = 1.0
+seeds = [1, 2, 3]
+[protocol]
+method = "lattice"
+gammadot = [0.01]
+"""
+
+
+def _descendants(pid):
+    """The pids of every live, non-zombie descendant of ``pid`` (from /proc)."""
+    parent = {}
+    for name in os.listdir("/proc"):
+        if name.isdigit():
+            try:
+                with open(f"/proc/{name}/stat") as fh:
+                    fields = fh.read().rsplit(")", 1)[1].split()
+            except (FileNotFoundError, ProcessLookupError, IndexError):
+                continue
+            if fields[0] != "Z":
+                parent[int(name)] = int(fields[1])
+    out, todo = set(), [pid]
+    while todo:
+        p = todo.pop()
+        kids = [c for c, pp in parent.items() if pp == p]
+        out.update(kids)
+        todo += kids
+    return out
+
+
+def _until(predicate, seconds):
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(0.05)
+    return predicate()
+
+
+def _alive(pids):
+    return {p for p in pids if os.path.exists(f"/proc/{p}") and open(f"/proc/{p}/stat").read().rsplit(")", 1)[1].split()[0] != "Z"}
+
+
+@pytest.fixture
+def busy_sweep(tmp_path):
+    """An ``alys sweep --workers 2`` subprocess whose workers run; yields (process, its descendants)."""
+    scene = write(tmp_path, SLOW)
+    env = {**os.environ, "PYTHONWARNINGS": "ignore"}
+    proc = subprocess.Popen([sys.executable, "-m", "alys", "sweep", str(scene), "--store", str(tmp_path / "s.sqlite"),
+                             "--workers", "2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    kids = set()
+    try:
+        # the forkserver, its two workers and the resource tracker
+        assert _until(lambda: len(_descendants(proc.pid)) >= 3, 60), "workers did not start"
+        time.sleep(1.0)                                  # let the workers take their first tasks
+        kids = _descendants(proc.pid)
+        yield proc, kids
+    finally:
+        kids |= _descendants(proc.pid)
+        if proc.poll() is None:
+            proc.kill()
+        for pid in _alive(kids):                         # before reading: a live worker holds the pipes
+            os.kill(pid, signal.SIGKILL)
+        proc.communicate(timeout=30)
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+@pytest.mark.parametrize("sig, status", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_a_signal_ends_the_sweep_and_its_workers(busy_sweep, sig, status):
+    """Rejects workers, forkserver or tracker outliving a sweep stopped by SIGTERM or Ctrl-C (issue 25)."""
+    proc, kids = busy_sweep
+    assert _alive(kids)
+    proc.send_signal(sig)
+    assert proc.wait(30) == status
+    assert _until(lambda: not _alive(kids), 5), _alive(kids)
+    err = proc.stderr.read().strip().splitlines()
+    assert len(err) == 1 and "interrupted" in err[0] and "Traceback" not in err[0]
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_workers_end_after_the_sweep_is_killed(busy_sweep):
+    """Rejects workers left running after SIGKILL of their sweep (no handler runs then)."""
+    proc, kids = busy_sweep
+    proc.kill()
+    proc.wait(30)
+    assert _until(lambda: not _alive(kids), 5), _alive(kids)
