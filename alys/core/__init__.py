@@ -4,5 +4,7 @@ model       the model description of eqs. (1)-(3), with exact (SymPy-friendly) p
 result      the result contract (``Result``, ``provenance()``, ``to_dataframe()``)
 errors      ``InputError``, ``MissingExtra``, ``SolverError``
 io          atomic writes and validated reads
-progress    progress bars and the one pool convention
+progress    the one meaning of ``progress=`` (True, False/None, or a callable (done, total)) and the bar
+pool        the one pool convention (``pool=``: None, an executor, ``.map`` or a map-like callable)
+store       the one store interface (SQLite, validated on read, stale claims taken over)
 """

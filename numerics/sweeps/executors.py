@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from typing import Any, Optional
 
-from alys.core.pool import IN_FLIGHT, POLL_S, Pool, as_pool, workers_of
+from alys.core.pool import IN_FLIGHT, POLL_S, Pool, as_pool, pool_keyword, workers_of
 
 from .worker import failed
 
@@ -38,7 +38,7 @@ class _Runner:
         return self.pool.run(fn, items, on_error=failed)
 
 
-def runner(pool: Any = None, window: Optional[int] = None, name: str = "pool") -> _Runner:
+def runner(pool: Any = None, window: Optional[int] = None, name: str = "pool", *, map: Any = None) -> _Runner:
     """The runner of ``pool``.
 
     Parameters
@@ -49,6 +49,8 @@ def runner(pool: Any = None, window: Optional[int] = None, name: str = "pool") -
         Tasks in flight on a submit-style executor (default two per worker).
     name : str
         The keyword named in the error message.
+    map : deprecated
+        The earlier name of ``pool`` (a ``DeprecationWarning``; removed in the next version).
 
     Returns
     -------
@@ -60,4 +62,6 @@ def runner(pool: Any = None, window: Optional[int] = None, name: str = "pool") -
     InputError
         ``pool`` is none of these.
     """
+    if map is not None:
+        pool, name = pool_keyword(pool, map, "map", "runner"), "map"
     return _Runner(as_pool(pool, window, name=name))

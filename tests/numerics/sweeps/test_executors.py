@@ -168,6 +168,8 @@ def test_pool_keyword_warns_for_the_old_name_and_refuses_both():
     with pytest.raises(InputError, match="not both"):
         pool_keyword("p", map, "map", "f")
     assert isinstance(as_pool(as_pool(None)), Pool)
+    with pytest.warns(DeprecationWarning, match="runner: map="):
+        assert runner(map=lambda f, xs: [f(x) for x in xs]).name == "map"
 
 
 # ----------------------------------------------------------------------------- sweeps on pool=
