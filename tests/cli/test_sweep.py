@@ -186,7 +186,7 @@ def _alive(pids):
 def busy_sweep(tmp_path):
     """An ``alys sweep --workers 2`` subprocess whose workers run; yields (process, its descendants)."""
     scene = write(tmp_path, SLOW)
-    env = {**os.environ, "PYTHONWARNINGS": "ignore"}
+    env = {**os.environ, "PYTHONWARNINGS": "ignore", "PYTHONFAULTHANDLER": "1"}
     proc = subprocess.Popen([sys.executable, "-m", "alys", "sweep", str(scene), "--store", str(tmp_path / "s.sqlite"),
                              "--workers", "2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     kids = set()
@@ -212,7 +212,12 @@ def test_a_signal_ends_the_sweep_and_its_workers(busy_sweep, sig, status):
     proc, kids = busy_sweep
     assert _alive(kids)
     proc.send_signal(sig)
-    assert proc.wait(30) == status
+    try:
+        assert proc.wait(30) == status
+    except subprocess.TimeoutExpired:                    # say where it hangs (faulthandler's dump)
+        proc.send_signal(signal.SIGABRT)
+        proc.wait(10)
+        pytest.fail(f"the sweep did not exit after {sig!r}:\n{proc.stderr.read()[-4000:]}")
     assert _until(lambda: not _alive(kids), 5), _alive(kids)
     err = proc.stderr.read().strip().splitlines()
     assert len(err) == 1 and "interrupted" in err[0] and "Traceback" not in err[0]
