@@ -36,7 +36,7 @@ import stat
 import threading
 import time
 import uuid
-from typing import Any, Dict, Optional, Tuple
+from typing import Any, Dict, Tuple
 
 from ._version import __version__
 from .errors import InputError
