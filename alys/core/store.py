@@ -200,11 +200,12 @@ class Store:
     def _tx(self, db=None):
         """One write transaction (BEGIN IMMEDIATE: writers queue, readers go on)."""
         db = self._db if db is None else db
-        db.execute("BEGIN IMMEDIATE")
         try:
+            db.execute("BEGIN IMMEDIATE")
             yield db
-        except BaseException:
-            db.execute("ROLLBACK")
+        except BaseException:               # Ctrl-C included, even between BEGIN and the body
+            if db.in_transaction:
+                db.execute("ROLLBACK")
             raise
         db.execute("COMMIT")
 
