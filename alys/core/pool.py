@@ -42,6 +42,8 @@ __all__ = ["Pool", "as_pool", "get_map", "workers_of", "worker_pool", "pool_keyw
 IN_FLIGHT = 2
 #: Seconds between polls of futures that are not ``concurrent.futures`` futures (dask's).
 POLL_S = 0.05
+#: Longest single wait of the main thread for a future: the bound on how late a signal is handled.
+WAKE_S = 0.25
 #: Seconds between two checks of the watchdog of a worker of :func:`worker_pool`.
 WATCH_INTERVAL = 0.5
 
@@ -202,8 +204,13 @@ def _wait(futures):
     if not futures:
         return []
     if all(isinstance(f, cf.Future) for f in futures):
-        done, _ = cf.wait(futures, return_when=cf.FIRST_COMPLETED)
-        return [f for f in futures if f in done]
+        # never one unbounded wait: a SIGINT or SIGTERM that the OS hands to another thread
+        # (the pool's, a store's heartbeat) wakes no lock the main thread sleeps on, and
+        # Python runs signal handlers only when the main thread runs
+        while True:
+            done, _ = cf.wait(futures, timeout=WAKE_S, return_when=cf.FIRST_COMPLETED)
+            if done:
+                return [f for f in futures if f in done]
     while True:
         done = [f for f in futures if f.done()]
         if done:

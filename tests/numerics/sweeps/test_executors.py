@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import multiprocessing.pool
+import signal
 import threading
 import time
 import warnings
@@ -222,3 +223,36 @@ def test_run_study_takes_pool_progress_and_still_map(monkeypatch):
     with cf.ThreadPoolExecutor(2) as ex, pytest.warns(DeprecationWarning, match="map="):
         old = study.run_study(study.QUICK, map=ex)
     assert [r["value"] for r in old.runs] == [r["value"] for r in out.runs]
+
+
+INTERRUPTED = '''
+import concurrent.futures, os, signal, time
+from alys.core.pool import as_pool
+ex = concurrent.futures.ThreadPoolExecutor(1)
+ex.submit(time.sleep, 0).result()                 # the worker thread exists, SIGINT unblocked in it
+signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})  # the OS must now hand SIGINT to the worker
+print("ready", flush=True)
+try:
+    list(as_pool(ex).run(time.sleep, [("a", 60)]))
+except KeyboardInterrupt:
+    print("interrupted", flush=True)
+    os._exit(130)                                 # not waiting for the sleeping worker thread
+'''
+
+
+@pytest.mark.skipif(not hasattr(signal, "pthread_sigmask"), reason="needs pthread_sigmask (POSIX)")
+def test_a_signal_handed_to_another_thread_still_interrupts_the_wait(tmp_path):
+    """Rejects an unbounded wait for a future: Ctrl-C delivered to a pool thread would never be seen."""
+    import subprocess
+    import sys
+    proc = subprocess.Popen([sys.executable, "-c", INTERRUPTED], stdout=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline().strip() == "ready"
+        time.sleep(0.3)
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(10) == 130
+        assert proc.stdout.read().strip() == "interrupted"
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
