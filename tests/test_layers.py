@@ -35,9 +35,10 @@ FOLDERS = {"alys": "alys", "asymptotics": "alys.asymptotics", "numerics": "alys.
 LAYER_FOLDERS = {"alys/core": 0, "asymptotics": 1, "numerics": 2, "alys": 3}
 
 #: Third-party (or slow standard-library) modules that may be imported inside a function.
-DEFERRABLE = {"matplotlib", "numba", "tqdm", "dask", "pyfftw", "scipy", "sympy", "importlib.metadata"}
+DEFERRABLE = {"matplotlib", "numba", "tqdm", "dask", "pyfftw", "pandas", "xarray", "scipy", "sympy",
+              "importlib.metadata"}
 #: Optional dependencies: a module of ours importing one at top level may itself be deferred.
-OPTIONAL = {"matplotlib", "numba", "tqdm", "dask", "pyfftw"}
+OPTIONAL = {"matplotlib", "numba", "tqdm", "dask", "pyfftw", "pandas", "xarray"}
 
 
 def layer(name):

@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import _version
-from .errors import SolverError
+from .errors import MissingExtra, SolverError
 
 __all__ = ["Result", "SolverError", "make_provenance", "PROVENANCE_KEYS", "table_columns"]
 
@@ -121,7 +121,6 @@ def _pandas():
     try:
         import pandas
     except ImportError:
-        from .errors import MissingExtra
         raise MissingExtra("pandas", "pandas", "to_dataframe()") from None
     return pandas
 

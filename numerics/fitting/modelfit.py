@@ -34,6 +34,7 @@ from alys.core.result import Result, SolverError, make_provenance
 from alys.numerics.stats import covariance, propagate, residual_bootstrap
 from .least_squares import (as_1d, bootstrap_result, check_count, check_flow_curve, chi_square,
                             correlation, format_report, seed_record, unpack_curve, weights)
+from .hb import fit_hb
 from .plots import plot_curve_fit
 from .scaled_curve import U_RANGE, ScaledCurve, alpha_c, model_stress
 
@@ -528,7 +529,6 @@ def _regime(prob, p, lo, hi, max_nfev, ratio, ratio_err, chisq, nfree):
 
 def _against_hb(x, y, err, residuals, chisq, N, k):
     """The Herschel-Bulkley fit of the same points, and AIC/BIC of both descriptions."""
-    from .hb import fit_hb
     hb = fit_hb(x, y, err, residuals=residuals)
     chi_hb = float(np.sum(np.asarray(hb.residuals) ** 2))
 

@@ -27,6 +27,9 @@ from alys.core.errors import InputError
 from alys.core.io import read_bytes
 from alys.core.model import Dirac, Laws, Model
 from alys.core.result import Result, make_provenance
+from alys.numerics import meanfield, transient
+
+from .plots import _axes
 
 __all__ = ["Prediction", "predict", "PROTOCOLS", "fitted_model"]
 
@@ -54,7 +57,6 @@ class Prediction(Result):
 
     def plot(self, ax=None):
         """The prediction against its natural axis, with units; returns the Axes."""
-        from .plots import _axes
         ax = _axes(ax)
         if self.protocol == "saos":
             ax.plot(self.omega, self.storage_modulus, "o-", label="G′ [Pa]")
@@ -177,7 +179,6 @@ def predict(fit, protocol, *, sample=None, modulus=None, tau=None, shear_rate=No
         An unknown protocol, a fit without model parameters, a missing or non-positive
         argument, or both ``modulus`` and ``tau``.
     """
-    from alys.numerics import meanfield, transient
     if protocol not in PROTOCOLS:
         raise InputError(f"protocol must be one of {', '.join(PROTOCOLS)}, got {protocol!r}")
     sigma_c, alpha, G0tau, x0, fit_ok, fit_message = _parameters(fit, sample)

@@ -33,6 +33,7 @@ from alys.core.result import Result, make_provenance
 from alys.numerics.stats import PASS_SIGMAS, verdict
 
 from .data import read_flow_curves
+from .plots import _axes
 from .powerlaw import fit_power_law
 from .window import window_scan
 
@@ -75,7 +76,6 @@ class ScenarioTest(Result):
     def plot(self, ax=None):
         """G0, tau and the flow curve's excess stress against the shear rate, each divided by
         its fitted power law's value at the window's lowest rate, with the fits; returns the Axes."""
-        from .plots import _axes
         ax = _axes(ax)
         lo = self.window[0]
         ref = self.flow_scan.reference

@@ -28,8 +28,8 @@ def numbers(result):
 
 def test_dask_executor_and_client_equal_the_builtin_map(tmp_path, lattice_scene, client):
     serial = sweep(lattice_scene, tmp_path / "serial.sqlite", progress=False)
-    executor = sweep(lattice_scene, tmp_path / "executor.sqlite", map=client.get_executor(), progress=False)
-    direct = sweep(lattice_scene, tmp_path / "client.sqlite", map=client, progress=False)
+    executor = sweep(lattice_scene, tmp_path / "executor.sqlite", pool=client.get_executor(), progress=False)
+    direct = sweep(lattice_scene, tmp_path / "client.sqlite", pool=client, progress=False)
     assert executor.computed == direct.computed == 4 and executor.executor == direct.executor == "submit"
     assert numbers(executor) == numbers(serial) == numbers(direct)
 

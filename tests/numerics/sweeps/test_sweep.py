@@ -49,14 +49,14 @@ def test_streams_are_keyed_by_the_task(tmp_path, lattice_scene):
 def test_same_results_on_every_executor(tmp_path, lattice_scene):
     serial = sweep(lattice_scene, tmp_path / "serial.sqlite", progress=False)
     with concurrent.futures.ThreadPoolExecutor(2) as ex:
-        threads = sweep(lattice_scene, tmp_path / "threads.sqlite", map=ex, progress=False)
+        threads = sweep(lattice_scene, tmp_path / "threads.sqlite", pool=ex, progress=False)
     ctx = multiprocessing.get_context("forkserver")
     with concurrent.futures.ProcessPoolExecutor(2, mp_context=ctx) as ex:
-        procs = sweep(lattice_scene, tmp_path / "procs.sqlite", map=ex, progress=False)
+        procs = sweep(lattice_scene, tmp_path / "procs.sqlite", pool=ex, progress=False)
     with multiprocessing.pool.ThreadPool(2) as pool:         # an object with .map only
-        pooled = sweep(lattice_scene, tmp_path / "pool.sqlite", map=pool, progress=False)
-    builtin = sweep(lattice_scene, tmp_path / "builtin.sqlite", map=map, progress=False)
-    mapped = sweep(lattice_scene, tmp_path / "callable.sqlite", map=lambda f, xs: [f(x) for x in xs],
+        pooled = sweep(lattice_scene, tmp_path / "pool.sqlite", pool=pool, progress=False)
+    builtin = sweep(lattice_scene, tmp_path / "builtin.sqlite", pool=map, progress=False)
+    mapped = sweep(lattice_scene, tmp_path / "callable.sqlite", pool=lambda f, xs: [f(x) for x in xs],
                    progress=False)
     assert serial.executor == "serial" and threads.executor == procs.executor == "submit"
     assert pooled.executor == mapped.executor == "map"
@@ -113,9 +113,9 @@ def test_other_versions_are_not_reused_unless_asked(tmp_path, mean_field_scene, 
         assert store.counts()["done"] == 8
 
 
-def test_bad_map_and_bad_scene(tmp_path, mean_field_scene):
-    with pytest.raises(InputError, match="map must be"):
-        sweep(mean_field_scene, tmp_path / "s.sqlite", map=42, progress=False)
+def test_bad_pool_and_bad_scene(tmp_path, mean_field_scene):
+    with pytest.raises(InputError, match="pool must be"):
+        sweep(mean_field_scene, tmp_path / "s.sqlite", pool=42, progress=False)
     mean_field_scene["model"]["alpha"] = [0.2, -1]
     with pytest.raises(InputError, match="model.alpha is invalid"):
         sweep(mean_field_scene, tmp_path / "s.sqlite", progress=False)
