@@ -55,7 +55,9 @@ def run(args):
                              group_col=args.group_col, err_col=args.err_col, branches=args.branches)
     for w in table.warnings:
         print(f"alys fit: warning: {w}", file=sys.stderr)
+    from alys.core.progress import reporter
     out, bounded, fits = [], [], []
+    bar = reporter(bool(args.model or args.partial), len(table.samples), desc="model fits")
     for s in table.samples:
         f = fit_hb(s.gammadot, s.sigma_M, s.sigma_M_err, residuals=args.residuals,
                    bootstrap=args.bootstrap, seed=args.seed)
@@ -87,6 +89,8 @@ def run(args):
         row["provenance"] = _provenance(args, s, f, scan, model)
         out.append(row)
         fits.append((s, f, row["n_err"]))
+        bar.update()
+    bar.close()
     units = table.units
     head = (f"# {args.file}: shear rate {table.columns['x']!r} [{units['x'] or '?'}], "
             f"stress {table.columns['y']!r} [{units['y'] or '?'}]"
