@@ -1,8 +1,11 @@
 """Lattice measurements of ``alys verify``: sweeps and the three ways of reading an exponent.
 
 A lattice check names the flow curves it needs (:class:`CurveKey`); every distinct curve
-of a run is swept once, on its own random stream, by :func:`sweep` (one task of the
-worker pool). The stream of a curve is fixed by the list of every curve of the run: child
+of a run is swept once, on its own random stream. Curves of the same
+:class:`LatticeSettings` (same size, rates and strains: the same steps) are swept in lock
+step as one batch, one task of the worker pool (:func:`curve_groups`, :func:`sweep_group`):
+one ``(B, L, L)`` array, one FFT call and one element-wise pass per step for the whole
+batch, each member bitwise equal to its solo sweep (:func:`sweep`). The stream of a curve is fixed by the list of every curve of the run: child
 ``i`` of ``SeedSequence(seed)`` for the ``i``-th distinct curve of that seed (whatever its
 size or rates), or the root itself when the run has a single curve of that seed
 (:func:`curve_seeds`). A curve therefore gets the same stream whether it is swept in a
@@ -31,9 +34,12 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from alys.numerics.fitting import window_scan
-from alys.numerics.lattice import LatticeModel, calibrate, calibrated_test, collapse, flow_curves
+from alys.numerics.lattice import LatticeModel, calibrate, calibrated_test, collapse
+from alys.numerics.lattice._checks import seed_sequence
+from alys.numerics.lattice.sweep import make_curve, sweep as _sweep_runs
 
-__all__ = ["LatticeSettings", "CurveKey", "curve_seeds", "sweep", "free_fit", "collapse_fit",
+__all__ = ["LatticeSettings", "CurveKey", "curve_seeds", "curve_groups", "sweep", "sweep_group", "free_fit",
+           "collapse_fit",
            "calibrated_fit", "calibration_error", "curve_info"]
 
 
@@ -116,11 +122,56 @@ def curve_seeds(keys):
     return out
 
 
+#: Most curves advanced in one batch (a batch step costs about B solo FFTs plus one set of passes).
+MAX_BATCH = 8
+
+
+def curve_groups(keys):
+    """The distinct curves of ``keys`` in lock-step batches: a tuple of tuples of :class:`CurveKey`.
+
+    Curves batch when they share their :class:`LatticeSettings` (size, rates, strains: every
+    member takes the same steps, so none waits for another), at most :data:`MAX_BATCH` to a
+    batch, in the order of ``keys``. The batch changes no number: each member of
+    :func:`sweep_group` is bitwise equal to :func:`sweep` of that curve alone (tested).
+    """
+    groups = {}
+    for key in dict.fromkeys(keys):
+        groups.setdefault(key.settings, []).append(key)
+    return tuple(tuple(g[i:i + MAX_BATCH]) for g in groups.values() for i in range(0, len(g), MAX_BATCH))
+
+
+def sweep_group(keys, seeds):
+    """Sweep the curves ``keys`` (one settings) in one lock-step batch, curve ``b`` on stream ``seeds[b]``.
+
+    Parameters
+    ----------
+    keys : sequence of CurveKey
+        Curves of the same :class:`LatticeSettings` (as :func:`curve_groups` makes them).
+    seeds : sequence of numpy.random.SeedSequence
+        One stream per curve (:func:`curve_seeds`).
+
+    Returns
+    -------
+    list of LatticeFlowCurve
+        Curve ``b`` is bitwise equal to ``sweep(keys[b], seeds[b])``; its ``wall_s`` is the
+        batch's wall time per rate.
+    """
+    keys, seeds = list(keys), [seed_sequence(x) for x in seeds]
+    if len(keys) != len(seeds) or not keys:
+        raise ValueError("sweep_group needs one seed per curve and at least one curve")
+    s = keys[0].settings
+    if any(k.settings != s for k in keys):
+        raise ValueError("curves of one batch must share their LatticeSettings")
+    models = [k.model() for k in keys]
+    gds = tuple(sorted((float(g) for g in s.rates), reverse=True))
+    per = _sweep_runs(models, gds, s.strain, s.discard, seeds, first_strain=s.first_strain,
+                      first_discard=s.first_discard, progress=False)
+    return [make_curve(m, per[b], s.strain, s.discard, seeds[b], gds) for b, m in enumerate(models)]
+
+
 def sweep(key, seed):
-    """Sweep the curve ``key`` on the stream ``seed``; returns a ``LatticeFlowCurve``."""
-    s = key.settings
-    return flow_curves([key.model()], s.rates, s.strain, s.discard, seed, first_strain=s.first_strain,
-                       first_discard=s.first_discard, progress=False)[0]
+    """Sweep the curve ``key`` alone on the stream ``seed``; returns a ``LatticeFlowCurve``."""
+    return sweep_group([key], [seed])[0]
 
 
 def _window(curves):

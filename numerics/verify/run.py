@@ -1,8 +1,8 @@
 """Running the checks: :func:`verify`, its worker pool, and the output files.
 
 Work is spread over a ``pool`` as independent tasks: one per mean-field check and one
-per distinct lattice curve. A lattice check is measured in this process as soon as its
-curves are in. Every finished row goes to the resume store at once, so an interrupted
+per lock-step batch of lattice curves (``lattice.curve_groups``). A lattice check is
+measured in this process as soon as its curves are in. Every finished row goes to the resume store at once, so an interrupted
 run loses only the tasks in flight.
 
 Worker processes end with their parent: :func:`worker_pool` starts each worker with a
@@ -27,7 +27,7 @@ from alys.core.result import make_provenance
 
 from .catalog import select
 from .figures import figures
-from .lattice import curve_seeds, sweep
+from .lattice import curve_groups, curve_seeds, sweep_group
 from .store import ResumeStore
 from .table import PASS_SIGMAS, VerifyResult
 
@@ -111,13 +111,13 @@ def _measure_pending(todo, rows, seeds, pool, finish):
     lattice = [i for i in pending if todo[i].curves()]
     needed = list(dict.fromkeys(k for i in lattice for k in todo[i].curves()))
     tasks = [("row", i, (_measure, todo[i])) for i in pending if not todo[i].curves()]
-    tasks += [("curve", k, (sweep, k, seeds[k])) for k in needed]
+    tasks += [("curves", g, (sweep_group, g, [seeds[k] for k in g])) for g in curve_groups(needed)]
     curves = {}
     for (what, ref, _), value in _completed(pool, tasks):
         if what == "row":
             finish(ref, value)
             continue
-        curves[ref] = value
+        curves.update(zip(ref, value))
         for i in lattice:
             if rows[i] is None and all(k in curves for k in todo[i].curves()):
                 finish(i, todo[i].measure(curves))
