@@ -198,9 +198,13 @@ class Engine:
         """New thresholds for ``counts[b]`` yields of each member, in flat (member-major) order."""
         if self.B == 1:
             return self.members[0].model.draw_thresholds(self.rngs[0], int(counts[0]), self.Gthr[0])
-        draws = np.empty(int(np.sum(counts)))
+        drawing = counts.nonzero()[0]
+        if drawing.size == 1:                   # the common case of a lock-step batch: one member yields
+            b = int(drawing[0])
+            return self.members[b].model.draw_thresholds(self.rngs[b], int(counts[b]), self.Gthr[b])
+        draws = np.empty(int(counts.sum()))
         pos = 0
-        for b in np.nonzero(counts)[0]:
+        for b in drawing:
             c = int(counts[b])
             draws[pos:pos + c] = self.members[b].model.draw_thresholds(self.rngs[b], c, self.Gthr[b])
             pos += c
