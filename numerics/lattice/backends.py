@@ -36,7 +36,7 @@ except ImportError:  # fall back to the public API (tested by forcing this branc
     _r2c = _c2r = None
 
 __all__ = ["NumpyBackend", "NumbaBackend", "FFTWBackend", "FFTWNumpyBackend", "FFTW32Backend", "make_backend",
-           "NAMES"]
+           "NAMES", "REGISTRY", "auto", "installed"]
 
 NAMES = ("numpy", "numba", "fftw", "fftw32")
 
@@ -119,7 +119,10 @@ class NumpyBackend:
         if self.fftw or _r2c is not None:
             self._forward()
             np.multiply(self.Pv, self.K2, out=self.Pv)          # real view: no complex*real casting
-            self.P[:, 0, 0] += e.load
+            # the drive on q = 0 as numpy adds a real to a complex number, on the real view
+            # (no casting): + load on the real part, + 0.0 on the imaginary part (-0.0 -> 0.0)
+            self.Pv[:, 0, 0] += e.load
+            self.Pv[:, 0, 1] += 0.0
             self._inverse()
         else:  # public scipy.fft API (allocates)
             P = sfft.rfft2(e.tmp, axes=(-2, -1), workers=1)
@@ -253,6 +256,62 @@ class FFTW32Backend(FFTWBackend):
 
     name = "fftw32"
     transform_dtype = np.float32
+
+
+#: The engines a user can name: ``name -> (extras needed, bitwise equal to the numpy path)``.
+#: ``'fftw'`` runs its passes in numba when numba is installed, in numpy ufuncs otherwise.
+REGISTRY = {
+    "numpy": ((), True),
+    "numba": (("numba",), True),
+    "fftw": (("pyfftw",), False),
+    "fftw32": (("numba", "pyfftw"), False),
+}
+
+#: From this linear size up, ``'auto'`` prefers ``'fftw32'`` to ``'fftw'`` (single-precision
+#: transforms pay once the transforms dominate a step; below it the two tie and ``'fftw'``
+#: keeps the whole step in float64). Measured in ``benchmarks/results/lattice.md``.
+FFTW32_FROM_L = 128
+
+
+def installed(name):
+    """Whether the extras of engine ``name`` are importable."""
+    have = {"numba": _nb.available(), "pyfftw": _fftw.available()}
+    return all(have[x] for x in REGISTRY[name][0])
+
+
+def auto(L, bitwise=False):
+    """The engine ``backend='auto'`` takes at size ``L``: the fastest installed, validated one.
+
+    Every engine of :data:`REGISTRY` is validated against the numpy path: ``'numba'``
+    bitwise (same operations in the same order), ``'fftw'`` and ``'fftw32'``
+    statistically (seed-averaged ``sigma_M`` within its standard error; tests and the
+    accuracy table of ``benchmarks/results/lattice.md``). In the order measured on a
+    2-core machine (CPU time per step, interleaved repetitions, minima; the speed table
+    and the ``auto`` rows of ``benchmarks/results/lattice.md``):
+
+    * ``'fftw32'`` at ``L >= FFTW32_FROM_L`` and ``'fftw'`` below (pyFFTW's measured plans
+      are about twice as fast as pocketfft, which is 40-65 % of a numpy step);
+    * ``'numba'``: the passes around pocketfft fused into compiled loops, 1.6x numpy at
+      L = 32, 1.1-1.3x at L = 128 where pocketfft (identical in both) is about 60 % of a
+      step. Its one-off cost is loading the compiled kernels, about 0.2 s per process:
+      a benchmark that starts a process per repetition and runs a few thousand steps at
+      L = 128 sees numba *slower* than numpy (0.2 s over 3300 steps is 60 us/step);
+    * ``'numpy'``.
+
+    Parameters
+    ----------
+    L : int
+    bitwise : bool
+        Only engines bitwise equal to the numpy path (``'numba'`` or ``'numpy'``): runs
+        reproducible bit for bit across processes and whatever extras are installed.
+
+    Returns
+    -------
+    str
+    """
+    order = ("numba", "numpy") if bitwise else (
+        ("fftw32", "fftw") if L >= FFTW32_FROM_L else ("fftw", "fftw32")) + ("numba", "numpy")
+    return next(name for name in order if installed(name))
 
 
 def make_backend(name, eng):
