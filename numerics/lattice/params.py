@@ -72,6 +72,7 @@ from __future__ import annotations
 import numpy as np
 
 from alys.core.errors import InputError, MissingExtra
+from . import backends as _backends
 from . import engine as _engine
 from . import fft as _fftw
 from . import kernels as _nb
@@ -109,14 +110,14 @@ def _places(g0_in):
     return tuple(p for p in PLACES if p in places)
 
 
-def _backend(backend):
-    if backend not in ("auto", "numpy", "numba", "fftw", "fftw32"):
+def _backend(backend, L):
+    if backend != "auto" and backend not in _backends.REGISTRY:
         raise InputError(f"backend must be 'auto', 'numpy', 'numba', 'fftw' or 'fftw32', got {backend!r}")
     if backend in ("numba", "fftw32") and not _nb.available():
         raise MissingExtra("numba", "fast", f"backend={backend!r}")
     if backend in ("fftw", "fftw32") and not _fftw.available():
         raise MissingExtra("pyfftw", "fftw", f"backend={backend!r}")
-    return ("numba" if _nb.available() else "numpy") if backend == "auto" else backend
+    return _backends.auto(L) if backend == "auto" else backend
 
 
 class LatticeModel:
@@ -153,14 +154,22 @@ class LatticeModel:
         Name in :data:`PRESETS`; explicit keyword arguments override it.
     backend : {'auto', 'numpy', 'numba', 'fftw', 'fftw32'}
         Per-step kernels (:mod:`.backends`): numpy ufuncs, or fused compiled loops
-        (numba, the optional extra ``alys[fast]``). Both give bitwise-identical
-        runs; ``'auto'`` (default) takes numba when it is installed. ``'fftw'``
-        (extra ``alys[fftw]``, pyFFTW) runs the numba passes around FFTW
-        transforms, equal to the numpy path to round-off per step and
+        (numba, the optional extra ``alys[fast]``); the two give bitwise-identical
+        runs. ``'fftw'`` (extra ``alys[fftw]``, pyFFTW) runs the numba passes around
+        FFTW transforms, equal to the numpy path to round-off per step and
         statistically over a run, not bitwise (tolerance in :mod:`.fft`).
         ``'fftw32'`` (both extras) is the fastest at large ``L``: the same, with
         the transforms in single precision around a state kept in ``dtype``
         (statistically equal; see :class:`.backends.FFTW32Backend`).
+        ``'auto'`` (default) takes the fastest installed engine, every one of which
+        is validated against the numpy path (:func:`.backends.auto`, which gives
+        the measurements): ``'fftw32'`` from ``L = 128`` and ``'fftw'`` below it
+        when pyFFTW is installed, else ``'numba'`` when numba is, else ``'numpy'``
+        (the default install). With pyFFTW, ``'auto'`` is therefore statistically,
+        not bitwise, equal to the numpy path, and bitwise reproducible within a
+        process (across processes after :func:`.fft.import_wisdom`); name
+        ``'numba'`` or ``'numpy'`` for runs reproducible bit for bit anywhere.
+        The name resolved is kept in :attr:`backend`.
 
     Raises
     ------
@@ -174,7 +183,7 @@ class LatticeModel:
     def __init__(self, L, gamma_c=0.01, *, g0=1.0, psi1=0.0, psi2=0.0, g0_in="full", E_mean=None, E_min=None,
                  G_thr=None, tau_f=1.0, dt=0.01, wavevector="continuum", control="strain", dtype=np.float64,
                  preset=None, backend="auto"):
-        self.backend = _backend(backend)
+        self.backend = _backend(backend, check_L(L))
         base = dict(PRESETS["default"])
         if preset is not None:
             if preset not in PRESETS:

@@ -13,6 +13,7 @@ from alys.numerics.lattice import (LatticeFlowCurve, LatticeModel, LatticeState,
                               propagator, real_space_propagator)
 from alys.numerics.lattice.analysis import hb_fit
 from alys.numerics.lattice.engine import run_members
+from alys.numerics.lattice import backends, fft as lattice_fft
 
 
 # ----------------------------------------------------------------------------- propagator conventions
@@ -209,10 +210,33 @@ def test_backend_choice_is_validated(monkeypatch):
     monkeypatch.setattr(nb, "available", lambda: False)
     with pytest.raises(ImportError, match=r"alys\[fast\]"):
         LatticeModel(8, backend="numba")
+    monkeypatch.setattr(lattice_fft, "available", lambda: False)
     assert LatticeModel(8).backend == "numpy"            # 'auto' falls back to numpy
 
 
-@pytest.mark.parametrize("backend", ["numpy", "auto"])
+@pytest.mark.parametrize("have, L, expected", [
+    ((), 32, "numpy"), (("numba",), 32, "numba"), (("numba",), 256, "numba"),
+    (("pyfftw",), 32, "fftw"), (("pyfftw",), 128, "fftw"),
+    (("numba", "pyfftw"), 64, "fftw"), (("numba", "pyfftw"), 128, "fftw32")])
+def test_auto_takes_the_fastest_installed_engine(monkeypatch, have, L, expected):
+    # rejects: an 'auto' that keeps numba when pyFFTW's engines are installed (the issue-29 choice), that
+    # takes fftw32 without numba, or that names an engine whose extras are missing
+    import alys.numerics.lattice.kernels as nb
+    monkeypatch.setattr(nb, "available", lambda: "numba" in have)
+    monkeypatch.setattr(lattice_fft, "available", lambda: "pyfftw" in have)
+    assert backends.auto(L) == expected
+    assert backends.auto(L, bitwise=True) == ("numba" if "numba" in have else "numpy")
+    assert all(backends.installed(x) == all(e in have for e in backends.REGISTRY[x][0]) for x in backends.NAMES)
+
+
+def test_every_engine_auto_can_take_is_validated():
+    # rejects: an engine in the registry that is neither bitwise equal to numpy nor in the statistical test
+    assert set(backends.REGISTRY) == set(backends.NAMES)
+    statistical = {name for name, (_, bitwise) in backends.REGISTRY.items() if not bitwise}
+    assert statistical == {"fftw", "fftw32"}             # test_fft.py compares both with the numpy path
+
+
+@pytest.mark.parametrize("backend", ["numpy", backends.auto(16, bitwise=True)])
 def test_seeded_regression_value(backend):
     r = LatticeModel(16, backend=backend).run(0.02, 1.0, 42, discard=0.5, progress=False)
     assert r.steps == 5000 and r.steps_jumped == 104
