@@ -36,6 +36,7 @@ import numpy as np
 from alys.numerics.fitting import window_scan
 from alys.numerics.lattice import LatticeModel, calibrate, calibrated_test, collapse
 from alys.numerics.lattice._checks import seed_sequence
+from alys.numerics.lattice.backends import auto as engine_for
 from alys.numerics.lattice.sweep import make_curve, sweep as _sweep_runs
 
 __all__ = ["LatticeSettings", "CurveKey", "curve_seeds", "curve_groups", "sweep", "sweep_group", "free_fit",
@@ -100,8 +101,13 @@ class CurveKey:
     g0_in: str = "full"
 
     def model(self):
-        """The :class:`alys.numerics.lattice.LatticeModel` of this curve."""
-        return LatticeModel(self.settings.L, self.gamma_c, psi1=self.psi1, psi2=self.psi2, g0_in=self.g0_in)
+        """The :class:`alys.numerics.lattice.LatticeModel` of this curve.
+
+        Its engine is the fastest one bitwise equal to the numpy path (numba when installed,
+        else numpy): a row's numbers do not depend on the extras installed or on the run.
+        """
+        return LatticeModel(self.settings.L, self.gamma_c, psi1=self.psi1, psi2=self.psi2, g0_in=self.g0_in,
+                            backend=engine_for(self.settings.L, bitwise=True))
 
 
 def curve_seeds(keys):
