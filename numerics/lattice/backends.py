@@ -36,7 +36,7 @@ except ImportError:  # fall back to the public API (tested by forcing this branc
     _r2c = _c2r = None
 
 __all__ = ["NumpyBackend", "NumbaBackend", "FFTWBackend", "FFTWNumpyBackend", "FFTW32Backend", "make_backend",
-           "NAMES", "REGISTRY", "auto", "installed"]
+           "NAMES", "REGISTRY", "auto", "installed", "short_run", "NUMBA_LOAD_S"]
 
 NAMES = ("numpy", "numba", "fftw", "fftw32")
 
@@ -68,6 +68,8 @@ class NumpyBackend:
         # the forward transform's input: the source row itself, or its copy in the transforms' precision
         self.src = eng.tmp if dtype == eng.dtype else _fftw.aligned_empty((B, L, L), dtype)
         self.Pv = self.P.view(dtype)
+        # views of q = 0 (real and imaginary parts): in-place ufuncs on them skip `a[i] += b`'s read-back
+        self.P00, self.P01 = self.Pv[:, 0, 0], self.Pv[:, 0, 1]
         self.K2 = np.repeat(eng.K, 2, axis=-1).astype(dtype)
         self.flat = {a: getattr(eng, a).reshape(-1) for a in ("nmask", "sc_eff", "sc_next", "rec_thr", "acc")}
         self.yb = np.empty((B, L, L), bool)
@@ -121,8 +123,8 @@ class NumpyBackend:
             np.multiply(self.Pv, self.K2, out=self.Pv)          # real view: no complex*real casting
             # the drive on q = 0 as numpy adds a real to a complex number, on the real view
             # (no casting): + load on the real part, + 0.0 on the imaginary part (-0.0 -> 0.0)
-            self.Pv[:, 0, 0] += e.load
-            self.Pv[:, 0, 1] += 0.0
+            np.add(self.P00, e.load, out=self.P00)
+            np.add(self.P01, 0.0, out=self.P01)
             self._inverse()
         else:  # public scipy.fft API (allocates)
             P = sfft.rfft2(e.tmp, axes=(-2, -1), workers=1)
@@ -267,10 +269,12 @@ REGISTRY = {
     "fftw32": (("numba", "pyfftw"), False),
 }
 
-#: From this linear size up, ``'auto'`` prefers ``'fftw32'`` to ``'fftw'`` (single-precision
-#: transforms pay once the transforms dominate a step; below it the two tie and ``'fftw'``
-#: keeps the whole step in float64). Measured in ``benchmarks/results/lattice.md``.
-FFTW32_FROM_L = 128
+#: From this linear size up, ``'auto'`` prefers ``'fftw32'`` to ``'fftw'``: single-precision
+#: transforms pay once the transforms dominate a step (L = 256: 690 against 925 us/step in
+#: ``benchmarks/results/lattice.md``); at L <= 128 the two tie within the noise of this machine
+#: (``lattice_auto.md``: 94 and 103 us/step at L = 128, median ratios 0.51 and 0.50) and
+#: ``'fftw'`` keeps the whole step in float64.
+FFTW32_FROM_L = 256
 
 
 def installed(name):
@@ -289,13 +293,17 @@ def auto(L, bitwise=False):
     2-core machine (CPU time per step, interleaved repetitions, minima; the speed table
     and the ``auto`` rows of ``benchmarks/results/lattice.md``):
 
-    * ``'fftw32'`` at ``L >= FFTW32_FROM_L`` and ``'fftw'`` below (pyFFTW's measured plans
-      are about twice as fast as pocketfft, which is 40-65 % of a numpy step);
-    * ``'numba'``: the passes around pocketfft fused into compiled loops, 1.6x numpy at
-      L = 32, 1.1-1.3x at L = 128 where pocketfft (identical in both) is about 60 % of a
-      step. Its one-off cost is loading the compiled kernels, about 0.2 s per process:
-      a benchmark that starts a process per repetition and runs a few thousand steps at
-      L = 128 sees numba *slower* than numpy (0.2 s over 3300 steps is 60 us/step);
+    * ``'fftw32'`` at ``L >= FFTW32_FROM_L`` and ``'fftw'`` below: pyFFTW's measured plans
+      are about twice as fast as pocketfft, so 0.35x, 0.45x and 0.5x the numpy step's CPU
+      time at L = 32, 64, 128 (``lattice_auto.md``);
+    * ``'numba'``: the passes around pocketfft fused into compiled loops, 0.6x, 0.7x and
+      0.8x the numpy step at L = 32, 64, 128 (pocketfft, the same in both, is most of a
+      step at L = 128; the fused loops are vectorised and single-threaded, as numpy is).
+      Its one-off cost is loading the compiled kernels, about 0.3 s per process: a
+      benchmark that starts a process per repetition and runs a few thousand steps at
+      L = 128 sees numba *slower* than numpy, which is what issue 29 measured (273
+      against 212 us/step). Under ``'auto'`` such a short run takes numpy instead
+      (:func:`short_run`; bitwise the same numbers);
     * ``'numpy'``.
 
     Parameters
@@ -312,6 +320,28 @@ def auto(L, bitwise=False):
     order = ("numba", "numpy") if bitwise else (
         ("fftw32", "fftw") if L >= FFTW32_FROM_L else ("fftw", "fftw32")) + ("numba", "numpy")
     return next(name for name in order if installed(name))
+
+
+#: CPU seconds a process spends loading numba's cached lattice kernels on their first call
+#: (``benchmarks/results/lattice_auto.md``: 0.28 s at L = 128; compiling them is longer).
+NUMBA_LOAD_S = 0.3
+
+
+def numba_saving(N):
+    """CPU seconds saved per member-step by the numba engine over numpy at ``N`` sites (a fit to
+    ``benchmarks/results/lattice_auto.md``: 16, 20 and 35-40 us at L = 32, 64, 128; kept below them)."""
+    return 1e-5 + 1.6e-9 * N
+
+
+def short_run(member_steps, N):
+    """Whether a run of ``member_steps`` at ``N`` sites is too short to repay loading numba's kernels.
+
+    Only asked while the kernels are not loaded in this process yet; the numpy engine then
+    runs instead (bitwise the same numbers). This is why numba measured *slower* than numpy
+    in a benchmark of a few thousand steps per fresh process at L = 128 (issue 29): the
+    ~0.3 s load spread over 3300 steps is ~60 us/step, more than the ~40 us/step it saves.
+    """
+    return not _nb.loaded() and member_steps * numba_saving(N) < NUMBA_LOAD_S
 
 
 def make_backend(name, eng):

@@ -34,6 +34,7 @@ from alys.numerics.stats import blocking_error
 from . import checkpoint as _ck
 from . import kernels as _nb
 from ._checks import finite, positive, seed_record, seed_sequence
+from . import backends as _backends
 from .backends import make_backend
 from .fft import aligned_empty
 from .results import LatticeRun, LatticeState
@@ -144,6 +145,9 @@ class Engine:
         # them): once per step, never twice, or a just-recovered site could re-yield with no step
         self._transitioned = False
         self._init_arrays(members)
+        if (self.backend_name == "numba" and getattr(model, "backend_auto", False)
+                and _backends.short_run(int(self.total.sum()), self.N)):
+            self.backend_name = "numpy"         # bitwise the same run, without loading the kernels
         self.backend = make_backend(self.backend_name, self)
 
     def _init_arrays(self, members):
@@ -262,7 +266,7 @@ class Engine:
         n = 0
         self.backend.transitions(True)
         while True:
-            if (self.nplastic[0] == 0) if self.B == 1 else (self.nplastic == 0).any():
+            if (self.nplastic[0] == 0) if self.B == 1 else not self.nplastic.all():
                 self._transitioned = True
                 break
             if fused is None or free == 1:
@@ -342,7 +346,7 @@ class Engine:
                 all_active = bool(self.active.all())
                 if not all_active and not self.active.any():
                     break
-                if all_active and not (self.nplastic == 0).any():
+                if all_active and self.nplastic.all():
                     it += self._lockstep(next_rec, all_idx)
                 self._iteration(all_active, all_idx, next_rec)
                 next_rec = (self.k // self.every + 1) * self.every

@@ -22,7 +22,7 @@ try:
 except ImportError:  # the numpy engine is used instead
     numba = None
 
-__all__ = ["available", "transitions", "spectral", "advance", "advance_transitions", "ROWS",
+__all__ = ["available", "loaded", "transitions", "spectral", "advance", "advance_transitions", "ROWS",
            "SIG", "NMASK", "SC_EFF", "SC_NEXT", "REC_THR", "ACC", "TMP"]
 
 #: Rows of the stacked state, shape (ROWS, B*N): stress, ``n dt/tau_f``, threshold
@@ -35,6 +35,11 @@ ROWS = 7
 def available():
     """Whether numba is importable (then ``backend='auto'`` compiles these kernels)."""
     return numba is not None
+
+
+def loaded():
+    """Whether this process has already compiled or loaded the kernels (their one-off cost is paid)."""
+    return numba is not None and bool(advance_transitions.signatures) and bool(transitions.signatures)
 
 
 def _transitions(S, active, rec, scale, N, yields, ycount, nplastic, src):

@@ -163,13 +163,16 @@ class LatticeModel:
         (statistically equal; see :class:`.backends.FFTW32Backend`).
         ``'auto'`` (default) takes the fastest installed engine, every one of which
         is validated against the numpy path (:func:`.backends.auto`, which gives
-        the measurements): ``'fftw32'`` from ``L = 128`` and ``'fftw'`` below it
+        the measurements): ``'fftw32'`` from ``L = 256`` and ``'fftw'`` below it
         when pyFFTW is installed, else ``'numba'`` when numba is, else ``'numpy'``
         (the default install). With pyFFTW, ``'auto'`` is therefore statistically,
         not bitwise, equal to the numpy path, and bitwise reproducible within a
         process (across processes after :func:`.fft.import_wisdom`); name
         ``'numba'`` or ``'numpy'`` for runs reproducible bit for bit anywhere.
-        The name resolved is kept in :attr:`backend`.
+        The name resolved is kept in :attr:`backend`. A run too short to repay
+        loading numba's compiled kernels (about 0.3 s per process) takes the numpy
+        engine for ``'numba'`` under ``'auto'``: the two are bitwise equal, so only
+        the time changes (:func:`.backends.short_run`).
 
     Raises
     ------
@@ -184,6 +187,8 @@ class LatticeModel:
                  G_thr=None, tau_f=1.0, dt=0.01, wavevector="continuum", control="strain", dtype=np.float64,
                  preset=None, backend="auto"):
         self.backend = _backend(backend, check_L(L))
+        #: 'auto' was asked for: a short run may take numpy for numba (bitwise the same; see backends.short_run)
+        self.backend_auto = backend == "auto"
         base = dict(PRESETS["default"])
         if preset is not None:
             if preset not in PRESETS:
@@ -268,7 +273,8 @@ class LatticeModel:
     def _with(self, **changes):
         kw = dict(g0=self.g0, psi1=self.psi1, psi2=self.psi2, g0_in=self.g0_in, E_mean=self.E_mean,
                   E_min=self.E_min, G_thr=self.G_thr, tau_f=self.tau_f, dt=self.dt, wavevector=self.wavevector,
-                  control=self.control, dtype=self.dtype, preset=self.preset, backend=self.backend)
+                  control=self.control, dtype=self.dtype, preset=self.preset,
+                  backend="auto" if self.backend_auto else self.backend)
         gc = changes.pop("gamma_c", self.gamma_c)
         L = changes.pop("L", self.L)
         kw.update(changes)

@@ -217,7 +217,7 @@ def test_backend_choice_is_validated(monkeypatch):
 @pytest.mark.parametrize("have, L, expected", [
     ((), 32, "numpy"), (("numba",), 32, "numba"), (("numba",), 256, "numba"),
     (("pyfftw",), 32, "fftw"), (("pyfftw",), 128, "fftw"),
-    (("numba", "pyfftw"), 64, "fftw"), (("numba", "pyfftw"), 128, "fftw32")])
+    (("numba", "pyfftw"), 128, "fftw"), (("numba", "pyfftw"), 256, "fftw32")])
 def test_auto_takes_the_fastest_installed_engine(monkeypatch, have, L, expected):
     # rejects: an 'auto' that keeps numba when pyFFTW's engines are installed (the issue-29 choice), that
     # takes fftw32 without numba, or that names an engine whose extras are missing
@@ -227,6 +227,22 @@ def test_auto_takes_the_fastest_installed_engine(monkeypatch, have, L, expected)
     assert backends.auto(L) == expected
     assert backends.auto(L, bitwise=True) == ("numba" if "numba" in have else "numpy")
     assert all(backends.installed(x) == all(e in have for e in backends.REGISTRY[x][0]) for x in backends.NAMES)
+
+
+def test_a_short_auto_run_skips_loading_the_numba_kernels(monkeypatch):
+    # rejects: an 'auto' that loads numba's kernels (~0.3 s) for a run they cannot repay (issue 29), or one
+    # that gives up numba for a long run or for an explicit backend='numba'
+    import alys.numerics.lattice.kernels as nb
+    monkeypatch.setattr(nb, "available", lambda: True)
+    monkeypatch.setattr(nb, "loaded", lambda: False)
+    monkeypatch.setattr(lattice_fft, "available", lambda: False)
+    m = LatticeModel(16)
+    assert m.backend == "numba" and m.backend_auto and m._with(gamma_c=0.02).backend_auto
+    short = run_members([m], [0.02], 0.02, [1])[0]               # 100 steps
+    assert short.backend == "numpy"
+    assert backends.short_run(100, 256) and not backends.short_run(10 ** 6, 256)
+    monkeypatch.setattr(nb, "loaded", lambda: True)
+    assert not backends.short_run(100, 256)                     # once loaded, numba costs nothing more
 
 
 def test_every_engine_auto_can_take_is_validated():
