@@ -36,7 +36,8 @@ except ImportError:  # fall back to the public API (tested by forcing this branc
     _r2c = _c2r = None
 
 __all__ = ["NumpyBackend", "NumbaBackend", "FFTWBackend", "FFTWNumpyBackend", "FFTW32Backend", "make_backend",
-           "NAMES", "REGISTRY", "auto", "installed", "short_run", "NUMBA_LOAD_S"]
+           "NAMES", "REGISTRY", "auto", "installed", "short_run", "engine_for_run",
+           "NUMBA_LOAD_S", "FFTW_PLAN_S"]
 
 NAMES = ("numpy", "numba", "fftw", "fftw32")
 
@@ -306,6 +307,9 @@ def auto(L, bitwise=False):
       (:func:`short_run`; bitwise the same numbers);
     * ``'numpy'``.
 
+    FFTW's planning costs about 0.6 s per new transform shape and process; a run too
+    short to repay it takes the fastest bitwise engine instead (:func:`engine_for_run`).
+
     Parameters
     ----------
     L : int
@@ -342,6 +346,34 @@ def short_run(member_steps, N):
     ~0.3 s load spread over 3300 steps is ~60 us/step, more than the ~40 us/step it saves.
     """
     return not _nb.loaded() and member_steps * numba_saving(N) < NUMBA_LOAD_S
+
+
+#: CPU seconds FFTW_MEASURE spends planning a new transform pair in a process (1.21 s for the
+#: first step of a fresh process at L = 128 against numpy's 0.61 s; ``lattice_auto.md``).
+FFTW_PLAN_S = 0.6
+
+
+def fftw_saving(N):
+    """CPU seconds saved per member-step by the FFTW engines over the bitwise ones at ``N`` sites (kept
+    below ``lattice_auto.md``: 11-25 us at L = 32, 80-140 us at L = 128)."""
+    return 1e-5 + 4e-9 * N
+
+
+def engine_for_run(name, member_steps, N, L):
+    """The engine an ``'auto'`` model resolved to ``name`` runs for ``member_steps`` at ``N`` sites.
+
+    ``'auto'`` minimises the CPU time of the run, one-off costs included. An FFTW engine
+    whose planning (:data:`FFTW_PLAN_S`) the run cannot repay gives way to the fastest
+    bitwise engine; that depends on the run's size only, so a run's numbers stay fixed by
+    its parameters and seed. ``'numba'`` gives way to numpy when its kernels are not
+    loaded yet and the run cannot repay loading them (:func:`short_run`); the two are
+    bitwise equal, so only the time depends on what the process ran before.
+    """
+    if name in ("fftw", "fftw32") and member_steps * fftw_saving(N) < FFTW_PLAN_S:
+        name = auto(L, bitwise=True)
+    if name == "numba" and short_run(member_steps, N):
+        name = "numpy"
+    return name
 
 
 def make_backend(name, eng):

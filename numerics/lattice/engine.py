@@ -145,9 +145,8 @@ class Engine:
         # them): once per step, never twice, or a just-recovered site could re-yield with no step
         self._transitioned = False
         self._init_arrays(members)
-        if (self.backend_name == "numba" and getattr(model, "backend_auto", False)
-                and _backends.short_run(int(self.total.sum()), self.N)):
-            self.backend_name = "numpy"         # bitwise the same run, without loading the kernels
+        if getattr(model, "backend_auto", False):  # one-off costs (kernel loading, FFTW plans) count
+            self.backend_name = _backends.engine_for_run(self.backend_name, int(self.total.sum()), self.N, L)
         self.backend = make_backend(self.backend_name, self)
 
     def _init_arrays(self, members):

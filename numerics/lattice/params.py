@@ -169,10 +169,11 @@ class LatticeModel:
         not bitwise, equal to the numpy path, and bitwise reproducible within a
         process (across processes after :func:`.fft.import_wisdom`); name
         ``'numba'`` or ``'numpy'`` for runs reproducible bit for bit anywhere.
-        The name resolved is kept in :attr:`backend`. A run too short to repay
-        loading numba's compiled kernels (about 0.3 s per process) takes the numpy
-        engine for ``'numba'`` under ``'auto'``: the two are bitwise equal, so only
-        the time changes (:func:`.backends.short_run`).
+        The name resolved is kept in :attr:`backend`. Under ``'auto'`` a run too
+        short to repay an engine's one-off cost takes the next engine: FFTW's plans
+        (about 0.6 s) give way to the fastest bitwise engine, numba's kernel loading
+        (about 0.3 s per process) to numpy, which is bitwise equal to it
+        (:func:`.backends.engine_for_run`); the run's ``backend`` says which ran.
 
     Raises
     ------

@@ -50,7 +50,7 @@ def test_stress_control_goes_through_the_shared_engine(monkeypatch):
     monkeypatch.setattr(engine.Engine, "_iteration", spy)
     r = LatticeModel(8, control="stress").run_stress(0.1, 1.0, 1, sample=0.1)
     assert calls and set(calls) == {"stress"}
-    assert isinstance(r, LatticeRun) and r.backend == backends.auto(8)      # the engine 'auto' resolved to
+    assert isinstance(r, LatticeRun) and r.backend in backends.NAMES        # a short run: see engine_for_run
     assert r.final_state.sigma.shape == (8, 8)
 
 

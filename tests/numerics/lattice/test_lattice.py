@@ -245,6 +245,19 @@ def test_a_short_auto_run_skips_loading_the_numba_kernels(monkeypatch):
     assert not backends.short_run(100, 256)                     # once loaded, numba costs nothing more
 
 
+def test_a_short_auto_run_skips_the_fftw_plans(monkeypatch):
+    # rejects: an 'auto' that plans FFTW (~0.6 s) for a run that cannot repay it, or that gives FFTW up for a
+    # long run; the fallback is the fastest bitwise engine, chosen by the run's size alone
+    import alys.numerics.lattice.kernels as nb
+    monkeypatch.setattr(nb, "available", lambda: True)
+    monkeypatch.setattr(nb, "loaded", lambda: True)
+    monkeypatch.setattr(lattice_fft, "available", lambda: True)
+    assert backends.engine_for_run("fftw", 100, 256, 16) == "numba"
+    assert backends.engine_for_run("fftw32", 10 ** 7, 256 ** 2, 256) == "fftw32"
+    assert backends.engine_for_run("fftw", 10 ** 7, 32 ** 2, 32) == "fftw"
+    assert backends.engine_for_run("numpy", 10, 256, 16) == "numpy"
+
+
 def test_every_engine_auto_can_take_is_validated():
     # rejects: an engine in the registry that is neither bitwise equal to numpy nor in the statistical test
     assert set(backends.REGISTRY) == set(backends.NAMES)
