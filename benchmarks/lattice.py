@@ -3,6 +3,7 @@
 Run from the repository root::
 
     python -m benchmarks.lattice bench            # speed table -> benchmarks/results/lattice.md
+    python -m benchmarks.lattice auto             # 'auto' against 'numpy' -> benchmarks/results/lattice_auto.md
     python -m benchmarks.lattice dt               # dt study    -> benchmarks/results/lattice_dt.json
     python -m benchmarks.lattice reference        # the L=32 reference run, several seeds
     python -m benchmarks.lattice fig3 --L 32 --strain 4
@@ -215,6 +216,104 @@ def _bench_text(rows, acc, reps, load0):
         f"{mean[k] - mean['ref']:+.1e} ± {acc['bias_err'][k]:.1e} ({abs(mean[k] - mean['ref']) / acc['bias_err'][k]:.1f}"
         " errors)" for k in acc["engines"]) + " |")
     return "\n".join(lines) + "\n"
+
+
+def _auto_engines(L):
+    from alys.numerics.lattice import backends
+    out = {"numpy": "numpy", "auto": backends.auto(L), "auto (bitwise)": backends.auto(L, bitwise=True)}
+    for name in backends.NAMES:
+        if backends.installed(name):
+            out.setdefault(name, name)
+    return out
+
+
+_ONE_OFF = """
+import sys, time
+t0 = time.process_time()
+from alys.numerics.lattice import LatticeModel
+m = LatticeModel(int(sys.argv[1]), backend=sys.argv[2])
+t1 = time.process_time()
+m.run(0.01, 0.01 * 0.01, 1, progress=False)          # one step: buffers, kernels (numba: loaded from its cache)
+t2 = time.process_time()
+m.run(0.01, 0.01 * 0.01 * int(sys.argv[3]), 1, progress=False)
+t3 = time.process_time()
+print(t1 - t0, t2 - t1, t3 - t2)
+"""
+
+
+def _one_off(L, backend, steps, reps):
+    """CPU seconds of a fresh process: import, first one-step run (kernel loading), a run of ``steps`` steps."""
+    import subprocess
+    import sys
+    runs = []
+    for _ in range(reps):
+        out = subprocess.run([sys.executable, "-c", _ONE_OFF, str(L), backend, str(steps)], capture_output=True,
+                             text=True, check=True, cwd=os.path.dirname(HERE)).stdout.split()
+        runs.append([float(x) for x in out])
+    return np.min(np.array(runs), axis=0)
+
+
+def bench_auto(sizes=(32, 64, 128, 256), reps=10, out=os.path.join(RESULTS, "lattice_auto.md")):
+    """The row that shows whether ``backend='auto'`` is ever slower than ``'numpy'``.
+
+    Per size, the engine ``'auto'`` resolves to and every installed engine are timed
+    against ``'numpy'`` (per-step CPU cost as in :func:`bench`: the marginal cost between
+    runs of n and 4n steps, interleaved, ``reps`` repetitions, minimum and median of the
+    paired ratios). A ratio ``auto/numpy`` above 1 is a regression of the choice
+    (``numerics/lattice/backends.py: auto``) and is marked ``SLOWER``. The one-off cost of
+    a fresh process (import, first step: numba loads its cached kernels there) is
+    measured separately, since it is what makes numba look slower than numpy in a
+    benchmark that starts a process per repetition.
+    """
+    load0 = os.getloadavg()[0]
+    rows = []
+    for L in sizes:
+        engines = _auto_engines(L)
+        steps = {32: 2000, 64: 1000, 128: 300}.get(L, 80)
+        for name in sorted(set(engines.values())):
+            bench_fast(L, 20, backend=name)        # compilation and FFTW plans outside the timings
+        times = {label: [] for label in engines}
+        for _ in range(reps):
+            for label, name in engines.items():
+                times[label].append(_marginal(lambda k: bench_fast(L, k, backend=name)[0], steps)[0])
+        ref = np.array(times["numpy"])
+        for label, name in engines.items():
+            t = np.array(times[label])
+            ratio, med = t.min() / ref.min(), float(np.median(t / ref))
+            rows.append(dict(L=L, label=label, engine=name, us=t.min() * 1e6, ratio=ratio, ratio_median=med,
+                             slower=bool(label.startswith("auto") and ratio > 1.0 and med > 1.0)))
+            print(rows[-1], flush=True)
+    one_off = []
+    for name in ("numpy", "numba", "fftw", "auto"):
+        if name in ("numpy", "auto") or _available(name):
+            imp, first, run = _one_off(128, name, 3000, 5)
+            one_off.append(dict(engine=name, import_s=imp, first_step_s=first, run_s=run))
+            print(one_off[-1], flush=True)
+    lines = ["# `backend='auto'` against `'numpy'` (the regression row of issues 23 and 29)", "",
+             f"Measured {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, numpy {np.__version__}, numba "
+             f"{_numba_version()}, in a steady state at gammadot=0.01 (gamma_c=0.01), B=1. Per-step CPU cost = "
+             f"marginal cost between runs of n and 4n steps; engines interleaved, {reps} repetitions; minimum, "
+             "and the median of the paired ratios to numpy. `SLOWER` marks an `auto` whose minimum and median "
+             f"ratio both exceed 1. Load average {load0:.1f} at the start and {os.getloadavg()[0]:.1f} at the end "
+             f"on {os.cpu_count()} cores (shared: ratios are meaningful, absolute times less so).", "",
+             "| L | engine | resolves to | us/step | / numpy (min / median pair) | regression |",
+             "|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['L']} | {r['label']} | {r['engine']} | {r['us']:.1f} | {r['ratio']:.2f} / "
+                     f"{r['ratio_median']:.2f} | {'SLOWER' if r['slower'] else ''} |")
+    if one_off:
+        lines += ["", "One-off CPU cost of a fresh process at L = 128 (minimum of 5 processes): import of "
+                  "`alys.numerics.lattice`, the first one-step run (buffers; numba loads its cached kernels, FFTW "
+                  "measures its plans; `auto` is the engine it resolves to at L = 128, run for 3000 steps here, so it "
+                  "pays the same one-off costs), then a 3000-step run.", "", "| engine | import s | first step s | 3000 steps s |",
+                  "|---|---|---|---|"]
+        for o in one_off:
+            lines.append(f"| {o['engine']} | {o['import_s']:.2f} | {o['first_step_s']:.2f} | {o['run_s']:.2f} |")
+    text = "\n".join(lines) + "\n"
+    atomic_write(out, text)
+    atomic_write(os.path.join(RESULTS, "lattice_auto.json"), {"rows": rows, "one_off": one_off})
+    print(text)
+    return rows
 
 
 def _numba_version():
@@ -450,8 +549,8 @@ def _summary_fig4(L):
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("what", choices=["bench", "dt", "reference", "fig3", "fig4", "fig4lr", "point", "all", "summary",
-                                      "fs"])
+    p.add_argument("what", choices=["bench", "auto", "dt", "reference", "fig3", "fig4", "fig4lr", "point", "all",
+                                      "summary", "fs"])
     p.add_argument("--L", type=int, default=None)
     p.add_argument("--strain", type=float, default=4.0)
     p.add_argument("--discard", type=float, default=1.0)
@@ -461,6 +560,8 @@ def main(argv=None):
     a = p.parse_args(argv)
     if a.what == "bench":
         bench()
+    elif a.what == "auto":
+        bench_auto()
     elif a.what == "dt":
         dt_study()
     elif a.what == "reference":
