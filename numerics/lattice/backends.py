@@ -36,7 +36,8 @@ except ImportError:  # fall back to the public API (tested by forcing this branc
     _r2c = _c2r = None
 
 __all__ = ["NumpyBackend", "NumbaBackend", "FFTWBackend", "FFTWNumpyBackend", "FFTW32Backend", "make_backend",
-           "NAMES"]
+           "NAMES", "REGISTRY", "auto", "installed", "short_run", "engine_for_run",
+           "NUMBA_LOAD_S", "FFTW_PLAN_S"]
 
 NAMES = ("numpy", "numba", "fftw", "fftw32")
 
@@ -68,6 +69,8 @@ class NumpyBackend:
         # the forward transform's input: the source row itself, or its copy in the transforms' precision
         self.src = eng.tmp if dtype == eng.dtype else _fftw.aligned_empty((B, L, L), dtype)
         self.Pv = self.P.view(dtype)
+        # views of q = 0 (real and imaginary parts): in-place ufuncs on them skip `a[i] += b`'s read-back
+        self.P00, self.P01 = self.Pv[:, 0, 0], self.Pv[:, 0, 1]
         self.K2 = np.repeat(eng.K, 2, axis=-1).astype(dtype)
         self.flat = {a: getattr(eng, a).reshape(-1) for a in ("nmask", "sc_eff", "sc_next", "rec_thr", "acc")}
         self.yb = np.empty((B, L, L), bool)
@@ -119,7 +122,10 @@ class NumpyBackend:
         if self.fftw or _r2c is not None:
             self._forward()
             np.multiply(self.Pv, self.K2, out=self.Pv)          # real view: no complex*real casting
-            self.P[:, 0, 0] += e.load
+            # the drive on q = 0 as numpy adds a real to a complex number, on the real view
+            # (no casting): + load on the real part, + 0.0 on the imaginary part (-0.0 -> 0.0)
+            np.add(self.P00, e.load, out=self.P00)
+            np.add(self.P01, 0.0, out=self.P01)
             self._inverse()
         else:  # public scipy.fft API (allocates)
             P = sfft.rfft2(e.tmp, axes=(-2, -1), workers=1)
@@ -253,6 +259,121 @@ class FFTW32Backend(FFTWBackend):
 
     name = "fftw32"
     transform_dtype = np.float32
+
+
+#: The engines a user can name: ``name -> (extras needed, bitwise equal to the numpy path)``.
+#: ``'fftw'`` runs its passes in numba when numba is installed, in numpy ufuncs otherwise.
+REGISTRY = {
+    "numpy": ((), True),
+    "numba": (("numba",), True),
+    "fftw": (("pyfftw",), False),
+    "fftw32": (("numba", "pyfftw"), False),
+}
+
+#: From this linear size up, ``'auto'`` prefers ``'fftw32'`` to ``'fftw'``: single-precision
+#: transforms pay once the transforms dominate a step (L = 256: 690 against 925 us/step in
+#: ``benchmarks/results/lattice.md``); at L <= 128 the two tie within the noise of this machine
+#: (``lattice_auto.md``: 94 and 103 us/step at L = 128, median ratios 0.51 and 0.50) and
+#: ``'fftw'`` keeps the whole step in float64.
+FFTW32_FROM_L = 256
+
+
+def installed(name):
+    """Whether the extras of engine ``name`` are importable."""
+    have = {"numba": _nb.available(), "pyfftw": _fftw.available()}
+    return all(have[x] for x in REGISTRY[name][0])
+
+
+def auto(L, bitwise=False):
+    """The engine ``backend='auto'`` takes at size ``L``: the fastest installed, validated one.
+
+    Every engine of :data:`REGISTRY` is validated against the numpy path: ``'numba'``
+    bitwise (same operations in the same order), ``'fftw'`` and ``'fftw32'``
+    statistically (seed-averaged ``sigma_M`` within its standard error; tests and the
+    accuracy table of ``benchmarks/results/lattice.md``). In the order measured on a
+    2-core machine (CPU time per step, interleaved repetitions, minima; the speed table
+    and the ``auto`` rows of ``benchmarks/results/lattice.md``):
+
+    * ``'fftw32'`` at ``L >= FFTW32_FROM_L`` and ``'fftw'`` below: pyFFTW's measured plans
+      are about twice as fast as pocketfft, so 0.35x, 0.45x and 0.5x the numpy step's CPU
+      time at L = 32, 64, 128 (``lattice_auto.md``);
+    * ``'numba'``: the passes around pocketfft fused into compiled loops, 0.6x, 0.7x and
+      0.8x the numpy step at L = 32, 64, 128 (pocketfft, the same in both, is most of a
+      step at L = 128; the fused loops are vectorised and single-threaded, as numpy is).
+      Its one-off cost is loading the compiled kernels, about 0.3 s per process: a
+      benchmark that starts a process per repetition and runs a few thousand steps at
+      L = 128 sees numba *slower* than numpy, which is what issue 29 measured (273
+      against 212 us/step). Under ``'auto'`` such a short run takes numpy instead
+      (:func:`short_run`; bitwise the same numbers);
+    * ``'numpy'``.
+
+    FFTW's planning costs about 0.6 s per new transform shape and process; a run too
+    short to repay it takes the fastest bitwise engine instead (:func:`engine_for_run`).
+
+    Parameters
+    ----------
+    L : int
+    bitwise : bool
+        Only engines bitwise equal to the numpy path (``'numba'`` or ``'numpy'``): runs
+        reproducible bit for bit across processes and whatever extras are installed.
+
+    Returns
+    -------
+    str
+    """
+    order = ("numba", "numpy") if bitwise else (
+        ("fftw32", "fftw") if L >= FFTW32_FROM_L else ("fftw", "fftw32")) + ("numba", "numpy")
+    return next(name for name in order if installed(name))
+
+
+#: CPU seconds a process spends loading numba's cached lattice kernels on their first call
+#: (``benchmarks/results/lattice_auto.md``: 0.28 s at L = 128; compiling them is longer).
+NUMBA_LOAD_S = 0.3
+
+
+def numba_saving(N):
+    """CPU seconds saved per member-step by the numba engine over numpy at ``N`` sites (a fit to
+    ``benchmarks/results/lattice_auto.md``: 16, 20 and 35-40 us at L = 32, 64, 128; kept below them)."""
+    return 1e-5 + 1.6e-9 * N
+
+
+def short_run(member_steps, N):
+    """Whether a run of ``member_steps`` at ``N`` sites is too short to repay loading numba's kernels.
+
+    Only asked while the kernels are not loaded in this process yet; the numpy engine then
+    runs instead (bitwise the same numbers). This is why numba measured *slower* than numpy
+    in a benchmark of a few thousand steps per fresh process at L = 128 (issue 29): the
+    ~0.3 s load spread over 3300 steps is ~60 us/step, more than the ~40 us/step it saves.
+    """
+    return not _nb.loaded() and member_steps * numba_saving(N) < NUMBA_LOAD_S
+
+
+#: CPU seconds FFTW_MEASURE spends planning a new transform pair in a process (1.21 s for the
+#: first step of a fresh process at L = 128 against numpy's 0.61 s; ``lattice_auto.md``).
+FFTW_PLAN_S = 0.6
+
+
+def fftw_saving(N):
+    """CPU seconds saved per member-step by the FFTW engines over the bitwise ones at ``N`` sites (kept
+    below ``lattice_auto.md``: 11-25 us at L = 32, 80-140 us at L = 128)."""
+    return 1e-5 + 4e-9 * N
+
+
+def engine_for_run(name, member_steps, N, L):
+    """The engine an ``'auto'`` model resolved to ``name`` runs for ``member_steps`` at ``N`` sites.
+
+    ``'auto'`` minimises the CPU time of the run, one-off costs included. An FFTW engine
+    whose planning (:data:`FFTW_PLAN_S`) the run cannot repay gives way to the fastest
+    bitwise engine; that depends on the run's size only, so a run's numbers stay fixed by
+    its parameters and seed. ``'numba'`` gives way to numpy when its kernels are not
+    loaded yet and the run cannot repay loading them (:func:`short_run`); the two are
+    bitwise equal, so only the time depends on what the process ran before.
+    """
+    if name in ("fftw", "fftw32") and member_steps * fftw_saving(N) < FFTW_PLAN_S:
+        name = auto(L, bitwise=True)
+    if name == "numba" and short_run(member_steps, N):
+        name = "numpy"
+    return name
 
 
 def make_backend(name, eng):

@@ -34,6 +34,7 @@ from alys.numerics.stats import blocking_error
 from . import checkpoint as _ck
 from . import kernels as _nb
 from ._checks import finite, positive, seed_record, seed_sequence
+from . import backends as _backends
 from .backends import make_backend
 from .fft import aligned_empty
 from .results import LatticeRun, LatticeState
@@ -144,6 +145,8 @@ class Engine:
         # them): once per step, never twice, or a just-recovered site could re-yield with no step
         self._transitioned = False
         self._init_arrays(members)
+        if getattr(model, "backend_auto", False):  # one-off costs (kernel loading, FFTW plans) count
+            self.backend_name = _backends.engine_for_run(self.backend_name, int(self.total.sum()), self.N, L)
         self.backend = make_backend(self.backend_name, self)
 
     def _init_arrays(self, members):
@@ -198,9 +201,13 @@ class Engine:
         """New thresholds for ``counts[b]`` yields of each member, in flat (member-major) order."""
         if self.B == 1:
             return self.members[0].model.draw_thresholds(self.rngs[0], int(counts[0]), self.Gthr[0])
-        draws = np.empty(int(np.sum(counts)))
+        drawing = counts.nonzero()[0]
+        if drawing.size == 1:                   # the common case of a lock-step batch: one member yields
+            b = int(drawing[0])
+            return self.members[b].model.draw_thresholds(self.rngs[b], int(counts[b]), self.Gthr[b])
+        draws = np.empty(int(counts.sum()))
         pos = 0
-        for b in np.nonzero(counts)[0]:
+        for b in drawing:
             c = int(counts[b])
             draws[pos:pos + c] = self.members[b].model.draw_thresholds(self.rngs[b], c, self.Gthr[b])
             pos += c
@@ -258,7 +265,7 @@ class Engine:
         n = 0
         self.backend.transitions(True)
         while True:
-            if (self.nplastic[0] == 0) if self.B == 1 else (self.nplastic == 0).any():
+            if (self.nplastic[0] == 0) if self.B == 1 else not self.nplastic.all():
                 self._transitioned = True
                 break
             if fused is None or free == 1:
@@ -337,7 +344,7 @@ class Engine:
                 all_active = bool(self.active.all())
                 if not all_active and not self.active.any():
                     break
-                if all_active and not (self.nplastic == 0).any():
+                if all_active and self.nplastic.all():
                     it += self._lockstep(next_rec, all_idx)
                 self._iteration(all_active, all_idx, next_rec)
                 next_rec = (self.k // self.every + 1) * self.every
