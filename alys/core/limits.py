@@ -9,7 +9,8 @@ from __future__ import annotations
 
 __all__ = ["MIN_DPS", "MAX_DPS", "PRECISION_RANGE", "RTOL_RANGE", "DEFAULT_RTOL", "MAX_ORDER",
            "DEFAULT_ORDER", "TRANSIENT_RTOL_RANGE", "TRANSIENT_RTOL", "DEGREE_RANGE", "DEFAULT_DEGREE",
-           "NODES_RANGE", "DEFAULT_NODES", "MAX_POINTS", "MAX_TASKS"]
+           "NODES_RANGE", "DEFAULT_NODES", "H_FACTOR_RANGE", "RATIO_RANGE", "H_MAX_RANGE", "TAIL_RANGE",
+           "UNSTRESSED_WIDTH_RANGE", "UNSTRESSED_WIDTH", "MAX_POINTS", "MAX_TASKS"]
 
 #: mpmath precision of the exact solver, in decimal digits (``dps=``, ``--precision``).
 MIN_DPS = 15
@@ -26,15 +27,31 @@ DEFAULT_RTOL = 1e-8
 MAX_ORDER = 4
 DEFAULT_ORDER = 2
 
+# transient
 #: Time-step tolerance of the transient solver.
 TRANSIENT_RTOL_RANGE = (1e-13, 1e-2)
 TRANSIENT_RTOL = 1e-8
-#: Polynomial degree per element of the transient grid.
+#: Polynomial degree per element of the transient grid (``--degree``, ``grid={"p": ...}``).
+#: Degree 2 and 3 are refused: a held-out study found ``p = 2`` 2e-3 off while only the time
+#: error was reported.
 DEGREE_RANGE = (4, 16)
 DEFAULT_DEGREE = 8
 #: Gauss-Legendre nodes of a continuous distribution.
 NODES_RANGE = (2, 256)
 DEFAULT_NODES = 32
+#: The other options of the transient grid (``grid=``): smallest element over the thinnest
+#: layer (lower end open), growth factor of the elements away from +-sigma_c (lower end
+#: open), largest element over sigma_c_min (lower end open), and the domain's half-width
+#: past sigma_c in decay lengths of the widest tail.
+H_FACTOR_RANGE = (0.0, 1.0)
+RATIO_RANGE = (1.0, 4.0)
+H_MAX_RANGE = (0.0, 1.0)
+TAIL_RANGE = (10.0, 1000.0)
+#: Width w of the Gaussian that regularises the delta of ``initial="unstressed"`` (units of
+#: sigma_c; ``unstressed:W``). The start-up peak converges linearly in w
+#: (benchmarks/results/transient_unstressed.md).
+UNSTRESSED_WIDTH_RANGE = (1e-6, 1e-1)
+UNSTRESSED_WIDTH = 1e-4
 
 #: Points of one scene's grid, and tasks of one scene.
 MAX_POINTS = 100_000

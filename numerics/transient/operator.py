@@ -27,13 +27,15 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+from .checks import GRID_DEFAULTS
 from .grid import gll, slice_mesh
 
 __all__ = ["Operator", "discretise", "DEFAULTS"]
 
-#: Discretisation defaults: degree per element, smallest element over the thinnest layer,
+#: Discretisation defaults (:data:`.checks.GRID_DEFAULTS`; their ranges are in
+#: :mod:`alys.core.limits`): degree per element, smallest element over the thinnest layer,
 #: growth factor, largest element over sigma_c_min, tail truncation in decay lengths.
-DEFAULTS = {"p": 8, "h_factor": 0.5, "ratio": 1.6, "h_max": 0.25, "tail": 40.0}
+DEFAULTS = GRID_DEFAULTS
 
 
 class Operator:

@@ -30,12 +30,13 @@ import scipy.sparse.linalg as spla
 from alys.core.errors import InputError
 from alys.core.result import SolverError, make_provenance
 
+from .checks import check_grid, check_integer, check_nodes, check_rtol, finite, renamed
 from .drive import RateDrive
 from .grid import tail_length
 from .initial import parse_initial
 from .integrate import integrate
 from .operator import discretise
-from .protocols import _check_rtol, _check_zero_rate_laws, _finite, _grid_options, imposed_rate, rate_scales
+from .protocols import _check_zero_rate_laws, imposed_rate, rate_scales
 from .results import Spectrum, TimeSeries
 
 __all__ = ["saos", "laos", "steady_discrete", "anderson_step"]
@@ -70,7 +71,8 @@ def _check_omega(omega):
     return omega
 
 
-def saos(model, omega, around_Sigma=None, around="rest:0.01", nodes=None, grid=None):
+@renamed(around_Sigma="reduced_rate")
+def saos(model, omega, reduced_rate=None, around="rest:0.01", nodes=None, grid=None):
     """Linear viscoelastic moduli ``G'(omega)``, ``G''(omega)`` from the linearised eq. (1).
 
     Parameters
@@ -78,11 +80,15 @@ def saos(model, omega, around_Sigma=None, around="rest:0.01", nodes=None, grid=N
     model : alys.core.model.Model
     omega : array_like
         Angular frequencies (> 0), physical units.
-    around_Sigma : float, optional
-        The flowing steady state to oscillate about (parallel superposition). When None,
-        the arrested state ``around`` (needs ``psi1 = psi2 = 0``).
+    reduced_rate : float, optional
+        The reduced rate Sigma of the flowing steady state to oscillate about (parallel
+        superposition; old name ``around_Sigma``). When None, the arrested state ``around``
+        (needs ``psi1 = psi2 = 0``).
     around : str
-        Initial-state spec of the arrested base state (default ``rest:0.01``).
+        Initial-state spec of the arrested base state (default ``rest:0.01``; ``unstressed``
+        is the elastic solid, ``G' = g0``, ``G'' = 0``).
+    nodes, grid
+        As :func:`.protocols.startup`.
 
     Returns
     -------
@@ -91,9 +97,9 @@ def saos(model, omega, around_Sigma=None, around="rest:0.01", nodes=None, grid=N
         base state), ``base_residual`` (``|R(P0)|_1``, zero for a true steady state).
     """
     omega = _check_omega(omega)
-    g = dict(_grid_options(grid))
-    if around_Sigma is not None:
-        gammadot, Sigma0, G0, tau = imposed_rate(model, Sigma=around_Sigma)
+    g, nodes = check_grid(grid), check_nodes(nodes)
+    if reduced_rate is not None:
+        gammadot, Sigma0, G0, tau = imposed_rate(model, reduced_rate=reduced_rate)
         init = parse_initial(f"steady:{Sigma0!r}")
         ell_min, ell_max, _ = rate_scales(model, Sigma0, init, nodes)
         op = discretise(model, ell_min, ell_max, nodes=nodes, **g)
@@ -104,7 +110,8 @@ def saos(model, omega, around_Sigma=None, around="rest:0.01", nodes=None, grid=N
         _check_zero_rate_laws(model, "SAOS around an arrested state")
         init = parse_initial(around)
         lo, hi = init.scales(model, nodes)
-        op = discretise(model, min(lo, 1e-3), max(hi, tail_length(0, float(model.alpha))), nodes=nodes, **g)
+        op = discretise(model, min(lo, 1e-3), max(hi, tail_length(0, float(model.alpha))), nodes=nodes,
+                        extra=init.breakpoints(0.0), **g)
         P0, Sigma0, tau = init.values(op, model, nodes), 0.0, float(model.laws.tau0)
         slope, spec = float(model.laws.g0) * tau, init.spec
     B, U, V = op.linear_parts(P0, Sigma0)
@@ -156,14 +163,15 @@ def anderson_step(X, F, weight):
     return X[-1] + F[-1] - (dX + dF) @ g
 
 
-def laos(model, gamma0, omega, Sigma0=0.0, initial="steady:0.01", periods_max=200, tol=1e-7,
+@renamed(gamma0="strain_amplitude", Sigma0="reduced_rate")
+def laos(model, strain_amplitude, omega, reduced_rate=0.0, initial="steady:0.01", periods_max=200, tol=1e-7,
          rtol=1e-9, samples=64, nodes=None, grid=None):
-    """The periodic orbit at strain amplitude ``gamma0`` and frequency ``omega`` (``psi1 = psi2 = 0``).
+    """The periodic orbit at ``strain_amplitude`` gamma0 and frequency ``omega`` (``psi1 = psi2 = 0``).
 
-    The drift is ``Sigma(t) = Sigma0 + g0 tau0 gamma0 omega cos(omega t)`` (``Sigma0 > 0``
-    superposes a steady flow). The orbit is a fixed point of the period map
-    ``Phi(P(0)) = P(T)`` of eq. (1), found by shooting: ``PLAIN_PERIODS`` plain periods to
-    get near it, then Anderson acceleration of depth ``ANDERSON_DEPTH`` on ``Phi(P) - P``
+    The drift is ``Sigma(t) = Sigma0 + g0 tau0 gamma0 omega cos(omega t)``, ``Sigma0 =
+    reduced_rate >= 0`` superposing a steady flow (old names ``gamma0`` and ``Sigma0``). The
+    orbit is a fixed point of the period map ``Phi(P(0)) = P(T)`` of eq. (1), found by
+    shooting: ``PLAIN_PERIODS`` plain periods to get near it, then Anderson acceleration of depth ``ANDERSON_DEPTH`` on ``Phi(P) - P``
     (mass-weighted least squares; the combinations keep mass 1 because ``Phi`` conserves
     it), which removes the slow Floquet modes that make plain period stepping crawl. The
     orbit is accepted when two *successive* periods (a plain step, taken once the calibrated
@@ -190,15 +198,25 @@ def laos(model, gamma0, omega, Sigma0=0.0, initial="steady:0.01", periods_max=20
         would make ``P``, then ``D``, negative and the time step underflow).
     """
     _check_zero_rate_laws(model, "LAOS")
-    gamma0, omega = _finite(gamma0, "gamma0"), float(_check_omega(omega)[0])
-    rtol = _check_rtol(rtol)
+    gamma0, omega = finite(strain_amplitude, "strain_amplitude"), float(_check_omega(omega)[0])
+    if not gamma0 > 0:
+        raise InputError(f"strain_amplitude must be > 0, got {gamma0!r}")
+    Sigma0 = finite(reduced_rate, "reduced_rate")
+    if Sigma0 < 0:
+        raise InputError(f"reduced_rate (the superposed steady Sigma0) must be >= 0, got {Sigma0!r}")
+    tol = finite(tol, "tol")
+    if not 0 < tol <= 0.1:
+        raise InputError(f"tol must be in (0, 0.1], got {tol!r}")
+    periods_max = check_integer(periods_max, "periods_max", 1, 100_000)
+    samples = check_integer(samples, "samples", 4, 4096)
+    rtol, nodes, grid = check_rtol(rtol), check_nodes(nodes), check_grid(grid)
     g0, tau = float(model.laws.g0), float(model.laws.tau0)
     amp = g0 * tau * gamma0 * omega
     init = parse_initial(initial)
     lo, hi = init.scales(model, nodes)
     op = discretise(model, min(lo, 1e-3, max(amp, 1e-6)),
                     max(hi, tail_length(abs(Sigma0) + amp, float(model.alpha))), nodes=nodes,
-                    **_grid_options(grid))
+                    extra=init.breakpoints(0.0), **grid)
     w = omega * tau    # frequency in reduced time
     drive = RateDrive(op, lambda s: Sigma0 + amp * math.cos(w * s), lambda s: -amp * w * math.sin(w * s))
     period = 2 * math.pi / w
@@ -281,10 +299,10 @@ def laos(model, gamma0, omega, Sigma0=0.0, initial="steady:0.01", periods_max=20
     c1 = c1 * phase
     out.update(harmonics=harmonics, G1_storage=float(-c1.imag / gamma0), G1_loss=float(c1.real / gamma0),
                periods=k, shooting_iterations=accelerated, periodicity_residual=miss,
-               state_residual=float(op.M @ np.abs(run.P - x)), gamma0=gamma0, omega=omega)
+               state_residual=float(op.M @ np.abs(run.P - x)), strain_amplitude=gamma0, omega=omega)
     out._state, out._operator = run.P, op    # the state at the end of the last period
     out._provenance = make_provenance(model.to_dict(), "transient:sem-rodas4", tol=rtol, precision="float64",
-                                      protocol="laos", gamma0=gamma0, omega=omega, Sigma0=Sigma0,
+                                      protocol="laos", strain_amplitude=gamma0, omega=omega, reduced_rate=Sigma0,
                                       initial=init.spec, grid=op.settings, shooting="anderson",
                                       anderson_depth=ANDERSON_DEPTH)
     return out

@@ -18,9 +18,11 @@ import numpy as np
 from scipy.optimize import brentq
 
 from alys.core.errors import InputError
+from alys.core.limits import DEFAULT_NODES, TRANSIENT_RTOL
 from alys.core.result import SolverError, make_provenance
 from alys.numerics.meanfield import steady_state
 
+from .checks import check_grid, check_nodes, check_rtol, finite, renamed
 from .drive import RateDrive, StressControl
 from .grid import tail_length
 from .initial import parse_initial
@@ -34,52 +36,42 @@ __all__ = ["startup", "creep", "relaxation", "imposed_rate", "rate_scales"]
 CREEP_ELL_FLOOR = 1e-5
 
 
-def imposed_rate(model, gammadot=None, Sigma=None):
-    """``(gammadot, Sigma, G0, tau)`` from one of ``gammadot`` or ``Sigma`` through the laws."""
-    if (gammadot is None) == (Sigma is None):
-        raise InputError("give exactly one of gammadot and Sigma")
+def imposed_rate(model, shear_rate=None, reduced_rate=None):
+    """``(gammadot, Sigma, G0, tau)`` from one of ``shear_rate`` or ``reduced_rate`` through the laws."""
+    if (shear_rate is None) == (reduced_rate is None):
+        raise InputError("give exactly one of shear_rate and reduced_rate")
     laws = model.laws
-    if Sigma is not None:
-        Sigma = _finite(Sigma, "Sigma")
+    if reduced_rate is not None:
+        Sigma = finite(reduced_rate, "reduced_rate")
         if Sigma == 0:
-            raise InputError("Sigma must be != 0 (use relaxation for Sigma = 0)")
+            raise InputError("reduced_rate must be != 0 (use relaxation for a zero rate)")
         gammadot = math.copysign(float(laws.gammadot(abs(Sigma))), Sigma)
     else:
-        gammadot = _finite(gammadot, "gammadot")
+        gammadot = finite(shear_rate, "shear_rate")
         if gammadot == 0:
-            raise InputError("gammadot must be != 0 (use relaxation for gammadot = 0)")
+            raise InputError("shear_rate must be != 0 (use relaxation for a zero rate)")
     g = abs(gammadot)
     G0, tau = float(laws.G0(g)), float(laws.tau(g))
     return gammadot, G0 * gammadot * tau, G0, tau
 
 
-def _finite(x, name):
-    try:
-        x = float(x)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} must be a number, got {x!r}") from None
-    if not math.isfinite(x):
-        raise InputError(f"{name} must be finite, got {x!r}")
-    return x
+#: Kept for the modules that imported it (:func:`.checks.finite`).
+_finite = finite
 
 
-def _check_t_end(t_end):
-    t_end = _finite(t_end, "t_end")
-    if not t_end > 0:
-        raise InputError(f"t_end must be > 0, got {t_end}")
-    return t_end
+def _check_duration(duration):
+    duration = finite(duration, "duration")
+    if not duration > 0:
+        raise InputError(f"duration must be > 0, got {duration}")
+    return duration
 
 
-def _check_rtol(rtol):
-    rtol = _finite(rtol, "rtol")
-    if not 1e-13 <= rtol <= 1e-2:
-        raise InputError(f"rtol must be in [1e-13, 1e-2], got {rtol}")
-    return rtol
+_check_rtol = check_rtol
 
 
 def rate_scales(model, Sigma, initial, nodes=None):
     """(thinnest, widest) layer of a run at ``Sigma`` from ``initial``, and the exact steady state."""
-    ss = steady_state(model, [Sigma], nodes=32 if nodes is None else nodes)
+    ss = steady_state(model, [Sigma], nodes=DEFAULT_NODES if nodes is None else nodes)
     d = float(ss.D_tau[0])
     lo, hi = initial.scales(model, nodes)
     ell_min = min(abs(Sigma), math.sqrt(d), lo)
@@ -133,33 +125,35 @@ def _space_error(build, run, stops):
     return float(np.max(np.abs(a[:n] - b[:n]))) if n else None
 
 
-def _grid_options(grid):
-    grid = dict(grid or {})
-    unknown = set(grid) - set(DEFAULTS)
-    if unknown:
-        raise InputError(f"grid options must be among {sorted(DEFAULTS)}, got {sorted(unknown)}")
-    return grid
+_grid_options = check_grid
 
 
-def startup(model, gammadot=None, Sigma=None, t_end=None, initial="quench", rtol=1e-8, nodes=None,
-            grid=None, space_error=False, checkpoint=None, resume=False, progress=False):
-    """Start-up of steady shear at imposed ``gammadot`` (or ``Sigma``) from ``initial``.
+@renamed(gammadot="shear_rate", Sigma="reduced_rate", t_end="duration")
+def startup(model, shear_rate=None, reduced_rate=None, duration=None, initial="quench", rtol=TRANSIENT_RTOL,
+            nodes=None, grid=None, space_error=False, checkpoint=None, resume=False, progress=False):
+    """Start-up of steady shear at imposed ``shear_rate`` (or ``reduced_rate``) from ``initial``.
 
     Parameters
     ----------
     model : alys.core.model.Model
-    gammadot, Sigma : float
-        Exactly one: the shear rate, or ``Sigma = G0 gammadot tau`` (reduced units: equal).
-    t_end : float
-        Duration (physical time units, i.e. those of ``tau0``).
+    shear_rate, reduced_rate : float
+        Exactly one: the shear rate gammadot, or the reduced rate ``Sigma = G0 gammadot tau``
+        (in reduced units they are equal). The names of 0.2, ``gammadot`` and ``Sigma``, still
+        work with a DeprecationWarning.
+    duration : float
+        Duration ``t_end`` (physical time units, i.e. those of ``tau0``; old name ``t_end``).
     initial : str or InitialState
-        ``steady:S``, ``rest:S`` or ``quench`` (see :mod:`.initial`).
+        ``steady:S``, ``rest:S``, ``quench`` or ``unstressed[:W]`` (see :mod:`.initial`).
+        From ``unstressed`` the elastic stage (``P = delta(sigma - Sigma s)``, ``sigma_M = G0
+        gamma``, ``D = 0``) is exact up to ``sigma = sigma_c_min - 8 W``, and is recorded at
+        the output times inside it; the stepping starts there.
     rtol : float
-        Tolerance of the embedded time error, in ``[1e-13, 1e-2]``.
+        Tolerance of the embedded time error, in :data:`alys.core.limits.TRANSIENT_RTOL_RANGE`.
     nodes : int, optional
-        Gauss-Legendre nodes of a continuous distribution (default 32, as the exact solver).
+        Gauss-Legendre nodes of a continuous distribution, in ``NODES_RANGE`` (default
+        ``DEFAULT_NODES``, as the exact solver).
     grid : dict, optional
-        Discretisation options (:data:`.operator.DEFAULTS`).
+        Discretisation options (:data:`.operator.DEFAULTS`; ``p``, the degree, in ``DEGREE_RANGE``).
     space_error : bool
         Also run at degree ``p - 2`` and report the difference as ``error_estimate["sigma"]``.
     checkpoint, resume, progress
@@ -175,14 +169,17 @@ def startup(model, gammadot=None, Sigma=None, t_end=None, initial="quench", rtol
         (``t_peak``, ``t_within`` = first time within 1e-2, 1e-4, 1e-6 of the steady
         ``sigma_M`` for good), ``error_estimate``, ``health``.
     """
-    t_end, rtol = _check_t_end(t_end), _check_rtol(rtol)
-    gammadot, Sigma, G0, tau = imposed_rate(model, gammadot, Sigma)
+    t_end, rtol = _check_duration(duration), check_rtol(rtol)
+    gammadot, Sigma, G0, tau = imposed_rate(model, shear_rate, reduced_rate)
     init = parse_initial(initial)
-    grid = _grid_options(grid)
+    nodes, grid = check_nodes(nodes), check_grid(grid)
     ell_min, ell_max, ss = rate_scales(model, Sigma, init, nodes)
-    extra = (float(model.sigma_c_min),) if init.kind == "quench" else ()
     s_end = t_end / tau
     stops = np.geomspace(s_end * 1e-4, s_end, 41)
+    # unstressed: the exact elastic stage up to s0, where the Gaussian's front reaches sigma_c_min
+    s0 = min(init.elastic_reach(model) / abs(Sigma), s_end)
+    center = math.copysign(abs(Sigma) * s0, Sigma)
+    extra = (float(model.sigma_c_min),) if init.kind == "quench" else tuple(init.breakpoints(center))
     started = _time.perf_counter()
 
     def build(coarse=False):
@@ -190,12 +187,19 @@ def startup(model, gammadot=None, Sigma=None, t_end=None, initial="quench", rtol
         if coarse:
             g["p"] = g.get("p", DEFAULTS["p"]) - 2
         op = discretise(model, ell_min, ell_max, nodes=nodes, extra=extra, **g)
-        P0 = init.values(op, model, nodes)
-        run = integrate(RateDrive(op, Sigma), P0, s_end, rtol=rtol, stops=stops,
-                        record=_observer(op, lambda s, P: Sigma), checkpoint=None if coarse else checkpoint,
-                        resume=resume, show_progress=progress and not coarse, desc="startup",
-                        checkpoint_key=f"startup|{model.key()}|{Sigma!r}|{t_end!r}|{init.spec}|{rtol!r}|"
-                                       f"{nodes}|{sorted(op.settings.items())}")
+        P0 = init.values(op, model, nodes, shift=center) if s0 else init.values(op, model, nodes)
+        record = _observer(op, lambda s, P: Sigma)
+        if s0 >= s_end:           # nothing yields within the run: all of it is elastic
+            run = _elastic(record, P0, [0.0, *stops], Sigma, op)
+        else:
+            run = integrate(RateDrive(op, Sigma), P0, s_end - s0, rtol=rtol, stops=stops[stops > s0] - s0,
+                            record=record, checkpoint=None if coarse else checkpoint,
+                            resume=resume, show_progress=progress and not coarse, desc="startup",
+                            checkpoint_key=f"startup|{model.key()}|{Sigma!r}|{t_end!r}|{init.spec}|{rtol!r}|"
+                                           f"{nodes}|{sorted(op.settings.items())}")
+            if s0:
+                run = _after_elastic(run, _elastic(record, P0, [0.0, *stops[stops < s0]], Sigma, op, s0), s0,
+                                     stops)
         run.op = op
         return run
 
@@ -210,9 +214,46 @@ def startup(model, gammadot=None, Sigma=None, t_end=None, initial="quench", rtol
     out._state = run.P
     out._operator = run.op
     out._provenance = make_provenance(model.to_dict(), "transient:sem-rodas4", tol=rtol, precision="float64",
-                                      protocol="startup", gammadot=gammadot, Sigma=Sigma, t_end=t_end,
-                                      initial=init.spec, grid=run.op.settings)
+                                      protocol="startup", shear_rate=gammadot, reduced_rate=Sigma,
+                                      duration=t_end, initial=init.spec, grid=run.op.settings,
+                                      elastic_until=tau * s0 if s0 else None)
     return out
+
+
+def _elastic(record, P_at_s0, times, Sigma, op, s0=None):
+    """The records of the exact elastic stage of ``unstressed`` at ``times`` (before anything yields).
+
+    ``P = delta(sigma - Sigma s)``: ``sigma_M = Sigma s`` exactly (``<sigma>`` moves with the
+    drift), ``g+- = d = 0``, mass 1. The observer is called once on the state at the stage's
+    end for the keys, whose values are then replaced by the exact ones.
+    """
+    from .integrate import Integration
+    times = np.asarray(times, float)
+    if s0 is not None:
+        times = times[times < s0]
+    base = record(0.0, P_at_s0, None)
+    rec = {k: np.full(len(times), float(v)) for k, v in base.items()}
+    rec["sigma_M"] = Sigma * times
+    for k in ("g_plus", "g_minus", "d", "P_edge"):
+        rec[k] = np.zeros(len(times))
+    rec["mass"] = np.ones(len(times))
+    return Integration(s=times, records=rec, P=P_at_s0, z=None, steps=0, rejected=0, err_sigma_M=0.0,
+                       err_d=0.0)
+
+
+def _after_elastic(run, elastic, s0, stops):
+    """One run of the elastic stage (``0 <= s < s0``) followed by the stepped one, times from 0.
+
+    The stepped times ``s0 + s`` that are output times within round-off are set to them,
+    so that comparisons at ``stops`` (``_space_error``) find them.
+    """
+    s = run.s + s0
+    near = np.searchsorted(stops, s).clip(0, len(stops) - 1)
+    hit = np.isclose(s, stops[near], rtol=1e-12, atol=0)
+    s[hit] = stops[near[hit]]
+    run["records"] = {k: np.concatenate([elastic.records[k], v]) for k, v in run.records.items()}
+    run["s"] = np.concatenate([elastic.s, s])
+    return run
 
 
 def _finish_rate(out, ss, tau):
@@ -243,7 +284,8 @@ def _check_zero_rate_laws(model, what):
                          f"psi1={model.laws.psi1}, psi2={model.laws.psi2}")
 
 
-def relaxation(model, t_end, initial="steady:0.01", strain=None, rtol=1e-8, nodes=None, grid=None,
+@renamed(t_end="duration")
+def relaxation(model, duration, initial="steady:0.01", strain=None, rtol=TRANSIENT_RTOL, nodes=None, grid=None,
                progress=False):
     """Stress relaxation at ``gammadot = 0``: after cessation of flow, or after a step ``strain``.
 
@@ -251,10 +293,11 @@ def relaxation(model, t_end, initial="steady:0.01", strain=None, rtol=1e-8, node
     ----------
     model : alys.core.model.Model
         With ``psi1 = psi2 = 0`` (``tau(0)`` is otherwise 0 or infinite).
-    t_end : float
-        Duration (units of ``tau0``).
+    duration : float
+        Duration ``t_end`` (units of ``tau0``; old name ``t_end``).
     initial : str
-        The state at ``t = 0-`` (default ``steady:0.01``: cessation of that flow).
+        The state at ``t = 0-`` (default ``steady:0.01``: cessation of that flow; ``unstressed``
+        with a ``strain`` is the step strain of a fresh sample).
     strain : float, optional
         A step strain ``gamma0`` at ``t = 0``: every local stress moves by ``g0 gamma0``.
 
@@ -265,9 +308,10 @@ def relaxation(model, t_end, initial="steady:0.01", strain=None, rtol=1e-8, node
         ``t_half`` (time at which ``sigma_M`` first falls to half its initial value, or None).
     """
     _check_zero_rate_laws(model, "relaxation")
-    t_end, rtol = _check_t_end(t_end), _check_rtol(rtol)
+    t_end, rtol = _check_duration(duration), check_rtol(rtol)
     init = parse_initial(initial)
-    gamma0 = 0.0 if strain is None else _finite(strain, "strain")
+    nodes, grid = check_nodes(nodes), check_grid(grid)
+    gamma0 = 0.0 if strain is None else finite(strain, "strain")
     g0, tau = float(model.laws.g0), float(model.laws.tau0)
     lo, hi = init.scales(model, nodes)
     shift = g0 * gamma0
@@ -276,8 +320,9 @@ def relaxation(model, t_end, initial="steady:0.01", strain=None, rtol=1e-8, node
     if shift and init.kind == "steady":   # the kinks of the strained state, on breakpoints
         cs, ys = model.thresholds.nodes(nodes)[0], model.residual.nodes(nodes)[0]
         extra += [float(v) + sgn * shift for v in list(cs) + list(ys) for sgn in (1, -1)]
+    extra += init.breakpoints(shift)
     op = discretise(model, ell_min, max(hi, tail_length(0, float(model.alpha))) + abs(shift) / 40,
-                    nodes=nodes, extra=extra, **_grid_options(grid))
+                    nodes=nodes, extra=extra, **grid)
     P0 = init.values(op, model, nodes, shift=shift)
     run = integrate(RateDrive(op, 0.0), P0, t_end / tau, rtol=rtol, stops=np.geomspace(t_end / tau * 1e-4, t_end / tau, 41),
                     record=_observer(op, lambda s, P: 0.0), show_progress=progress, desc="relaxation")
@@ -294,7 +339,7 @@ def relaxation(model, t_end, initial="steady:0.01", strain=None, rtol=1e-8, node
     out["initial"] = init.spec
     out._state, out._operator = run.P, op
     out._provenance = make_provenance(model.to_dict(), "transient:sem-rodas4", tol=rtol, precision="float64",
-                                      protocol="relaxation", t_end=t_end, initial=init.spec, strain=gamma0,
+                                      protocol="relaxation", duration=t_end, initial=init.spec, strain=gamma0,
                                       grid=op.settings)
     return out
 
@@ -302,16 +347,17 @@ def relaxation(model, t_end, initial="steady:0.01", strain=None, rtol=1e-8, node
 def steady_rate(model, sigma, nodes=None):
     """The exact steady ``Sigma`` whose ``sigma_M`` is ``sigma`` (None when no flowing state has it)."""
     def f(x):
-        return float(steady_state(model, [math.exp(x)], nodes=32 if nodes is None else nodes).sigma_M[0]) - sigma
+        return float(steady_state(model, [math.exp(x)], nodes=DEFAULT_NODES if nodes is None else nodes).sigma_M[0]) - sigma
     lo, hi = math.log(1e-13), math.log(1e3)
     if f(lo) > 0 or f(hi) < 0:
         return None
     return math.exp(brentq(f, lo, hi, xtol=1e-14, rtol=1e-14))
 
 
-def creep(model, sigma, t_end, initial="quench", rtol=1e-8, nodes=None, grid=None, arrest_ratio=0.5,
+@renamed(sigma="stress", t_end="duration")
+def creep(model, stress, duration, initial="quench", rtol=TRANSIENT_RTOL, nodes=None, grid=None, arrest_ratio=0.5,
           checkpoint=None, resume=False, progress=False):
-    """Creep at imposed stress ``sigma`` from ``initial``: ``gammadot(t)`` keeps ``<sigma> = sigma``.
+    """Creep at imposed ``stress`` sigma from ``initial``: ``gammadot(t)`` keeps ``<sigma> = sigma``.
 
     At ``t = 0`` the stress step is elastic: every local stress moves by
     ``sigma - <sigma>_0``. Then ``Sigma(P)`` follows from the constraint differentiated once
@@ -322,14 +368,15 @@ def creep(model, sigma, t_end, initial="quench", rtol=1e-8, nodes=None, grid=Non
     Parameters
     ----------
     model : alys.core.model.Model
-    sigma : float
-        Imposed stress (> 0).
-    t_end : float
-        Duration in reduced time ``s = t / tau`` units when the laws are constant
+    stress : float
+        Imposed stress sigma (> 0; old name ``sigma``).
+    duration : float
+        Duration ``t_end`` (old name ``t_end``) in reduced time ``s = t / tau`` units when the laws are constant
         (``tau0 = 1``: physical time); with ``psi2 != 0`` the run covers ``s = t_end / tau0``
         and ``t`` reports the physical time reached.
     initial : str
-        ``steady:S``, ``rest:S`` or ``quench``.
+        ``steady:S``, ``rest:S``, ``quench`` or ``unstressed[:W]`` (the stress step then moves
+        the delta to ``sigma``: below ``sigma_c_min`` nothing yields and the run arrests).
     arrest_ratio : float
         The run counts as arrested when ``gammadot`` decreases at the end and
         ``gammadot(t_end) t_end / (strain(t_end) - strain(t_end / 10))`` is below this
@@ -348,23 +395,23 @@ def creep(model, sigma, t_end, initial="quench", rtol=1e-8, nodes=None, grid=Non
         ``steady_gammadot`` (exact, when a flowing steady state at ``sigma`` exists),
         ``final`` (``gammadot``, ``D``, ``strain``, ``t``), ``error_estimate``, ``health``.
     """
-    sigma = _finite(sigma, "sigma")
+    sigma = finite(stress, "stress")
     if not sigma > 0:
-        raise InputError(f"sigma must be > 0, got {sigma}")
-    t_end, rtol = _check_t_end(t_end), _check_rtol(rtol)
+        raise InputError(f"stress must be > 0, got {sigma}")
+    t_end, rtol = _check_duration(duration), check_rtol(rtol)
     init = parse_initial(initial)
+    nodes, grid = check_nodes(nodes), check_grid(grid)
     Sigma_flow = steady_rate(model, sigma, nodes)
     lo, hi = init.scales(model, nodes)
     ell_min = CREEP_ELL_FLOOR
     if Sigma_flow is not None:
-        d_flow = float(steady_state(model, [Sigma_flow], nodes=32 if nodes is None else nodes).D_tau[0])
+        d_flow = float(steady_state(model, [Sigma_flow], nodes=DEFAULT_NODES if nodes is None else nodes).D_tau[0])
         ell_min = max(min(Sigma_flow, math.sqrt(d_flow)), CREEP_ELL_FLOOR)
     ell_min = min(ell_min, lo)
     ell_max = max(tail_length(Sigma_flow or 0.0, float(model.alpha)), hi)
     cmin = float(model.sigma_c_min)
-    extra = (cmin + sigma, cmin - sigma) if init.kind == "quench" else ()
-    op = discretise(model, ell_min, ell_max + (sigma + cmin) / 40, nodes=nodes, extra=extra,
-                    **_grid_options(grid))
+    extra = (cmin + sigma, cmin - sigma) if init.kind == "quench" else tuple(init.breakpoints(sigma))
+    op = discretise(model, ell_min, ell_max + (sigma + cmin) / 40, nodes=nodes, extra=extra, **grid)
     P0 = _stress_step(init, op, model, nodes, sigma)
     drive = StressControl(op, model.laws, sigma=sigma, project_stress=lambda P: tilt(op, P, sigma))
     run = integrate(drive, P0, t_end / float(model.laws.tau0), z0=np.zeros(2), rtol=rtol,
@@ -384,7 +431,7 @@ def creep(model, sigma, t_end, initial="quench", rtol=1e-8, nodes=None, grid=Non
     out["initial"] = init.spec
     out._state, out._operator = run.P, op
     out._provenance = make_provenance(model.to_dict(), "transient:sem-rodas4", tol=rtol, precision="float64",
-                                      protocol="creep", sigma=sigma, t_end=t_end, initial=init.spec,
+                                      protocol="creep", stress=sigma, duration=t_end, initial=init.spec,
                                       grid=op.settings)
     return out
 

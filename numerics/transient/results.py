@@ -4,6 +4,14 @@ Each result is an :class:`alys.core.result.Result` whose array keys (``COLUMNS``
 length; the scalars and small dicts (``final``, ``overshoot``, ``error_estimate``, ...)
 sit beside them. ``to_csv`` writes the columns under a ``#`` provenance line,
 ``to_json`` the whole result with its provenance; both atomically.
+
+Names. In Python a result keeps the keys of the result contract (``t``, ``sigma_M``,
+``gammadot``, ``Sigma``, ``G_storage``, ... as :mod:`alys.core.result` states and the
+scenes' ``observables`` name them). Its files and ``alys transient --json`` use the names
+of the quantity table (:mod:`alys.core.quantities`): ``time``, ``stress``,
+``shear_rate``, ``reduced_rate``, ``storage_modulus``, ``loss_modulus``, ... and the
+same words inside composite keys (``stress_max``, ``time_at_max``,
+``steady_shear_rate``); :meth:`_Table.record` is that form and :func:`table_name` the rule.
 """
 from __future__ import annotations
 
@@ -13,24 +21,74 @@ import json
 import numpy as np
 
 from alys.core.io import atomic_write, to_jsonable
+from alys.core.quantities import OLD_NAMES
 from alys.core.result import Result
 
-__all__ = ["TimeSeries", "Spectrum"]
+__all__ = ["TimeSeries", "Spectrum", "table_name"]
+
+#: Old spellings, longest first (so that ``sigma_M_x`` is read as ``sigma_M`` + ``_x``).
+_OLD = sorted(OLD_NAMES, key=len, reverse=True)
+#: Summary dicts whose keys are quantities too. ``error_estimate`` is not among them: its
+#: ``time`` and ``sigma`` name the two discretisations (time steps, stress grid).
+_NESTED = ("final", "overshoot", "steady", "steady_error", "fluidisation", "base")
+
+
+def table_name(key, special=None):
+    """The quantity-table name of a result key: exact old spelling, or one as prefix or suffix.
+
+    Examples
+    --------
+    >>> [table_name(k) for k in ("sigma_M", "t", "sigma_max", "t_at_max", "steady_gammadot", "D")]
+    ['stress', 'time', 'stress_max', 'time_at_max', 'steady_shear_rate', 'D']
+    """
+    if special and key in special:
+        return special[key]
+    if key in OLD_NAMES:
+        return OLD_NAMES[key]
+    for old in _OLD:
+        if key.startswith(old + "_"):
+            return OLD_NAMES[old] + key[len(old):]
+        if key.endswith("_" + old):
+            return key[:-len(old)] + OLD_NAMES[old]
+    return key
 
 
 class _Table(Result):
     #: the array keys, in CSV column order
     COLUMNS = ()
+    #: keys whose table name is not the rule's (a collision: creep's imposed ``sigma``)
+    SPECIAL = {}
 
     def columns(self):
         return [k for k in self.COLUMNS if k in self]
+
+    def record(self):
+        """The result under the quantity table's names (what the files and ``--json`` hold).
+
+        Returns
+        -------
+        dict
+            Top-level keys and the keys of the summary dicts renamed by :func:`table_name`;
+            values unchanged (arrays stay arrays).
+        """
+        special = dict(self.SPECIAL.get(self.get("protocol"), {}))
+        out = {}
+        for k, v in self.items():
+            if k in _NESTED and isinstance(v, dict):
+                v = {table_name(a): (({table_name(c): d for c, d in b.items()}) if isinstance(b, dict) else b)
+                     for a, b in v.items()}
+            name = table_name(k, special)
+            if name in out:
+                raise AssertionError(f"two result keys map to {name!r}")   # pragma: no cover
+            out[name] = v
+        return out
 
     def to_csv(self, path=None):
         """The columns as CSV (written atomically to ``path`` if given); returns the text."""
         buf = io.StringIO()
         buf.write(f"# alys {type(self).__name__} {json.dumps(to_jsonable(self.provenance()))}\n")
         cols = self.columns()
-        buf.write(",".join(cols) + "\n")
+        buf.write(",".join(table_name(c) for c in cols) + "\n")
         for row in zip(*(np.asarray(self[k], float) for k in cols)):
             buf.write(",".join(repr(float(v)) for v in row) + "\n")
         text = buf.getvalue()
@@ -39,8 +97,8 @@ class _Table(Result):
         return text
 
     def to_json(self, path=None):
-        """The result and its provenance as a JSON-ready dict (written atomically if ``path``)."""
-        doc = to_jsonable({**dict(self), "provenance": self.provenance()})
+        """The :meth:`record` and its provenance as a JSON-ready dict (written atomically if ``path``)."""
+        doc = to_jsonable({**self.record(), "provenance": self.provenance()})
         if path is not None:
             atomic_write(path, doc)
         return doc
@@ -65,6 +123,7 @@ class TimeSeries(_Table):
     """
 
     COLUMNS = ("t", "sigma_M", "gammadot", "Sigma", "strain", "D", "Gamma", "Gamma_plus", "Gamma_minus")
+    SPECIAL = {"creep": {"sigma": "imposed_stress"}}
 
     def plot(self, ax=None, y=None, logx=None):
         """Draw ``sigma_M(t)`` (rate control) or ``gammadot(t)`` (creep); returns the Axes."""

@@ -57,11 +57,11 @@ def test_small_amplitude_first_harmonic_is_saos():
     # and 1e-2 (the periodicity tol 1e-8 adds < 1e-6 to each) check the order, and a wrong
     # frequency or phase convention (G' and G'' change by ~5e-2 between omega = 1 and 2) fails.
     m = Model("0.3")
-    lin = saos(m, [1.0], around_Sigma=0.1, grid={"p": 6})
+    lin = saos(m, [1.0], reduced_rate=0.1, grid={"p": 6})
     G = complex(lin.G_storage[0], lin.G_loss[0])
     dev = {}
     for gamma0 in (1e-2, 2e-2):
-        r = laos(m, gamma0, 1.0, Sigma0=0.1, initial="steady:0.1", rtol=1e-9, tol=1e-8, grid={"p": 6})
+        r = laos(m, gamma0, 1.0, reduced_rate=0.1, initial="steady:0.1", rtol=1e-9, tol=1e-8, grid={"p": 6})
         assert r.periodicity_residual < 1e-8
         dev[gamma0] = abs(complex(r.G1_storage, r.G1_loss) / G - 1)
         assert dev[gamma0] < 4 * gamma0 ** 2

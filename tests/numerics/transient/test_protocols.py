@@ -26,7 +26,7 @@ from alys.numerics.transient.operator import discretise
     (Model("0.3", laws=Laws(g0=2, psi1="0.1", psi2="0.2")), 1e-2, "steady:2e-2"),
 ])
 def test_long_time_startup_is_the_exact_steady_state(model, Sigma, start):
-    r = startup(model, Sigma=Sigma, t_end=1e5 * float(model.laws.tau(model.laws.gammadot(Sigma))),
+    r = startup(model, reduced_rate=Sigma, duration=1e5 * float(model.laws.tau(model.laws.gammadot(Sigma))),
                 initial=start, rtol=1e-6)
     assert abs(r.steady_error["sigma_M"]) <= 1e-8
     assert abs(r.steady_error["D"]) <= 1e-8
@@ -39,8 +39,8 @@ def test_long_time_startup_is_the_exact_steady_state(model, Sigma, start):
 
 def test_reversed_shear_mirrors_P():
     m = Model("0.3", residual=Dirac("0.2"))
-    a = startup(m, Sigma=3e-2, t_end=30, initial="steady:1e-2", rtol=1e-8)
-    b = startup(m, Sigma=-3e-2, t_end=30, initial="steady:-1e-2", rtol=1e-8)
+    a = startup(m, reduced_rate=3e-2, duration=30, initial="steady:1e-2", rtol=1e-8)
+    b = startup(m, reduced_rate=-3e-2, duration=30, initial="steady:-1e-2", rtol=1e-8)
     assert np.allclose(a.sigma_M[-1], -b.sigma_M[-1], rtol=1e-9, atol=0)
     assert a.D[-1] == pytest.approx(b.D[-1], rel=1e-9)
     x = np.linspace(-1.5, 1.5, 61)
@@ -50,7 +50,7 @@ def test_reversed_shear_mirrors_P():
 
 
 def test_space_and_time_error_estimates_are_reported_and_small():
-    r = startup(Model("0.3"), Sigma=1e-2, t_end=200, initial="steady:2e-2", rtol=1e-7, space_error=True)
+    r = startup(Model("0.3"), reduced_rate=1e-2, duration=200, initial="steady:2e-2", rtol=1e-7, space_error=True)
     assert 0 < r.error_estimate["time"] < 1e-4
     assert 0 <= r.error_estimate["sigma"] < 1e-7
 
@@ -87,8 +87,8 @@ def test_relaxation_after_step_strain_and_cessation():
 
 def test_saos_equals_small_amplitude_integration():
     m = Model("0.3")
-    lin = saos(m, [1.0], around_Sigma=0.1)
-    r = laos(m, 1e-4, 1.0, Sigma0=0.1, initial="steady:0.1", tol=1e-7, rtol=1e-10)
+    lin = saos(m, [1.0], reduced_rate=0.1)
+    r = laos(m, 1e-4, 1.0, reduced_rate=0.1, initial="steady:0.1", tol=1e-7, rtol=1e-10)
     assert r.G1_storage == pytest.approx(lin.G_storage[0], rel=1e-6)
     assert r.G1_loss == pytest.approx(lin.G_loss[0], rel=1e-6)
 
@@ -104,11 +104,11 @@ def _kk_storage(omega, G_loss, G_inf, at):
 def test_saos_satisfies_kramers_kronig():
     m = Model("0.3")
     omega = np.geomspace(1e-7, 1e7, 2001)
-    sp = saos(m, omega, around_Sigma=0.1)
+    sp = saos(m, omega, reduced_rate=0.1)
     at = np.array([0.0537, 0.537, 5.37])          # off the grid: the integrand is smooth there
     mx = omega / (1 + omega ** 2)                 # the quadrature itself, on a Maxwell model
     assert _kk_storage(omega, mx, 1.0, 1.0 + 1e-3) == pytest.approx((1 + 1e-3) ** 2 / (1 + (1 + 1e-3) ** 2), abs=1e-4)
-    direct = saos(m, at, around_Sigma=0.1)
+    direct = saos(m, at, reduced_rate=0.1)
     for k, w in enumerate(at):
         assert _kk_storage(omega, sp.G_loss, 1.0, w) == pytest.approx(direct.G_storage[k], abs=1e-4)
     assert sp.G_storage[-1] == pytest.approx(1.0, abs=1e-5)     # the elastic plateau G0
@@ -148,31 +148,34 @@ def test_creep_checkpoint_resumes_to_the_same_curve(tmp_path):
 
 
 def test_a_decreasing_start_is_no_overshoot():
-    r = startup(Model("0.3"), Sigma=1e-2, t_end=100, initial="steady:0.02", rtol=1e-6)
+    r = startup(Model("0.3"), reduced_rate=1e-2, duration=100, initial="steady:0.02", rtol=1e-6)
     assert r.sigma_M[0] > r.sigma_M[-1]
     assert not r.overshoot["present"] and r.fluidisation["t_peak"] is None
 
 
 def test_results_write_csv_and_json_and_plot(tmp_path):
-    r = startup(Model("0.3"), Sigma=0.1, t_end=10, initial="steady:0.2", rtol=1e-6)
+    r = startup(Model("0.3"), reduced_rate=0.1, duration=10, initial="steady:0.2", rtol=1e-6)
     text = r.to_csv(tmp_path / "s.csv")
     lines = text.splitlines()
-    assert lines[0].startswith("# alys TimeSeries {") and lines[1].startswith("t,sigma_M,")
+    # the files speak the quantity table (time, stress, shear_rate, reduced_rate), Python the contract's keys
+    assert lines[0].startswith("# alys TimeSeries {") and lines[1].startswith("time,stress,shear_rate,reduced_rate,")
     assert len(lines) == 2 + len(r.t)
     doc = json.loads((tmp_path / "s.json").read_text()) if r.to_json(tmp_path / "s.json") else None
-    assert doc["final"]["sigma_M"] == r.final["sigma_M"] and doc["provenance"]["protocol"] == "startup"
+    assert doc["final"]["stress"] == r.final["sigma_M"] and doc["provenance"]["protocol"] == "startup"
+    assert doc["stress"] == r.sigma_M.tolist() and doc["overshoot"]["stress_max"] == r.overshoot["sigma_max"]
+    assert not {"t", "sigma_M", "gammadot", "Sigma"} & set(doc) and "sigma_M" not in doc["final"]
     mpl = pytest.importorskip("matplotlib")
     mpl.use("Agg")
     assert r.plot().get_ylabel()
-    assert saos(Model("0.3"), [0.1, 1.0], around_Sigma=0.1).plot() is not None
+    assert saos(Model("0.3"), [0.1, 1.0], reduced_rate=0.1).plot() is not None
 
 
 @pytest.mark.parametrize("kw, match", [
-    ({"Sigma": 0.0, "t_end": 1}, "Sigma"),
-    ({"Sigma": 0.1, "t_end": -1}, "t_end"),
-    ({"Sigma": 0.1, "t_end": 1, "rtol": 1.0}, "rtol"),
-    ({"Sigma": 0.1, "gammadot": 0.1, "t_end": 1}, "exactly one"),
-    ({"Sigma": 0.1, "t_end": 1, "grid": {"q": 1}}, "grid"),
+    ({"reduced_rate": 0.0, "duration": 1}, "reduced_rate must be != 0"),
+    ({"reduced_rate": 0.1, "duration": -1}, "duration must be > 0"),
+    ({"reduced_rate": 0.1, "duration": 1, "rtol": 1.0}, r"rtol must be in \[1e-13, 0.01\]"),
+    ({"reduced_rate": 0.1, "shear_rate": 0.1, "duration": 1}, "exactly one"),
+    ({"reduced_rate": 0.1, "duration": 1, "grid": {"q": 1}}, "grid"),
 ])
 def test_bad_input_names_the_parameter(kw, match):
     with pytest.raises(InputError, match=match):
