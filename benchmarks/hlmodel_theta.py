@@ -101,6 +101,12 @@ class ThetaIMEX:
         P[np.abs(np.abs(self.sigma) - 1) < self.h / 2] = 0.25
         return P
 
+    def unstressed(self):
+        """hlmodel's start-up state: the delta at ``sigma = 0``, one node of height ``1 / h`` (mass 1)."""
+        P = np.zeros(self.size)
+        P[self.zero] = 1.0 / self.h
+        return P
+
     def sigma_M(self, P):
         return self.h * float(self.sigma @ P)
 
@@ -147,22 +153,26 @@ class ThetaIMEX:
             new = self._solve(P, rhs, v, D, dt)
         return new, D
 
-    def startup(self, gammadot, t_end, dt, times):
-        """Start-up from the quench: ``sigma_M`` at ``times`` (linear in t between steps), last P."""
+    def startup(self, gammadot, t_end, dt, times, initial="quench", trace=False):
+        """Start-up from ``initial`` (``quench`` or ``unstressed``): ``sigma_M`` at ``times`` (linear
+        in t between steps), last P and the step count; with ``trace`` also every step's ``sigma_M``."""
         if not gammadot > 0:
             raise InputError(f"gammadot must be > 0 (start-up along +sigma), got {gammadot!r}")
         if not 0 < dt <= DT_CAP:
             raise InputError(f"dt must be in (0, {DT_CAP}] (explicit yielding), got {dt!r}")
         steps = math.ceil(t_end / dt - 1e-9)
         dt = t_end / steps
-        P = self.quench()
+        if initial not in ("quench", "unstressed"):
+            raise InputError(f"initial must be quench or unstressed, got {initial!r}")
+        P = self.quench() if initial == "quench" else self.unstressed()
         D = self.D(P)
         sig = np.empty(steps + 1)
         sig[0] = self.sigma_M(P)
         for k in range(steps):
             P, D = self.step(P, gammadot, dt, D)
             sig[k + 1] = self.sigma_M(P)
-        return np.interp(times, dt * np.arange(steps + 1), sig), P, steps
+        at = np.interp(times, dt * np.arange(steps + 1), sig)
+        return (at, P, steps, sig, dt) if trace else (at, P, steps)
 
 
 def peer_domain(Sigma):
@@ -178,7 +188,7 @@ def compare_times(Sigma):
 
 
 def run_ours(model, Sigma, rtol, grid, times):
-    r = startup(model, Sigma=Sigma, t_end=T_END[Sigma], initial="quench", rtol=rtol, grid=grid)
+    r = startup(model, reduced_rate=Sigma, duration=T_END[Sigma], initial="quench", rtol=rtol, grid=grid)
     at = np.array([r.sigma_M[np.flatnonzero(np.isclose(r.t, t, rtol=1e-13, atol=0))[0]] for t in times])
     return at, float(r.sigma_M[-1]), float(r.D[-1]), r.health["steps"], r._operator.size
 

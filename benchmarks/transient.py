@@ -101,9 +101,9 @@ def convergence(model):
                     f"| {k} | {size} | {val:.15f} | |")
     rows += ["", "Degree p at fixed mesh (spectral), adaptive steps rtol 1e-9, from rest:0.1:", "",
              "| degree p | nodes | sigma_M(t=50) | abs. diff to p = 12 |", "|---|---|---|---|"]
-    ref = startup(model, Sigma=1e-2, t_end=50, initial="rest:0.1", rtol=1e-9, grid={"p": 12})
+    ref = startup(model, reduced_rate=1e-2, duration=50, initial="rest:0.1", rtol=1e-9, grid={"p": 12})
     for p in (4, 6, 8, 10):
-        r = startup(model, Sigma=1e-2, t_end=50, initial="rest:0.1", rtol=1e-9, grid={"p": p})
+        r = startup(model, reduced_rate=1e-2, duration=50, initial="rest:0.1", rtol=1e-9, grid={"p": p})
         rows.append(f"| {p} | {r._operator.size} | {r.sigma_M[-1]:.15f} | "
                     f"{abs(r.sigma_M[-1] - ref.sigma_M[-1]):.1e} |")
     return rows
@@ -117,9 +117,9 @@ def error_cost(model, quick):
             "|---|---|---|---|---|---|---|---|"]
     for Sigma in (1e-1, 1e-3, 1e-5):
         t_end = 200 / Sigma
-        ref = startup(model, Sigma=Sigma, t_end=t_end, initial=f"rest:{Sigma!r}", rtol=1e-11)
+        ref = startup(model, reduced_rate=Sigma, duration=t_end, initial=f"rest:{Sigma!r}", rtol=1e-11)
         for rtol in ((1e-6,) if quick else (1e-4, 1e-6, 1e-8)):
-            r, wall = _timed(startup, model, Sigma=Sigma, t_end=t_end, initial=f"rest:{Sigma!r}", rtol=rtol)
+            r, wall = _timed(startup, model, reduced_rate=Sigma, duration=t_end, initial=f"rest:{Sigma!r}", rtol=rtol)
             t6 = r.fluidisation["t_within"]["1e-06"]
             curve = _curve_error(r, ref)
             rows.append(f"| startup Sigma={Sigma:g} from rest:{Sigma:g}, t_end={t_end:g} | {rtol:g} | "
@@ -168,7 +168,7 @@ def overshoot(model):
     rows = ["| gammadot | overshoot | sigma_max | strain at max | steady sigma_M | height sigma_max/steady - 1 |",
             "|---|---|---|---|---|---|"]
     for g in (1e-3, 1e-2, 1e-1, 1.0):
-        r = startup(model, gammadot=g, t_end=50 / g, initial="rest:0.01", rtol=1e-7)
+        r = startup(model, shear_rate=g, duration=50 / g, initial="rest:0.01", rtol=1e-7)
         o = r.overshoot
         rows.append(f"| {g:g} | {'yes' if o['present'] else 'no'} | {o['sigma_max']:.6f} | {o['strain_at_max']:.4f} | {r.steady['sigma_M']:.6f} | "
                     f"{o['sigma_max'] / r.steady['sigma_M'] - 1:.3e} |")
@@ -190,7 +190,7 @@ def creep_curves(model):
 
 def saos_timing(model):
     omega = np.geomspace(1e-4, 1e3, 40)
-    saos(model, omega[:2], around_Sigma=0.1)
+    saos(model, omega[:2], reduced_rate=0.1)
     walls = []
     for _ in range(3):
         _, wall = _timed(saos, model, omega, around_Sigma=0.1)
