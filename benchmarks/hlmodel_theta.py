@@ -75,12 +75,16 @@ class ThetaIMEX:
         Implicit weight of drift and diffusion (1: backward Euler, 1/2: Crank-Nicolson).
     picard_iters : int
         Re-solves per step at the ``D`` of the latest iterate.
+    flush : bool
+        Zero the values below 1e-200 after each solve (see :meth:`_solve`); it changes no
+        reported digit and keeps the CPU off its subnormal path.
     """
 
-    def __init__(self, alpha, sigma_max, n_per_unit, theta=0.5, picard_iters=1):
+    def __init__(self, alpha, sigma_max, n_per_unit, theta=0.5, picard_iters=1, flush=True):
         if int(sigma_max) != sigma_max or sigma_max < 2:
             raise InputError(f"sigma_max must be an integer >= 2, got {sigma_max!r}")
         self.alpha, self.theta, self.picard_iters = float(alpha), float(theta), int(picard_iters)
+        self.flush = bool(flush)
         m, L = int(n_per_unit), int(sigma_max)
         k = np.arange(-L * m, L * m + 1)
         self.h = 1.0 / m
@@ -142,7 +146,13 @@ class ThetaIMEX:
         bands[0, 1:] = -th * dt * sup
         bands[1] = 1 - th * dt * diag
         bands[2, :-1] = -th * dt * sub
-        return solve_banded((1, 1), bands, rhs)
+        out = solve_banded((1, 1), bands, rhs)
+        if self.flush:
+            # from a delta the solve leaves most tail values below 1e-300; arithmetic on subnormal
+            # floats takes the CPU's slow path (about 30x the step at n_per_unit = 800). Values below
+            # 1e-200 count for nothing: zeroed, one pass per solve (a favour to the peer)
+            out[np.abs(out) < 1e-200] = 0.0
+        return out
 
     def step(self, P, v, dt, D):
         """One step at rate ``v > 0``; returns the new ``P`` and the ``D`` carried forward."""
