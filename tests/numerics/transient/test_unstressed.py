@@ -146,3 +146,10 @@ def test_a_width_too_wide_for_the_thresholds_is_refused():
 def test_spec_round_trips():
     for spec in ("unstressed", "unstressed:0.001", "unstressed:1e-05"):
         assert parse_initial(parse_initial(spec).spec) == parse_initial(spec)
+
+
+def test_space_error_compares_at_the_output_times_of_both_stages():
+    # rejects a degree p - 2 comparison that finds no common times (the stepped stage's times are
+    # s0 + s, snapped to the output times) and so reports None or 0
+    r = startup(HL, shear_rate=SIGMA, duration=15.0, initial="unstressed:1e-2", rtol=1e-7, space_error=True)
+    assert r.error_estimate["sigma"] is not None and 0 < r.error_estimate["sigma"] < 1e-8
