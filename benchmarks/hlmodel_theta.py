@@ -77,7 +77,7 @@ class ThetaIMEX:
         Re-solves per step at the ``D`` of the latest iterate.
     flush : bool
         Zero the values below 1e-200 after each solve (see :meth:`_solve`); it changes no
-        reported digit and keeps the CPU off its subnormal path.
+        reported digit and keeps subnormal floats out of the arithmetic.
     """
 
     def __init__(self, alpha, sigma_max, n_per_unit, theta=0.5, picard_iters=1, flush=True):
@@ -148,9 +148,10 @@ class ThetaIMEX:
         bands[2, :-1] = -th * dt * sub
         out = solve_banded((1, 1), bands, rhs)
         if self.flush:
-            # from a delta the solve leaves most tail values below 1e-300; arithmetic on subnormal
-            # floats takes the CPU's slow path (about 30x the step at n_per_unit = 800). Values below
-            # 1e-200 count for nothing: zeroed, one pass per solve (a favour to the peer)
+            # from a delta the solve leaves most tail values below 1e-300, and arithmetic on subnormal
+            # floats can take the CPU's slow path. Values below 1e-200 count for nothing: zeroed, one
+            # pass per solve. (The 30x slower steps first seen at n_per_unit = 800 were mostly a
+            # threaded BLAS on the busy cores: benchmarks/transient_unstressed.py pins it to one thread.)
             out[np.abs(out) < 1e-200] = 0.0
         return out
 
