@@ -75,12 +75,16 @@ class ThetaIMEX:
         Implicit weight of drift and diffusion (1: backward Euler, 1/2: Crank-Nicolson).
     picard_iters : int
         Re-solves per step at the ``D`` of the latest iterate.
+    flush : bool
+        Zero the values below 1e-200 after each solve (see :meth:`_solve`); it changes no
+        reported digit and keeps subnormal floats out of the arithmetic.
     """
 
-    def __init__(self, alpha, sigma_max, n_per_unit, theta=0.5, picard_iters=1):
+    def __init__(self, alpha, sigma_max, n_per_unit, theta=0.5, picard_iters=1, flush=True):
         if int(sigma_max) != sigma_max or sigma_max < 2:
             raise InputError(f"sigma_max must be an integer >= 2, got {sigma_max!r}")
         self.alpha, self.theta, self.picard_iters = float(alpha), float(theta), int(picard_iters)
+        self.flush = bool(flush)
         m, L = int(n_per_unit), int(sigma_max)
         k = np.arange(-L * m, L * m + 1)
         self.h = 1.0 / m
@@ -99,6 +103,12 @@ class ThetaIMEX:
         """Cell averages of the density uniform on ``|sigma| < 1`` (mass 1 exactly)."""
         P = np.where(np.abs(self.sigma) < 1 - self.h / 2, 0.5, 0.0)
         P[np.abs(np.abs(self.sigma) - 1) < self.h / 2] = 0.25
+        return P
+
+    def unstressed(self):
+        """hlmodel's start-up state: the delta at ``sigma = 0``, one node of height ``1 / h`` (mass 1)."""
+        P = np.zeros(self.size)
+        P[self.zero] = 1.0 / self.h
         return P
 
     def sigma_M(self, P):
@@ -136,7 +146,14 @@ class ThetaIMEX:
         bands[0, 1:] = -th * dt * sup
         bands[1] = 1 - th * dt * diag
         bands[2, :-1] = -th * dt * sub
-        return solve_banded((1, 1), bands, rhs)
+        out = solve_banded((1, 1), bands, rhs)
+        if self.flush:
+            # from a delta the solve leaves most tail values below 1e-300, and arithmetic on subnormal
+            # floats can take the CPU's slow path. Values below 1e-200 count for nothing: zeroed, one
+            # pass per solve. (The 30x slower steps first seen at n_per_unit = 800 were mostly a
+            # threaded BLAS on the busy cores: benchmarks/transient_unstressed.py pins it to one thread.)
+            out[np.abs(out) < 1e-200] = 0.0
+        return out
 
     def step(self, P, v, dt, D):
         """One step at rate ``v > 0``; returns the new ``P`` and the ``D`` carried forward."""
@@ -147,22 +164,26 @@ class ThetaIMEX:
             new = self._solve(P, rhs, v, D, dt)
         return new, D
 
-    def startup(self, gammadot, t_end, dt, times):
-        """Start-up from the quench: ``sigma_M`` at ``times`` (linear in t between steps), last P."""
+    def startup(self, gammadot, t_end, dt, times, initial="quench", trace=False):
+        """Start-up from ``initial`` (``quench`` or ``unstressed``): ``sigma_M`` at ``times`` (linear
+        in t between steps), last P and the step count; with ``trace`` also every step's ``sigma_M``."""
         if not gammadot > 0:
             raise InputError(f"gammadot must be > 0 (start-up along +sigma), got {gammadot!r}")
         if not 0 < dt <= DT_CAP:
             raise InputError(f"dt must be in (0, {DT_CAP}] (explicit yielding), got {dt!r}")
         steps = math.ceil(t_end / dt - 1e-9)
         dt = t_end / steps
-        P = self.quench()
+        if initial not in ("quench", "unstressed"):
+            raise InputError(f"initial must be quench or unstressed, got {initial!r}")
+        P = self.quench() if initial == "quench" else self.unstressed()
         D = self.D(P)
         sig = np.empty(steps + 1)
         sig[0] = self.sigma_M(P)
         for k in range(steps):
             P, D = self.step(P, gammadot, dt, D)
             sig[k + 1] = self.sigma_M(P)
-        return np.interp(times, dt * np.arange(steps + 1), sig), P, steps
+        at = np.interp(times, dt * np.arange(steps + 1), sig)
+        return (at, P, steps, sig, dt) if trace else (at, P, steps)
 
 
 def peer_domain(Sigma):
@@ -178,7 +199,7 @@ def compare_times(Sigma):
 
 
 def run_ours(model, Sigma, rtol, grid, times):
-    r = startup(model, Sigma=Sigma, t_end=T_END[Sigma], initial="quench", rtol=rtol, grid=grid)
+    r = startup(model, reduced_rate=Sigma, duration=T_END[Sigma], initial="quench", rtol=rtol, grid=grid)
     at = np.array([r.sigma_M[np.flatnonzero(np.isclose(r.t, t, rtol=1e-13, atol=0))[0]] for t in times])
     return at, float(r.sigma_M[-1]), float(r.D[-1]), r.health["steps"], r._operator.size
 
