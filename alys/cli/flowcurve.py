@@ -3,10 +3,10 @@
 The rates are ``--reduced-rate`` (Sigma) or ``--shear-rate`` (gammadot); ``--Sigma`` and
 ``--gammadot`` are their old spellings. ``--plot FILE`` draws the curve (matplotlib).
 ``--json`` prints ``{"points": [...], "provenance": {...}}``: one object per point with
-the keys of :meth:`alys.numerics.meanfield.FlowCurve.records` (``gammadot``, ``Sigma``,
-``sigma_M``, ``sigma_M_err``, ``sigma_err``, ``D``, ``Gamma``, ``Gamma_plus``,
-``Gamma_minus``, ``error_estimate``, ``method``, and ``nodes`` for bvp), and the
-provenance record of the curve. ``--method auto --rtol R`` picks per point the cheapest
+the keys of :meth:`alys.numerics.meanfield.FlowCurve.records` under the names of the
+quantity table (``shear_rate``, ``reduced_rate``, ``stress``, ``stress_err``, ``D``,
+``Gamma``, ``Gamma_plus``, ``Gamma_minus``, ``error_estimate``, ``method``, and ``nodes``
+for bvp), ``units`` (the model's) and the provenance record of the curve. ``--method auto --rtol R`` picks per point the cheapest
 method whose error estimate meets ``R`` and adds ``reason`` to each point.
 """
 from __future__ import annotations
@@ -14,6 +14,11 @@ from __future__ import annotations
 import math
 
 from alys.core.limits import DEFAULT_RTOL, PRECISION_RANGE, RTOL_RANGE
+from alys.core.quantities import table_keys
+
+#: Units of the JSON's quantities: the model's (threshold sigma_c = 1, tau0 = 1 by default).
+UNITS = {"shear_rate": "1/tau0", "reduced_rate": "sigma_c", "stress": "sigma_c", "stress_err": "sigma_c",
+         "D": "sigma_c^2/tau0", "Gamma": "1/tau0", "Gamma_plus": "1/tau0", "Gamma_minus": "1/tau0"}
 
 from .common import (UsageError, build_model, emit, floats, format_table, integer, model_args, quantity_option, real,
                      save_plot)
@@ -75,12 +80,12 @@ def run(args):
     if args.tol is not None:
         options["tol"] = args.tol
     curve = flow_curve(model, method=args.method, **kw, **options)
-    rows = curve.records()
+    rows = [{k: v for k, v in r.items() if k != "sigma_err"} for r in curve.records()]   # sigma_err: 0.1's key
     cols = ["gammadot", "Sigma", "sigma_M", "D", "Gamma", "Gamma_plus", "Gamma_minus", "error_estimate"]
     if args.method == "auto":
         cols = cols[:5] + ["error_estimate", "method"]
     head = f"# {model.key()}  method={curve.method}" + (f" rtol={options['rtol']:g}" if "rtol" in options else "")
     if args.plot:
         save_plot(curve.plot, args.plot)
-    emit(args, {"points": rows}, head + "\n" + format_table(rows, cols, errors={"sigma_M": "sigma_M_err"}),
-         provenance=curve.provenance())
+    text = head + "\n" + format_table(rows, cols, errors={"sigma_M": "sigma_M_err"})
+    emit(args, {"points": [table_keys(r) for r in rows], "units": UNITS}, text, provenance=curve.provenance())

@@ -167,7 +167,7 @@ def run(args):
 
 
 def _summary(res, keys):
-    from alys.numerics.transient.results import table_name
+    from alys.core.quantities import table_name
     record = res.record()
     lines = [f"# alys transient {res.get('protocol', '')}"]
     for k in keys:

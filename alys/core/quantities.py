@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-__all__ = ["Quantity", "QUANTITIES", "by_name", "flag", "OLD_NAMES", "markdown_table"]
+__all__ = ["Quantity", "QUANTITIES", "by_name", "flag", "OLD_NAMES", "markdown_table", "table_name", "table_keys"]
 
 
 class Quantity(NamedTuple):
@@ -61,6 +61,44 @@ QUANTITIES = (
 _BY_NAME = {q.name: q for q in QUANTITIES}
 #: Old spelling -> name of 0.3.0.
 OLD_NAMES = {old: q.name for q in QUANTITIES for old in q.old}
+
+
+#: Old spellings, longest first (so that ``sigma_M_x`` is read as ``sigma_M`` + ``_x``).
+_OLD = sorted(OLD_NAMES, key=len, reverse=True)
+
+
+def table_name(key: str, special: dict | None = None) -> str:
+    """The quantity-table name of a result key: exact old spelling, or one as prefix or suffix.
+
+    The JSON and files of the CLI use these names while the Python results keep the keys
+    of 0.2 (``special`` holds a result's own exceptions, such as creep's imposed stress).
+
+    Examples
+    --------
+    >>> [table_name(k) for k in ("sigma_M", "t", "sigma_max", "t_at_max", "steady_gammadot", "D")]
+    ['stress', 'time', 'stress_max', 'time_at_max', 'steady_shear_rate', 'D']
+    """
+    if special and key in special:
+        return special[key]
+    if key in OLD_NAMES:
+        return OLD_NAMES[key]
+    for old in _OLD:
+        if key.startswith(old + "_"):
+            return OLD_NAMES[old] + key[len(old):]
+        if key.endswith("_" + old):
+            return key[:-len(old)] + OLD_NAMES[old]
+    return key
+
+
+def table_keys(record: dict, special: dict | None = None) -> dict:
+    """``record`` with its keys renamed by :func:`table_name` (a collision is an error)."""
+    out = {}
+    for key, value in record.items():
+        name = table_name(key, special)
+        if name in out:
+            raise ValueError(f"two keys of one record map to {name!r}")
+        out[name] = value
+    return out
 
 
 def by_name(name: str) -> Quantity:

@@ -96,7 +96,7 @@ def _steady_gammadot(model, sigma):
 
 
 def _startup(model, gammadot, initial, rtol):
-    r = startup(model, gammadot=gammadot, t_end=STARTUP_STRAIN / gammadot, initial=initial, rtol=rtol)
+    r = startup(model, shear_rate=gammadot, duration=STARTUP_STRAIN / gammadot, initial=initial, rtol=rtol)
     out = {"times": startup_times(r.t, r.sigma_M, r.steady["sigma_M"]), "steady_sigma_M": r.steady["sigma_M"],
            "overshoot": r.overshoot, "steady_error": r.steady_error["sigma_M"]}
     return out
@@ -105,7 +105,7 @@ def _startup(model, gammadot, initial, rtol):
 def _creep(model, sigma, initial, rtol, gd_ss):
     psi2 = float(model.laws.psi2)
     t_end = CREEP_STRAIN * gd_ss ** (psi2 - 1)     # creep counts s tau0: t = tau(gammadot) s
-    r = creep(model, sigma, t_end=t_end, initial=initial, rtol=rtol)
+    r = creep(model, sigma, duration=t_end, initial=initial, rtol=rtol)
     times = creep_times(r.t, r.gammadot, None if r.arrested else gd_ss)
     return {"times": times, "arrested": r.arrested, "steady_gammadot": gd_ss,
             "gammadot_min": r.gammadot_min, "final_gammadot": r.final["gammadot"]}

@@ -21,36 +21,14 @@ import json
 import numpy as np
 
 from alys.core.io import atomic_write, to_jsonable
-from alys.core.quantities import OLD_NAMES
+from alys.core.quantities import table_name
 from alys.core.result import Result
 
-__all__ = ["TimeSeries", "Spectrum", "table_name"]
+__all__ = ["TimeSeries", "Spectrum", "table_name"]   # table_name re-exported
 
-#: Old spellings, longest first (so that ``sigma_M_x`` is read as ``sigma_M`` + ``_x``).
-_OLD = sorted(OLD_NAMES, key=len, reverse=True)
 #: Summary dicts whose keys are quantities too. ``error_estimate`` is not among them: its
 #: ``time`` and ``sigma`` name the two discretisations (time steps, stress grid).
 _NESTED = ("final", "overshoot", "steady", "steady_error", "fluidisation", "base")
-
-
-def table_name(key, special=None):
-    """The quantity-table name of a result key: exact old spelling, or one as prefix or suffix.
-
-    Examples
-    --------
-    >>> [table_name(k) for k in ("sigma_M", "t", "sigma_max", "t_at_max", "steady_gammadot", "D")]
-    ['stress', 'time', 'stress_max', 'time_at_max', 'steady_shear_rate', 'D']
-    """
-    if special and key in special:
-        return special[key]
-    if key in OLD_NAMES:
-        return OLD_NAMES[key]
-    for old in _OLD:
-        if key.startswith(old + "_"):
-            return OLD_NAMES[old] + key[len(old):]
-        if key.endswith("_" + old):
-            return key[:-len(old)] + OLD_NAMES[old]
-    return key
 
 
 class _Table(Result):
