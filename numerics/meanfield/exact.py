@@ -29,13 +29,18 @@ estimate is ``eps (ROUNDING (1 + cond_root) + ROUNDING_MOMENT cond_moment)`` (:f
 Points where it exceeds ``tol`` are solved
 again in longdouble (x87 extended, vectorised: the root polished from the float64 one by a
 Newton and a secant step), and only where that is not enough either in mpmath at the
-digits the condition number asks for. The points of a point-mass model take a scalar
-transcription of the float64 path (:mod:`.exact_scalar`: up to 32 in plain Python, any
-number when numba compiles it), free of numpy call overhead; one float ``Sigma`` that float64
-meets also skips the array checks and the refinement machinery (:meth:`ExactSolver.solve`).
+digits the condition number asks for.
+
+The formulas are written once (:mod:`.exact_kernel`). float64 takes one of three paths
+(:func:`.exact_kernel.choose`): the per-point kernel compiled by numba (the ``fast`` extra),
+the same kernel as plain Python (a few points of a point-mass model: no numpy call overhead),
+or the formulas vectorised over points on numpy arrays (:mod:`.exact_array`, which also runs
+the longdouble and mpmath rungs). One float ``Sigma`` that float64 meets also skips the array
+checks and the refinement machinery (:meth:`ExactSolver.solve`).
 
 Continuous ``rho`` or ``Delta+`` (``Uniform``) are integrated by Gauss-Legendre
-quadrature; the error estimate then includes the difference with half the nodes.
+quadrature: the nodes enter every path as atoms do; the error estimate then includes the
+difference with half the nodes.
 """
 from __future__ import annotations
 
@@ -43,17 +48,14 @@ import math
 import time
 from functools import lru_cache
 
-import mpmath
 import numpy as np
 
-from alys.core.model import to_mpf
 from alys.core.result import SolverError
 
+from . import exact_kernel as kernel
 from .base import SteadySolver, SteadyState
-from .exact_kernel import (LONG_EPS, _edge_values, _Float, _Long, _Mp, _to_long, _unit_density,
-                           unit_source)
-from .exact_scalar import (SLOPE_SPACING, FIELDS as SCALAR_FIELDS, atoms, flux_points, max_points, point_solver,
-                           solve_points)
+from .exact_array import (FLOAT, LONG, LONG_EPS, Problem, density, global_mpf as _global_mpf, mp_backend, polish,
+                          root, to_float, unit_source)
 
 __all__ = ["steady_state", "SteadyState", "ExactSolver", "unit_source", "quadrature_error", "rounding",
            "ROUNDING", "ROUNDING_MOMENT"]
@@ -66,7 +68,7 @@ _F64 = np.dtype(float)
 #: first moment does (median 0.27): both constants leave a margin of about 2.
 ROUNDING = 6
 ROUNDING_MOMENT = 1.5
-_ROW_ERROR = 1 + SCALAR_FIELDS.index("error_estimate")     # in a scalar row, after its status
+_ROW_ERROR = 1 + kernel.FIELDS.index("error_estimate")     # in a kernel row, after its status
 
 
 def rounding(eps, cond_moment, cond_root):
@@ -74,252 +76,27 @@ def rounding(eps, cond_moment, cond_root):
     return eps * (ROUNDING * (1 + cond_root) + ROUNDING_MOMENT * cond_moment)
 
 
-# ------------------------------------------------------------------------ assembly
+class _Nodes:
+    """A model's quadrature nodes as the kernel's float64 arrays: the (threshold, residual stress,
+    weight) pairs, the thresholds, residual stresses and their weights, alpha and the gap
+    ``shift`` between the largest threshold and the smallest residual stress."""
 
-class _Problem:
-    """Quadrature nodes of a model, broadcast as (N, J, I) = (Sigma, slice, atom)."""
-
-    def __init__(self, model, B, n):
-        self.B = B
-        self.alpha = B.const(float(model.alpha)) if B is _Float else B.const(model.alpha) if B is _Long \
-            else to_mpf(model.alpha)
-        self.c, self.w = _nodes(model.thresholds, n, B)
-        self.y, self.v = _nodes(model.residual, n, B)
-        self.cw = (self.w[:, None] * self.v[None, :])[None]   # (1, J, I)
-
-    def _responses(self, Sigma, d, moments):
-        c, y = self.c[None, :, None], self.y[None, None, :]
-        S, dd = Sigma[:, None, None], d[:, None, None]
-        return unit_source(c, y, S, dd, self.B, moments), unit_source(c, -y, S, dd, self.B, moments)
-
-    def lifetime(self, Sigma, d):
-        """Mean lifetime ``<m>`` and the right-yield fraction, per Sigma."""
-        plus, minus = self._responses(Sigma, d, moments=False)
-        return self._combine(plus, minus)[:2]
-
-    def _combine(self, plus, minus):
-        W = self.cw
-        AL_p, AR_m = (W * plus["aL"]).sum(axis=(1, 2)), (W * minus["aR"]).sum(axis=(1, 2))
-        f_plus = AR_m / (AL_p + AR_m)
-        f_minus = AL_p / (AL_p + AR_m)
-        T = f_plus * (W * plus["m"]).sum(axis=(1, 2)) + f_minus * (W * minus["m"]).sum(axis=(1, 2))
-        return T, f_plus, f_minus
-
-    def solve(self, Sigma, d):
-        plus, minus = self._responses(Sigma, d, moments=True)
-        T, f_plus, f_minus = self._combine(plus, minus)
-        W = self.cw
-        g = 1 / T
-        mu = f_plus * (W * plus["mu"]).sum(axis=(1, 2)) + f_minus * (W * minus["mu"]).sum(axis=(1, 2))
-        mu_abs = (f_plus * (W * plus["mu_abs"]).sum(axis=(1, 2))
-                  + f_minus * (W * minus["mu_abs"]).sum(axis=(1, 2)))
-        return {"g": g, "f_plus": f_plus, "f_minus": f_minus, "sigma_M": g * mu,
-                "abs_sigma": g * mu_abs, "mass": T * g}
+    def __init__(self, prob, alpha):
+        J, I = len(prob.c), len(prob.y)
+        self.args = (np.repeat(prob.c, I), np.tile(prob.y, J), np.ascontiguousarray(prob.cw.ravel()),
+                     *(np.ascontiguousarray(a, dtype=float) for a in (prob.c, prob.y, prob.v)),
+                     float(alpha), float(prob.c.max() - prob.y.min()))
 
 
-def _nodes(dist, n, B):
-    if B is _Float:
-        return dist.nodes(n)
-    if B is _Long:
-        x, w = dist.nodes(n, dps=30)
-        return B.array([_to_long(v) for v in x]), B.array([_to_long(v) for v in w])
-    x, w = dist.nodes(n, dps=B.dps)
-    return B.array(x), B.array(w)
-
-
-def _closure(prob, Sigma, x):
-    """``h(x) = ln(d <m>(d) / alpha)`` at ``d = e^x``; the closure is ``h = 0``.
-
-    Not ``x - ln(alpha / <m>)``: two terms of size ``|ln d|`` would carry a rounding of
-    ``eps |ln d|``, amplified by the condition number of the root near alpha_c.
-    """
-    d = prob.B.exp(x)
-    T, _ = prob.lifetime(Sigma, d)
-    return prob.B.log(d * T / prob.alpha)
-
-
-def _polish(prob, Sigma, x0, slope0, steps=2):
-    """Refine float64 roots ``x0`` of the closure in the backend of ``prob``: one Newton step
-    with the float64 slope, then secant steps. Returns ``x``, the last secant slope and a
-    bound on the error left: the last step times ten times its ratio to the one before (the
-    iteration converges superlinearly; a ratio near 1 leaves the whole last step)."""
-    B = prob.B
-    x_prev = B.array(x0)
-    slope = B.array(slope0)
-    h_prev = _closure(prob, Sigma, x_prev)
-    x = x_prev - h_prev / slope
-    steps_taken = [np.abs(_f(x - x_prev))]
-    for _ in range(steps - 1):
-        hx = _closure(prob, Sigma, x)
-        dx = x - x_prev
-        secant = np.where(dx != 0, (hx - h_prev) / np.where(dx != 0, dx, 1), slope)
-        slope = np.where(np.isfinite(_f(secant)) & (_f(secant) != 0), secant, slope)
-        step = -hx / slope
-        x_prev, h_prev, x = x, hx, x + step
-        steps_taken.append(np.abs(_f(x - x_prev)))
-    last, before = steps_taken[-1], steps_taken[-2] if len(steps_taken) > 1 else np.inf
-    with np.errstate(all="ignore"):
-        left = last * np.minimum(1.0, 10 * np.where(before > 0, last / before, 1.0))
-    return x, slope, np.where(np.isfinite(left), left, np.inf)
-
-
-def _root_d(prob, Sigma, dps=None, x0=None, maxiter=200):
-    """Solve the closure ``d = alpha / <m>(d)`` for ``d``, bracketed in ``x = ln d``.
-
-    Returns ``d``, the iteration count and the slope ``dh/dx`` at the root (its
-    inverse is the condition number of ``ln d``). ``x0`` (a float64 root) starts a
-    narrow bracket, which cuts the mpmath iterations from ~40 to a few.
-    """
-    B = prob.B
-    alpha = prob.alpha
-    tol = 4 * B.const(B.eps) if dps is None else mpmath.mpf(10) ** (-(dps + 3))
-
-    seen = [] if B is _Float else None     # (points, x, h) of each evaluation: slopes at the root
-
-    def h(x, idx=slice(None)):
-        fx = _closure(prob, Sigma[idx], x)
-        if seen is not None:
-            seen.append((np.arange(len(Sigma))[idx], x, fx))
-        return fx
-
-    # d <= alpha since <m> >= 1 (unit killing rate); d >= alpha g(d -> 0) if <m> decreases.
-    shift = prob.c.max() - prob.y.min()
-    g0 = 1 / (1 + shift / np.abs(Sigma))
-    top = B.log(alpha + 0 * Sigma)
-    flat = 4 * B.const(B.eps) if dps is None else mpmath.mpf(10) ** (-(dps + 3))
-    marched = x0 is None
-    if marched:
-        a, fa, b, fb, xp, fp, xl, fl, on_root, evals = _march(h, B.log(alpha * g0), top, flat, B.eps)
-    else:
-        a, fa, b, fb, evals = _widen(h, B.array(x0), B.log(alpha * g0) - 1, top, B)
-        xp, fp, xl, fl = a.copy(), fa.copy(), b.copy(), fb.copy()   # the last two iterates
-        on_root = np.zeros(np.shape(Sigma), bool)
-    unbracketed = ~on_root & ((fa > 0) | (fb < 0))
-    if unbracketed.any():
-        raise SolverError("closure root not bracketed", Sigma=_f(Sigma)[unbracketed][:3])
-    side = np.zeros(np.shape(Sigma), int)
-    active = ~on_root
-    ga, gb = fa.copy(), fb.copy()               # unscaled values at the ends
-    it = -1
-    for it in range(maxiter):   # Illinois regula falsi, secant steps where they stay inside
-        if not active.any():
-            break
-        i = np.flatnonzero(active)
-        ai, bi, fai, fbi = a[i], b[i], fa[i], fb[i]
-        x = (ai * fbi - bi * fai) / (fbi - fai)
-        den = fl[i] - fp[i]
-        sec = xl[i] - fl[i] * (xl[i] - xp[i]) / np.where(den != 0, den, 1)
-        # a secant through the last two iterates converges superlinearly where Illinois only
-        # halves its step (h is flat, then steep, at small Sigma)
-        use = (den != 0) & (sec > ai) & (sec < bi) & (marched or it > 0)
-        x = np.where(use, sec, x)
-        x = np.where((x <= ai) | (x >= bi), (ai + bi) / 2, x)
-        fx = h(x, i)
-        left = fx * gb[i] > 0          # root in [a, x]
-        a[i] = np.where(left, ai, x)
-        b[i] = np.where(left, x, bi)
-        fa[i] = np.where(left, np.where(side[i] == -1, fai / 2, fai), fx)
-        fb[i] = np.where(left, fx, np.where(side[i] == 1, fbi / 2, fbi))
-        ga[i] = np.where(left, ga[i], fx)
-        gb[i] = np.where(left, fx, gb[i])
-        side[i] = np.where(left, -1, 1)
-        small = tol * np.maximum(1, abs(x))
-        # |h| at a few roundings is a root as good as h = 0 (what the old x - ln(...) hit)
-        done = (abs(b[i] - a[i]) <= small) | (abs(fx) <= flat) | (use & (abs(x - xl[i]) <= small))
-        xp[i], fp[i], xl[i], fl[i] = xl[i], fl[i], x, fx
-        active[i[done]] = False
-    if active.any():
-        raise SolverError("closure root did not converge", iterations=maxiter,
-                          Sigma=_f(Sigma)[active][:3], worst_width=float(np.max(np.abs(_f(b - a)))))
-    x, fx = np.where(abs(ga) < abs(gb), a, b), np.where(abs(ga) < abs(gb), ga, gb)
-    last = abs(fl) <= np.minimum(abs(ga), abs(gb))
-    x, fx = np.where(last, xl, x), np.where(last, fl, fx)
-    slope = _iterate_slope(seen, x, fx) if seen else None
-    far = np.arange(len(x)) if slope is None else np.flatnonzero(np.isnan(slope))
-    if far.size:                 # no iterate at a usable spacing: a central difference
-        delta = B.const(1e-6)
-        central = (h(x[far] + delta, far) - h(x[far] - delta, far)) / (2 * delta)
-        if slope is None:
-            slope = central
-        else:
-            slope[far] = central
-    return B.exp(x), evals + it + 1, slope
-
-
-def _iterate_slope(seen, x, fx):
-    """The closure's slope at the roots ``x`` from the nearest earlier iterate whose spacing is in
-    :data:`.exact_scalar.SLOPE_SPACING` (relative to ``max(1, |x|)``; no new evaluation, the scalar
-    path's rule); NaN where there is none."""
-    idx = np.concatenate([p for p, _, _ in seen])
-    X, F = np.concatenate([v for _, v, _ in seen]), np.concatenate([f for _, _, f in seen])
-    H = abs(X - x[idx])
-    scale = np.maximum(1.0, abs(x[idx]))
-    ok = np.flatnonzero((H >= SLOPE_SPACING[0] * scale) & (H <= SLOPE_SPACING[1] * scale))
-    slope = np.full(np.shape(x), np.nan)
-    if ok.size:
-        order = ok[np.lexsort((H[ok], idx[ok]))]          # by point, nearest first
-        first = order[np.unique(idx[order], return_index=True)[1]]
-        p = idx[first]
-        slope[p] = (F[first] - fx[p]) / (X[first] - x[p])
-    return slope
-
-
-def _march(h, guess, top, flat, eps):
-    """Bracket the closure root in ``x = ln d`` by secant steps from ``guess`` (the scalar
-    path's march, :func:`.exact_scalar._root`, on arrays): the closure's slope is about 1 below
-    alpha_c, and where it flattens (at and above alpha_c) the secant's reach doubles.
-
-    Returns the bracket ``a, fa, b, fb``, the last two iterates ``xp, fp, xl, fl``, the points
-    already on the root (``|h| <= flat``; there every returned x is the root) and the number
-    of evaluations."""
-    xp = np.minimum(guess, top)
-    fp = h(xp)
-    xl = np.where(abs(fp) <= flat, xp, np.minimum(xp - fp, top))
-    fl = h(xl)
-    evals, reach = 2, 1.1
-    for _ in range(60):
-        march = ((fl > 0) == (fp > 0)) & (xl != xp) & (abs(fl) > flat)
-        if not march.any():
-            break
-        i = np.flatnonzero(march)
-        dx = xl[i] - xp[i]
-        slope = (fl[i] - fp[i]) / dx
-        step = np.where(slope > 0, -reach * fl[i] / np.where(slope > 0, slope, 1), 2 * dx)
-        reach = min(2 * reach, 64.0)
-        cap, least = 4 * abs(dx) + 1, 16 * eps * np.maximum(1.0, abs(xl[i]))
-        step = np.copysign(np.minimum(np.maximum(abs(step), least), cap), step)
-        xp[i], fp[i] = xl[i], fl[i]
-        xl[i] = np.minimum(xl[i] + step, top[i])
-        fl[i] = h(xl[i], i)
-        evals += 1
-    on_root = (abs(fl) <= flat) | ((xl == xp) & (abs(fp) <= flat))
-    fl = np.where(xl == xp, fp, fl)           # at d = alpha and still below: no root (not bracketed)
-    swap = xp > xl
-    a, fa = np.where(swap, xl, xp), np.where(swap, fl, fp)
-    b, fb = np.where(swap, xp, xl), np.where(swap, fp, fl)
-    a, fa = np.where(on_root, xl, a), np.where(on_root, fl, fa)
-    b, fb = np.where(on_root, xl, b), np.where(on_root, fl, fb)
-    return a, fa, b, fb, xp, fp, xl, fl, on_root, evals
-
-
-def _widen(h, x0, floor, top, B):
-    """A bracket ``a, fa, b, fb`` of ``+-1e-7 (1 + |x0|)`` around the roots ``x0`` of another
-    precision, widened by 5 in ``ln d`` where it does not hold the root; and the evaluations."""
-    step = B.const(1e-7) * (1 + abs(x0))
-    lo = np.where(x0 - step > floor, x0 - step, floor)
-    hi = np.where(x0 + step < top, x0 + step, top)
-    f_lo, f_hi = h(lo), h(hi)
-    evals = 2
-    for _ in range(60):
-        bad_lo, bad_hi = f_lo > 0, f_hi < 0
-        if not (bad_lo.any() or bad_hi.any()):
-            break
-        lo = np.where(bad_lo, lo - 5, lo)
-        hi = np.where(bad_hi, np.where(hi + 5 < top, hi + 5, top), hi)
-        f_lo = np.where(bad_lo, h(lo), f_lo)
-        f_hi = np.where(bad_hi, h(hi), f_hi)
-        evals += 2
-    return (*(np.array(v, dtype=B.dtype) for v in (lo, f_lo, hi, f_hi)), evals)
+def _rows(model, prob, S64, path):
+    """The kernel's rows (:data:`.exact_kernel.FIELDS`, as a dict of arrays) at the floats ``S64``."""
+    k = kernel.kernel(path)
+    rows = k.solve_many(*prob.nodes.args, np.ascontiguousarray(S64, dtype=float), float(_EPS), float(ROUNDING),
+                        float(ROUNDING_MOMENT))
+    if len(rows) and rows[-1, 0]:
+        raise SolverError(kernel.FAILURES[int(rows[-1, 0])], Sigma=[float(S64[len(rows) - 1])],
+                          iterations=int(rows[-1, 2]))
+    return dict(zip(kernel.FIELDS, rows[:, 1:].T))
 
 
 class ExactSolver(SteadySolver):
@@ -348,19 +125,24 @@ class ExactSolver(SteadySolver):
         return super().solve(model, Sigma, **options) if out is None else out
 
     def _one_point(self, model, Sigma, dps=None, nodes=32, tol=1e-13, **unknown):
-        """One float ``Sigma`` of a point-mass model that float64 meets: the scalar path without
-        the array machinery, which would cost ten times the compiled point. None for anything
+        """One float ``Sigma`` of a point-mass model that float64 meets: the kernel without the
+        array machinery, which would cost ten times the compiled point. None for anything
         else, which the general path then checks, solves, refines or refuses."""
         t0 = time.perf_counter()
         if (unknown or dps is not None or not 0 < abs(Sigma) < math.inf or type(tol) is not float
                 or not tol >= self.tol_range[0] or type(nodes) is not int or nodes < 2
                 or not (model.thresholds.atomic and model.residual.atomic)):
             return None
-        row = point_solver()(*atoms(model).args(), Sigma, float(_EPS), ROUNDING, ROUNDING_MOMENT)
+        path = kernel.choose(1, True)
+        if path == "numpy":
+            return None
+        prob = _float_problem(model, nodes)
+        S = np.array([Sigma])
+        row = kernel.kernel(path).solve_many(*prob.nodes.args, S, float(_EPS), float(ROUNDING),
+                                             float(ROUNDING_MOMENT))[0]
         if row[0] or not row[_ROW_ERROR] <= tol:       # failed (the general path raises) or needs a rung
             return None
-        rows = dict(zip(SCALAR_FIELDS, np.array(row[1:]).reshape(-1, 1)))
-        out = _from_rows(model, _float_problem(model, nodes), np.array([Sigma]), rows)
+        out = _from_rows(model, prob, S, dict(zip(kernel.FIELDS, row[1:].reshape(-1, 1))))
         out["tol"] = tol
         return self._finish(out, model, {"dps": None, "nodes": nodes, "tol": tol}, t0)
 
@@ -369,7 +151,7 @@ class ExactSolver(SteadySolver):
         out = _solve(model, Sigma, S64, dps, nodes, tol)
         if continuous:
             coarse = _solve(model, Sigma, S64, dps, max(nodes // 2, 1), tol)   # never the rule itself
-            quad = np.abs(_f(out["sigma_M"]) - _f(coarse["sigma_M"])) / np.abs(_f(out["sigma_M"]))
+            quad = np.abs(to_float(out["sigma_M"]) - to_float(coarse["sigma_M"])) / np.abs(to_float(out["sigma_M"]))
             out["error_estimate"] = np.maximum(out["error_estimate"], quad)
             out["method"] = f"exact+gl{nodes}"
         out["tol"] = tol
@@ -444,32 +226,31 @@ def steady_state(model, Sigma, dps=None, nodes=32, tol=1e-13):
     return _SOLVER.solve(model, Sigma, dps=dps, nodes=nodes, tol=tol)
 
 
-def _f(x):
-    return np.asarray(x, dtype=float)
-
-
 def _sensitivity(prob, S, d, sigma_M, h=1e-6):
     """``|dln sigma_M / dln d|`` at fixed Sigma by a central difference in float64."""
     up, down = prob.solve(S, d * (1 + h))["sigma_M"], prob.solve(S, d * (1 - h))["sigma_M"]
     return np.abs((up - down) / (2 * h * sigma_M))
 
 
+def _problem(model, nodes, B):
+    prob = Problem(model, B, nodes)
+    if B is FLOAT:
+        prob.nodes = _Nodes(prob, model.alpha)
+    return prob
+
+
 @lru_cache(maxsize=64)
 def _cached_problem(model, nodes, B):
-    return _Problem(model, B, nodes)
+    return _problem(model, nodes, B)
 
 
-def _float_problem(model, nodes, B=_Float):
-    """The float64 (or longdouble) :class:`_Problem` (memoized: never mutated) of a hashable model."""
+def _float_problem(model, nodes, B=FLOAT):
+    """The float64 (or longdouble) :class:`.exact_array.Problem` (memoized: never mutated) of a
+    hashable model; the float64 one carries the kernel's node arrays."""
     try:
         return _cached_problem(model, nodes, B)
     except TypeError:
-        return _Problem(model, B, nodes)
-
-
-def _scalar(model, S64):
-    """Whether the points go through the scalar transcription (:mod:`.exact_scalar`)."""
-    return model.thresholds.atomic and model.residual.atomic and S64.size <= max_points()
+        return _problem(model, nodes, B)
 
 
 def _assemble(model, prob, Sig, sigma_M, d, g, g_plus, g_minus, err, cond, normalization, closure, flux, iters,
@@ -480,12 +261,12 @@ def _assemble(model, prob, Sig, sigma_M, d, g, g_plus, g_minus, err, cond, norma
         flux_residual=flux, slices=prob.c, slice_weights=prob.w, method="exact", precision=precision,
         iterations=iters, refined=refined, rung=rung, success=True, message="closure root converged", model=model,
     )
-    ss._density = _make_density(prob, Sig, d, sol)
+    ss._density = density(prob, Sig, d, sol)
     return ss
 
 
 def _from_rows(model, prob, S64, rows):
-    """The float64 result of the scalar path's rows (:data:`.exact_scalar.FIELDS`), met in float64."""
+    """The float64 result of the kernel's rows (:data:`.exact_kernel.FIELDS`), met in float64."""
     n = len(S64)
     return _assemble(model, prob, S64, rows["sigma_M"], rows["d"], rows["g"], rows["g_plus"], rows["g_minus"],
                      rows["error_estimate"], rows["condition"], rows["normalization"], rows["closure"],
@@ -495,21 +276,22 @@ def _from_rows(model, prob, S64, rows):
 
 def _solve(model, Sigma, S64, dps, nodes, tol):
     prob = _float_problem(model, nodes)
-    scalar = _scalar(model, S64)
-    if scalar:
-        # the scalar path's float64 pass, with its estimates (the same operations as below)
-        rows = dict(zip(SCALAR_FIELDS, solve_points(model, S64, float(_EPS), ROUNDING, ROUNDING_MOMENT)))
+    path = kernel.choose(S64.size, model.thresholds.atomic and model.residual.atomic)
+    if path != "numpy":
+        # the kernel's float64 pass, with its estimates (the same operations as below)
+        rows = _rows(model, prob, S64, path)
         if dps is None and all(e <= tol for e in rows["error_estimate"].tolist()):   # (NaN: not)
             return _from_rows(model, prob, S64, rows)
         iters = int(max(rows["iterations"].tolist()))       # (ndarray.max costs µs on a few points)
         d, slope, flux = rows["d"], rows["slope"], rows["flux"]
         sol = {k: rows[k] for k in ("g", "f_plus", "f_minus", "sigma_M", "abs_sigma", "mass")}
     else:
-        d, iters, slope = _root_d(prob, S64)
+        d, iters, slope = root(prob, S64)
         sol, flux = prob.solve(S64, d), None
     cond_m = sol["abs_sigma"] / np.maximum(np.abs(sol["sigma_M"]), 1e-300)
     cond_d = 1 / np.maximum(np.abs(slope), 1e-300)
     cond = np.maximum(cond_m, cond_d)
+    out_prob = prob
     if dps is None:
         err = rounding(_EPS, cond_m, cond_d)
         refined = err > tol
@@ -517,21 +299,35 @@ def _solve(model, Sigma, S64, dps, nodes, tol):
         if refined.any():
             sol, d, err = _refine(model, prob, S64, d, slope, sol, err, refined, cond, cond_d, nodes, tol,
                                   rung)
-            flux = flux_points(model, S64, _f(d), _f(sol["f_plus"]), _f(sol["f_minus"])) if scalar else None
+            flux = None
         Sig, precision = S64, "float64"
     else:
         refined = np.ones(S64.shape, bool)
         rung = np.full(S64.shape, f"mp{dps}", dtype=object)
         flux = None
-        sol, d, prob = _solve_mp(model, Sigma, d, dps, nodes)
-        Sig, precision = prob.Sigma, prob.B.name
+        sol, d, out_prob = _solve_mp(model, Sigma, d, dps, nodes)
+        Sig, precision = out_prob.Sigma, out_prob.B.name
         err = 8 * 10.0 ** (-dps) * (1 + cond)
-    closure = _f(d) / (float(prob.alpha) * _f(sol["g"])) - 1
+    closure = to_float(d) / (float(prob.alpha) * to_float(sol["g"])) - 1
     if flux is None:
-        flux = _flux_residual(prob, S64, _f(d), _f(sol["f_plus"]), _f(sol["f_minus"]))
-    g = sol["g"]
-    return _assemble(model, prob, Sig, sol["sigma_M"], d, g, g * sol["f_plus"], g * sol["f_minus"], err, cond,
-                     _f(sol["mass"]) - 1, closure, flux, iters, refined, rung, precision, sol)
+        flux = _flux(prob, path, S64, to_float(d), to_float(sol["f_plus"]), to_float(sol["f_minus"]))
+    out = _assemble(model, out_prob, Sig, sol["sigma_M"], d, sol["g"], sol["g"] * sol["f_plus"],
+                    sol["g"] * sol["f_minus"], err, cond, to_float(sol["mass"]) - 1, closure, flux, iters, refined,
+                    rung, precision, sol)
+    if dps is not None:        # user-facing numbers in the global mpmath context (exactly)
+        for key in ("Sigma", "sigma_M", "D_tau", "Gamma_tau", "Gamma_plus_tau", "Gamma_minus_tau", "slices",
+                    "slice_weights"):
+            out[key] = _global_mpf(out[key])
+    return out
+
+
+def _flux(prob, path, S64, d, f_plus, f_minus):
+    """The residual of eq. (6) at given roots and yield split (:func:`.exact_kernel._flux`), float64."""
+    if path == "numpy":
+        return prob.flux(S64, d, f_plus, f_minus)
+    a = prob.nodes.args
+    return kernel.kernel(path).flux_many(a[3], a[4], a[5], *(np.ascontiguousarray(v, dtype=float)
+                                                             for v in (S64, d, f_plus, f_minus)))
 
 
 def _refine(model, prob, S64, d, slope, sol, err, refined, cond, cond_d, nodes, tol, rung):
@@ -548,8 +344,8 @@ def _refine(model, prob, S64, d, slope, sol, err, refined, cond, cond_d, nodes, 
         ok = ld_err <= tol
         start = (ld_x[~ok], ld_slope[~ok])
         for key in sol:
-            sol[key][todo[ok]] = _f(ld_sol[key][ok])
-        d[todo[ok]] = _f(ld_d[ok])
+            sol[key][todo[ok]] = to_float(ld_sol[key][ok])
+        d[todo[ok]] = to_float(ld_d[ok])
         err[todo[ok]] = ld_err[ok]
         rung[todo] = "longdouble"
         todo = todo[~ok]
@@ -559,13 +355,13 @@ def _refine(model, prob, S64, d, slope, sol, err, refined, cond, cond_d, nodes, 
         # d is exact enough and only the first moment needs the digits.
         s = _sensitivity(prob, S64[todo], d[todo], sol["sigma_M"][todo])
         root_err = ROUNDING * _EPS * (1 + cond_d[todo]) * np.maximum(1.0, s)
-        polish = bool((root_err > tol).any())
+        polished = bool((root_err > tol).any())
         need = int(18 + np.log10(cond[todo].max()) + 4)
-        mp_sol, mp_d, _ = _solve_mp(model, S64[todo], d[todo], need, nodes, polish, start)
+        mp_sol, mp_d, _ = _solve_mp(model, S64[todo], d[todo], need, nodes, polished, start)
         for key in sol:
-            sol[key][todo] = _f(mp_sol[key])
-        d[todo] = _f(mp_d)
-        err[todo] = 8 * _EPS if polish else np.maximum(8 * _EPS, root_err)
+            sol[key][todo] = to_float(mp_sol[key])
+        d[todo] = to_float(mp_d)
+        err[todo] = 8 * _EPS if polished else np.maximum(8 * _EPS, root_err)
         rung[todo] = f"mp{need}"
     return sol, d, err
 
@@ -574,78 +370,42 @@ def _solve_long(model, S64, d64, slope64, nodes):
     """The longdouble rung at ``S64`` from the float64 roots ``d64`` (closure slopes ``slope64``):
     ``(sol, d, error estimate, ln d, slope)``, the estimate floored at the float64 rounding of
     the result."""
-    prob = _float_problem(model, nodes, _Long)
-    S = _Long.array(S64)
-    x, slope, last = _polish(prob, S, np.log(d64), slope64)
+    prob = _float_problem(model, nodes, LONG)
+    S = LONG.array(S64)
+    x, slope, last = polish(prob, S, np.log(d64), slope64)
     # the last step bounds the error left (it enters the estimate); a large one means the polish
     # did not settle the root: bracket it from scratch
-    bad = ~np.isfinite(_f(x)) | (last > 1e-11)
+    bad = ~np.isfinite(to_float(x)) | (last > 1e-11)
     if bad.any():
-        d_b, _, slope_b = _root_d(prob, S[bad], x0=np.log(d64[bad]))
+        d_b, _, slope_b = root(prob, S[bad], x0=np.log(d64[bad]))
         x[bad], slope[bad], last[bad] = np.log(d_b), slope_b, 0.0
     d = np.exp(x)
     sol = prob.solve(S, d)
-    cond_m = _f(sol["abs_sigma"] / np.maximum(np.abs(sol["sigma_M"]), 1e-300))
-    cond_d = _f(1 / np.maximum(np.abs(slope), 1e-300))
-    err = rounding(_Long.eps, cond_m, cond_d) + last
+    cond_m = to_float(sol["abs_sigma"] / np.maximum(np.abs(sol["sigma_M"]), 1e-300))
+    cond_d = to_float(1 / np.maximum(np.abs(slope), 1e-300))
+    err = rounding(LONG.eps, cond_m, cond_d) + last
     return sol, d, np.maximum(8 * _EPS, err), x, slope
 
 
-def _solve_mp(model, Sigma, d64, dps, nodes, polish=True, start=None):
-    """mpmath solve at ``dps`` digits from the float64 roots ``d64`` (kept if not ``polish``).
+def _solve_mp(model, Sigma, d64, dps, nodes, polished=True, start=None):
+    """mpmath solve at ``dps`` digits (a private context: nothing global changes) from the
+    float64 roots ``d64`` (kept if not ``polished``).
 
     ``start = (x, slope)``, longdouble roots ``ln d`` and closure slopes, is polished by
     Newton and secant steps (three evaluations instead of a bracket's eight or so).
     """
-    B = _Mp(dps)
-    with mpmath.workdps(dps + 10):
-        prob = _Problem(model, B, nodes)
-        prob.Sigma = B.array([mpmath.mpf(v) if isinstance(v, (str, mpmath.mpf)) else mpmath.mpf(float(v))
-                              for v in np.ravel(np.asarray(Sigma, dtype=object))])
-        if polish and start is not None:
-            x0, slope0 = ([mpmath.mpf(np.format_float_scientific(v, unique=True)) for v in a] for a in start)
-            x, _, left = _polish(prob, prob.Sigma, x0, slope0, steps=3)
-            d = B.exp(x)
-            bad = left > 10.0 ** -(dps - 2)
-            if bad.any():
-                d[bad], _, _ = _root_d(prob, prob.Sigma[bad], dps=dps, x0=np.log(d64[bad]).tolist())
-        elif polish:
-            d, _, _ = _root_d(prob, prob.Sigma, dps=dps, x0=np.log(d64).tolist())
-        else:
-            d = B.array(d64.tolist())
-        sol = prob.solve(prob.Sigma, d)
-    return sol, d, prob
-
-
-def _flux_residual(prob, Sigma, d, f_plus, f_minus):
-    """Largest relative residual of eq. (6) over slices: ``g w = [Sigma P - d P']_{-c}^{c}``.
-
-    A slice's density is ``g w`` times a mix of unit-source responses, so the residual
-    is that of the mix: each unit source must carry a flux jump of exactly 1.
-    """
-    c = _f(prob.c)[None, :, None]
-    y, v = _f(prob.y)[None, None, :], _f(prob.v)[None, None, :]
-    S, dd = Sigma[:, None, None], d[:, None, None]
-    jump = 0
-    for frac, yy in ((f_plus, y), (f_minus, -y)):
-        Pc, Pmc, dPc, dPmc = _edge_values(c, yy, S, dd)
-        flux = S * (Pc - Pmc) - dd * (dPc - dPmc)
-        jump = jump + (frac[:, None] * (v * flux).sum(axis=2))
-    # jump is per unit g w; eq. (6) says it equals 1 on every slice.
-    return np.abs(jump - 1).max(axis=1)
-
-
-def _make_density(prob, Sigma, d, sol):
-    B = prob.B
-
-    def density(sigma, point=0, slice=None):
-        slices = range(len(prob.c)) if slice is None else [slice]
-        total = 0
-        for j in slices:
-            for i in range(len(prob.y)):
-                for frac, y in ((sol["f_plus"][point], prob.y[i]), (sol["f_minus"][point], -prob.y[i])):
-                    G = _unit_density(sigma, prob.c[j], y, Sigma[point], d[point], B)
-                    total = total + sol["g"][point] * prob.w[j] * prob.v[i] * frac * G
-        return total
-
-    return density
+    B = mp_backend(dps)
+    prob = Problem(model, B, nodes)
+    prob.Sigma = B.array(np.asarray(Sigma, dtype=object).ravel())
+    if polished and start is not None:
+        x0, slope0 = ([B.const(np.format_float_scientific(v, unique=True)) for v in a] for a in start)
+        x, _, left = polish(prob, prob.Sigma, x0, slope0, steps=3)
+        d = B.exp(x)
+        bad = left > 10.0 ** -(dps - 2)
+        if bad.any():
+            d[bad], _, _ = root(prob, prob.Sigma[bad], x0=np.log(d64[bad]).tolist())
+    elif polished:
+        d, _, _ = root(prob, prob.Sigma, x0=np.log(d64).tolist())
+    else:
+        d = B.array(d64.tolist())
+    return prob.solve(prob.Sigma, d), d, prob

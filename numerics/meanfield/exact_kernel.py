@@ -1,292 +1,500 @@
-"""The exact solver's kernel: numeric backends and the unit-source response of one slice.
+"""The exact solver's float64 kernel, written once: the unit-source formulas and the per-point solve.
 
-The backends run the same formulas on float64, longdouble (x87 extended, 64-bit mantissa) or
-mpmath object arrays; the phi-functions ``(1 - e^-x)/x``, ... use Taylor series below
-``x = 1`` so that nothing cancels, and every exponential is scaled (argument ``<= 0``). The
-physics and the names are those of :mod:`.exact` (its docstring).
+The physics and the names are those of :mod:`.exact` (its docstring). This module holds
+
+* **the formulas**: the phi-functions ``(1 - e^-x)/x``, ... (:func:`_phi`, Taylor series
+  below ``x = 1`` so that nothing cancels), the response of a slice to a unit source
+  (:func:`_split`, :func:`_source`), its edge values for the flux balance of eq. (6)
+  (:func:`_edges`) and the yield split (:func:`_mix`). They are written element-wise over a
+  few primitives (``exp``, ``expm1``, ``sqrt``, ``log``, ``where``, ``count``, the series
+  coefficients), so that one text serves every number type: Python floats (the kernel
+  below, plain or compiled by numba) and numpy arrays of float64, longdouble or mpmath
+  numbers (:mod:`.exact_array`, the vectorised path and the longdouble and mpmath rungs).
+  :func:`bind` makes the functions of one set of primitives;
+* **the per-point solve** on floats: the closure root in ``ln d`` (:func:`_root`, a secant
+  march to a bracket, then Illinois and secant steps), its slope (:func:`_slope`), the
+  moments and round-off estimate (:func:`_solve_point`) and the flux residual
+  (:func:`_flux`), looped over a batch (:func:`_solve_many`, :func:`_flux_many`). The model
+  enters as float64 arrays of quadrature nodes: the (threshold, residual stress, weight)
+  pairs. A point-mass model gives its atoms; a continuous ``rho`` or ``Delta+`` gives its
+  Gauss-Legendre nodes, which the same kernel sums as it sums atoms (they are extra nodes,
+  nothing else).
+
+Backends (:func:`kernel`): ``"plain"`` runs the per-point solve as Python on floats (about
+150 µs a point: no numpy call overhead, so it wins on a few points of a point-mass model);
+``"compiled"`` is the same functions compiled by numba (the ``fast`` extra: 2-5 µs a point,
+any model). Compilation happens once per process under a lock (threads that get there
+together wait for it), says so in one line on stderr, and is cached on disk by numba
+(``cache=True``) so that a new process loads it instead of compiling. :func:`choose`
+decides which path a call takes (its docstring gives the rule and the measured threshold).
+
+The functions return status codes rather than raise, so that numba compiles them as they are.
 """
 from __future__ import annotations
 
+import importlib.util
 import math
+import sys
+import threading
+import types
 from fractions import Fraction
-from functools import lru_cache
 
-import mpmath
 import numpy as np
 
-from alys.core.model import to_mpf
+__all__ = ["bind", "kernel", "choose", "available", "warm", "series", "cut_table", "FIELDS", "SLOPE_SPACING",
+           "SCALAR_MAX", "COMPILE_AFTER", "NOTE", "FAILURES"]
 
-__all__ = ["unit_source", "LONG_EPS"]
-
-#: Below this argument the phi-functions use their Taylor series.
-_SERIES_BELOW = 1.0
-_EPS = np.finfo(float).eps
-
-# --------------------------------------------------------------------------- backends
-
-class _Float:
-    """float64 numpy backend."""
-
-    name = "float64"
-    exp, expm1, sqrt, log = np.exp, np.expm1, np.sqrt, np.log
-    dps = None
-    dtype = float
-    eps = _EPS
-    terms = 22      # series length for x < 1: the first neglected term is below 1e-21
-
-    @staticmethod
-    def array(x):
-        return np.asarray(x, dtype=float)
-
-    @staticmethod
-    def const(x):
-        return float(x)
+_EPS = 2.0 ** -52
+#: Most points of a point-mass model that the plain kernel takes in one call (about 150 µs a
+#: point against about 3 ms + 10-40 µs a point for the vectorised numpy path, measured).
+SCALAR_MAX = 32
+#: Points (summed over the calls of a process) after which the compiled kernel is loaded:
+#: importing numba and loading the cached kernels costs about 1 s of a process; the compiled
+#: kernel saves 10-40 µs a point over numpy (more on continuous models), so it pays back
+#: after a few 10^4 points. Once loaded it takes every call, one point included (:func:`choose`).
+COMPILE_AFTER = 20000
+#: The line printed on stderr before numba compiles (once per process, never on a cache hit).
+NOTE = "alys: compiling the exact solver's kernels once (about 10 s)"
+#: Spacings (relative to max(1, |x|)) at which an iterate gives the slope of the closure as
+#: well as the central difference does: rounding ~eps/h, truncation ~h f''/f'.
+SLOPE_SPACING = (1e-7, 1e-5)
+#: What :func:`_solve_point` returns per point after its status, in order.
+FIELDS = ("d", "iterations", "slope", "f_plus", "f_minus", "g", "g_plus", "g_minus", "sigma_M", "abs_sigma",
+          "mass", "condition", "error_estimate", "normalization", "closure", "flux")
+#: The status codes of :func:`_root` and :func:`_solve_point`.
+FAILURES = {1: "closure root not bracketed", 2: "closure root did not converge"}
 
 
-def _to_long(v):
-    """An exact number (SymPy, Fraction, mpf, float) as np.longdouble, correctly rounded."""
-    if isinstance(v, (float, int, np.floating)):
-        return np.longdouble(v)
-    with mpmath.workdps(30):
-        if isinstance(v, Fraction):
-            v = mpmath.mpf(v.numerator) / v.denominator
-        return np.longdouble(mpmath.nstr(v if isinstance(v, mpmath.mpf) else to_mpf(v), 25))
+# ------------------------------------------------------------------------- series tables
 
-
-class _Long:
-    """x87 extended precision (``np.longdouble``, 64-bit mantissa) on numpy arrays: the same
-    vectorised formulas as float64 with 2000 times smaller round-off, at about twice the cost.
-    The rung between float64 and mpmath (:data:`LONG_EPS`; only where longdouble is wider)."""
-
-    name = "longdouble"
-    exp, expm1, sqrt, log = np.exp, np.expm1, np.sqrt, np.log
-    dps = None
-    dtype = np.longdouble
-    eps = float(np.finfo(np.longdouble).eps)
-    terms = 26
-
-    @staticmethod
-    def array(x):
-        return np.asarray(x, dtype=np.longdouble)
-
-    @staticmethod
-    def const(x):
-        return _to_long(x)
-
-
-#: Round-off unit of the longdouble rung; None where longdouble is float64 (the rung is skipped).
-LONG_EPS = _Long.eps if _Long.eps < 1e-18 else None
-
-
-class _Mp:
-    """mpmath backend on numpy object arrays (the same formulas, any precision)."""
-
-    exp = staticmethod(np.frompyfunc(mpmath.exp, 1, 1))
-    expm1 = staticmethod(np.frompyfunc(mpmath.expm1, 1, 1))
-    sqrt = staticmethod(np.frompyfunc(mpmath.sqrt, 1, 1))
-    log = staticmethod(np.frompyfunc(mpmath.log, 1, 1))
-
-    dtype = object
-
-    def __init__(self, dps):
-        self.dps = int(dps)
-        self.name = f"mp{self.dps}"
-        self.eps = 10.0 ** -self.dps
-        self.terms = _terms(self.dps)
-
-    @staticmethod
-    def array(x):
-        flat = [v if isinstance(v, mpmath.mpf) else mpmath.mpf(v) for v in np.ravel(np.asarray(x, dtype=object))]
-        return np.array(flat, dtype=object).reshape(np.shape(x))
-
-    @staticmethod
-    def const(x):
-        return mpmath.mpf(x)
-
-
-@lru_cache(maxsize=None)
-def _series(kind, terms):
-    """Taylor coefficients (in -x) of the phi-type functions, as Fractions."""
+def series(kind, terms):
+    """Taylor coefficients (in ``-x``) of ``phi2``, ``chi2`` or ``chi3``, as Fractions."""
     f = math.factorial
-    rule = {
-        "phi1": lambda j: Fraction(1, f(j + 1)),
-        "phi2": lambda j: Fraction(1, f(j + 2)),
-        "chi1": lambda j: Fraction(j + 1, f(j + 2)),
-        "chi2": lambda j: Fraction((j + 1) * (j + 2), 2 * f(j + 3)),
-        "chi3": lambda j: Fraction(j + 2, f(j + 3)),
-    }[kind]
+    rule = {"phi2": lambda j: Fraction(1, f(j + 2)), "chi2": lambda j: Fraction((j + 1) * (j + 2), 2 * f(j + 3)),
+            "chi3": lambda j: Fraction(j + 2, f(j + 3))}[kind]
     return tuple(rule(j) for j in range(terms))
 
 
-_KINDS = ("phi1", "phi2", "chi1", "chi2", "chi3")
+def cut_table(bound, terms):
+    """``x`` below which the series may stop after ``n = 2, 3, ...`` terms: ``x**n / n! < bound``
+    (the coefficients of every kind are at most ``1 / n!`` from the ``n``-th on, and the sums
+    are at least 1/6, so ``bound = eps / 32`` keeps the truncation below the rounding)."""
+    return tuple(math.exp((math.log(bound) + math.lgamma(n + 1)) / n) for n in range(2, terms + 1))
 
 
-@lru_cache(maxsize=None)
-def _coefficients(kinds, terms, dps, dtype=float):
-    """Series coefficients of ``kinds`` as a (terms, len(kinds), 1, ...) array."""
-    rows = [[_series(k, terms)[j] for k in kinds] for j in range(terms)]
-    if dps is None:
-        return np.array([[_to_long(c) if dtype is np.longdouble else float(c) for c in row] for row in rows],
-                        dtype=dtype)
-    with mpmath.workdps(dps + 10):
-        return np.array([[mpmath.mpf(c.numerator) / c.denominator for c in row] for row in rows],
-                        dtype=object)
+def _count_from(cut, terms):
+    """The series length at a float argument ``x`` (the primitive ``count`` on floats)."""
+    def count(x):
+        for i in range(len(cut)):
+            if x < cut[i]:
+                return i + 2
+        return terms
+    return count
 
 
-@lru_cache(maxsize=None)
-def _terms(dps):
-    """Series length whose first neglected term is below 10**-(dps + 12)."""
-    n, fact = 1, 1
-    while fact < 10 ** (dps + 12):
-        n += 1
-        fact *= n
-    return n
+def _pick(c, a, b):
+    """The primitive ``where`` on floats."""
+    return a if c else b
 
 
-def _direct(kinds, x, B):
-    """Closed forms for ``x >= _SERIES_BELOW`` (no cancellation there)."""
-    e = B.exp(-x)
-    phi1 = -B.expm1(-x) / x
-    chi1 = (phi1 - e) / x
-    value = {"phi1": lambda: phi1, "phi2": lambda: (1 - phi1) / x, "chi1": lambda: chi1,
-             "chi2": lambda: (chi1 - e / 2) / x, "chi3": lambda: (B.const(0.5) - chi1) / x}
-    return [value[k]() for k in kinds]
+# ---------------------------------------------------------------------------- formulas
+# Written once over the primitives exp, expm1, sqrt, log, where, count and the tuples PHI2,
+# CHI2, CHI3 (bind()); every argument may be a float or an array.
+
+def _horner(coef, x, n):
+    """``sum_{j<n} coef[j] (-x)**j``."""
+    acc = coef[n - 1] + 0.0 * x
+    for j in range(n - 2, -1, -1):
+        acc = acc * (-x) + coef[j]
+    return acc
 
 
-def _truncation(x_max, terms):
-    """Series length at arguments ``<= x_max``: the fewest terms whose first neglected one,
-    ``x_max**n / n!``, is no larger than at ``x = 1`` with all ``terms`` (the bound the full
-    length guarantees on the whole range; a narrow Delta or a small Sigma/D needs a few)."""
-    if x_max <= 0:
-        return 1
-    bound = -math.lgamma(terms + 1)
-    log_x = math.log(x_max)
-    for n in range(1, terms):
-        if n * log_x - math.lgamma(n + 1) <= bound:
-            return n
-    return terms
+def _phi(x, moments):
+    """``phi1 = (1-e^-x)/x``, ``phi2 = (1-phi1)/x``, ``chi1 = phi1-phi2`` and, with ``moments``,
+    ``chi2 = (chi1 - e^-x/2)/x`` and ``chi3 = (1/2 - chi1)/x`` at ``x >= 0`` (series below 1)."""
+    small = x < 1.0
+    xs = where(small, x, 0.0)
+    xl = where(small, 1.0, x)
+    n = count(xs)
+    s2 = _horner(PHI2, xs, n)
+    s1 = 1.0 - xs * s2
+    e = exp(-xl)
+    d1 = -expm1(-xl) / xl
+    c1 = (d1 - e) / xl
+    phi1, phi2 = where(small, s1, d1), where(small, s2, (1.0 - d1) / xl)
+    chi1 = where(small, s1 - s2, c1)
+    if not moments:
+        return phi1, phi2, chi1, 0.0 * x, 0.0 * x
+    return (phi1, phi2, chi1, where(small, _horner(CHI2, xs, n), (c1 - e / 2) / xl),
+            where(small, _horner(CHI3, xs, n), (0.5 - c1) / xl))
 
 
-def _phis(x, B, *kinds):
-    """``phi1 = (1-e^-x)/x``, ``phi2 = (1-phi1)/x``, ``chi1 = phi1-phi2``,
-    ``chi2 = (chi1 - e^-x/2)/x`` and ``chi3 = (1/2 - chi1)/x`` for ``x >= 0``,
-    the requested ``kinds`` at once (one Horner pass over their stacked series)."""
-    small = np.asarray(x < _SERIES_BELOW)    # a 0-d array for scalar mpf arguments too
-    out_small = out_large = None
-    if small.any():
-        terms = _truncation(float(np.max(np.where(small, x, 0 * x))), B.terms)
-        coef = _coefficients(kinds, B.terms, B.dps, B.dtype)[:terms]
-        coef = coef.reshape((terms, len(kinds)) + (1,) * np.ndim(x))
-        xs = -np.where(small, x, 0 * x)
-        series = coef[-1] + 0 * xs
-        for c in coef[-2::-1]:
-            series = series * xs + c
-        out_small = list(series)
-    if not small.all():
-        out_large = _direct(kinds, np.where(small, 1 + 0 * x, x), B)
-    if out_large is None:
-        return out_small
-    if out_small is None:
-        return out_large
-    return [np.where(small, s, l) for s, l in zip(out_small, out_large)]
-
-
-# ------------------------------------------------------------------ unit-source response
-
-def unit_source(c, y, Sigma, d, B=_Float, moments=True):
-    """Response to a unit source at ``y`` on a slice with threshold ``c`` (``|y| < c``).
-
-    Parameters
-    ----------
-    c, y, Sigma, d : array_like
-        Broadcastable; ``Sigma`` may have either sign, ``d > 0``.
-    B : backend
-        ``_Float`` (float64) or an ``_Mp`` instance.
-    moments : bool
-        Also return the first moment and its cancellation magnitude.
-
-    Returns
-    -------
-    dict
-        ``aR``, ``aL``: probabilities of being killed at ``s > c`` and ``s < -c``;
-        ``m``: mean lifetime ``int G``; ``mu``: ``int s G``; ``mu_abs``: a bound on
-        ``int |s| G`` (the scale of the terms summed into ``mu``).
-
-    Notes
-    -----
-    For ``Sigma < 0`` the mirror image of the problem with ``-y`` and ``|Sigma|`` is
-    used: ``G(s; y, Sigma) = G(-s; -y, -Sigma)``.
-    """
-    neg = Sigma < 0
-    S = np.where(neg, -Sigma, Sigma)
-    y = np.where(neg, -y, y)
-    q = _pieces(c, y, S, d, B, moments)
-    out = {"aR": np.where(neg, q["aL"], q["aR"]), "aL": np.where(neg, q["aR"], q["aL"]),
-           "m": q["mRt"] + q["mRi"] + q["mLi"] + q["mLt"]}
-    if moments:
-        L1, L2 = q["L1"], q["L2"]
-        uG = q["aR"] * ((L1 ** 3 / d) * q["chi3_1"] + q["lam_m"] * L1 ** 2 * q["chi1_1"])
-        wG = q["atL"] * (q["lam_p"] * L2 ** 2 * q["chi1_2"] + (L2 ** 3 / d) * q["chi2_2"])
-        tails_R = q["aR"] * (c + 1 / q["lam_m"])
-        tails_L = q["aL"] * (c + 1 / q["lam_p"])
-        mu = tails_R - tails_L + (c * q["mRi"] - uG) + (y * q["mLi"] - wG)
-        out["mu"] = np.where(neg, -mu, mu)
-        out["mu_abs"] = tails_R + tails_L + c * (q["mRi"] + q["mLi"])
-    return out
-
-
-def _pieces(c, y, S, d, B, moments=False):
-    """Killing probabilities and piece masses for ``S = Sigma >= 0``."""
-    s = B.sqrt(S * S + 4 * d)
+def _split(c, y, S, d, moments):
+    """Killing probabilities of a unit source at ``y`` on slice ``c`` for ``S = Sigma >= 0``:
+    ``(aR, aL, atL, lam_p, lam_m, k, L1, L2, phis at k L1, phis at k L2)`` with
+    ``atL = aL exp(k L2)`` (finite for any ``k``) and the tail rates ``lam_+-``."""
+    s = sqrt(S * S + 4 * d)
     lam_p = (S + s) / (2 * d)          # growth rate of the left tail
     lam_m = 2 / (S + s)                # decay rate of the right tail, cancellation-free
     k = S / d
     L1, L2 = c - y, c + y
     x1, x2 = k * L1, k * L2
-    E1, E2 = B.exp(-x1), B.exp(-x2)
-    at_1 = _phis(x1, B, "phi1", "phi2", *(("chi1", "chi3") if moments else ()))
-    at_2 = _phis(x2, B, "phi1", "chi1", *(("chi2",) if moments else ()))
-    p1_1, p1_2 = at_1[0], at_2[0]
-    qR = (L1 / d) * p1_1 + lam_m * E1   # G(y)/aR from the right
-    rL = lam_p + (L2 / d) * p1_2        # G(y)/atL from the left
+    E1, E2 = exp(-x1), exp(-x2)
+    at_1, at_2 = _phi(x1, moments), _phi(x2, moments)
+    qR = (L1 / d) * at_1[0] + lam_m * E1   # G(y)/aR from the right
+    rL = lam_p + (L2 / d) * at_2[0]        # G(y)/atL from the left
     den = rL + qR * E2
-    aR, atL = rL / den, qR / den        # atL = aL * exp(k L2), finite for any k
-    aL = atL * E2
-    out = {
-        "aR": aR, "aL": aL, "atL": atL, "lam_p": lam_p, "lam_m": lam_m, "k": k, "L1": L1, "L2": L2,
-        "mRt": aR,
-        "mRi": aR * ((L1 * L1 / d) * at_1[1] + lam_m * L1 * p1_1),
-        "mLi": atL * (lam_p * L2 * p1_2 + (L2 * L2 / d) * at_2[1]),
-        "mLt": aL,
-    }
+    aR, atL = rL / den, qR / den
+    return aR, atL * E2, atL, lam_p, lam_m, k, L1, L2, at_1, at_2
+
+
+def _source(c, y, S, d, moments):
+    """Response to a unit source at ``y`` (``|y| < c``) at ``S = Sigma`` of either sign:
+    ``(aR, aL, m, mu, mu_abs)``, the probabilities of being killed at ``s > c`` and ``s < -c``,
+    the mean lifetime ``int G``, and with ``moments`` ``int s G`` and a bound on ``int |s| G``
+    (the scale of the terms summed into ``mu``; zeros otherwise). For ``Sigma < 0`` the mirror
+    image is solved: ``G(s; y, Sigma) = G(-s; -y, -Sigma)``."""
+    neg = S < 0
+    y = where(neg, -y, y)
+    q = _split(c, y, where(neg, -S, S), d, moments)
+    aR, aL, atL, lam_p, lam_m, L1, L2, at_1, at_2 = q[0], q[1], q[2], q[3], q[4], q[6], q[7], q[8], q[9]
+    mRi = aR * ((L1 * L1 / d) * at_1[1] + lam_m * L1 * at_1[0])
+    mLi = atL * (lam_p * L2 * at_2[0] + (L2 * L2 / d) * at_2[2])
+    m = aR + mRi + mLi + aL
+    mu = mu_abs = 0.0 * m
     if moments:
-        out.update(chi1_1=at_1[2], chi3_1=at_1[3], chi1_2=at_2[1], chi2_2=at_2[2])
+        uG = aR * ((L1 ** 3 / d) * at_1[4] + lam_m * L1 ** 2 * at_1[2])
+        wG = atL * (lam_p * L2 ** 2 * at_2[2] + (L2 ** 3 / d) * at_2[3])
+        tails_R, tails_L = aR * (c + 1 / lam_m), aL * (c + 1 / lam_p)
+        mu = tails_R - tails_L + (c * mRi - uG) + (y * mLi - wG)
+        mu_abs = tails_R + tails_L + c * (mRi + mLi)
+    return where(neg, aL, aR), where(neg, aR, aL), m, where(neg, -mu, mu), mu_abs
+
+
+def _edges(c, y, S, d):
+    """``P(+-c)`` and the inner one-sided ``P'(+-c)`` of a unit source at ``y``, either sign of ``S``."""
+    neg = S < 0
+    q = _split(c, where(neg, -y, y), where(neg, -S, S), d, False)
+    aR, aL, lam_p, lam_m, k = q[0], q[1], q[3], q[4], q[5]
+    Pc, Pmc, dPc, dPmc = aR * lam_m, aL * lam_p, -aR * lam_m * lam_m, aL * (k * lam_p + 1 / d)
+    return where(neg, Pmc, Pc), where(neg, Pc, Pmc), where(neg, -dPmc, dPc), where(neg, -dPc, dPmc)
+
+
+def _mix(AL_p, AR_m, Mp, Mm, mu_p, mu_m, ab_p, ab_m):
+    """The yield split of the 2x2 renewal balance and the mixed moments: ``(T, f+, f-, mu, mu_abs)``
+    from the weighted sums over the sources at ``+y`` (``_p``) and ``-y`` (``_m``)."""
+    f_plus, f_minus = AR_m / (AL_p + AR_m), AL_p / (AL_p + AR_m)
+    return (f_plus * Mp + f_minus * Mm, f_plus, f_minus, f_plus * mu_p + f_minus * mu_m,
+            f_plus * ab_p + f_minus * ab_m)
+
+
+def _jump(S, d, Pc, Pmc, dPc, dPmc):
+    """The flux jump ``[Sigma P - d P']_{-c}^{c}`` of a unit source (1 by eq. (6))."""
+    return S * (Pc - Pmc) - d * (dPc - dPmc)
+
+
+# ----------------------------------------------------------------- per-point solve (floats)
+
+def _combine(pc, py, pw, S, d, moments):
+    """``T``, ``f+``, ``f-`` and (with ``moments``) the weighted first moments at one point."""
+    AL_p = AR_m = Mp = Mm = mu_p = mu_m = ab_p = ab_m = 0.0
+    for i in range(len(pc)):
+        c, y, W = pc[i], py[i], pw[i]
+        plus = _source(c, y, S, d, moments)
+        minus = plus if y == 0 else _source(c, -y, S, d, moments)   # full relaxation: one source
+        AL_p += W * plus[1]
+        AR_m += W * minus[0]
+        Mp += W * plus[2]
+        Mm += W * minus[2]
+        mu_p += W * plus[3]
+        mu_m += W * minus[3]
+        ab_p += W * plus[4]
+        ab_m += W * minus[4]
+    return _mix(AL_p, AR_m, Mp, Mm, mu_p, mu_m, ab_p, ab_m)
+
+
+def _closure(pc, py, pw, alpha, S, x):
+    """``ln(d <m>(d) / alpha)`` at ``d = e^x`` (not ``x - ln(alpha/<m>)``: two terms of size
+    ``|ln d|`` would carry a rounding amplified by the condition number of the root)."""
+    d = exp(x)
+    return log(d * _combine(pc, py, pw, S, d, False)[0] / alpha)
+
+
+def _root(pc, py, pw, alpha, shift, S, maxiter):
+    """The closure root in ``x = ln d``: bracketed by secant steps from the guess
+    ``d = alpha Gamma0`` (``Gamma0 = 1 / (1 + shift/|Sigma|)``, the yield rate of a drift
+    ``Sigma`` across the gap ``shift``; within 0.2 of the root in ``ln d`` below alpha_c),
+    then refined by Illinois regula falsi with secant steps where they stay inside.
+
+    Returns ``(d, iterations, slope, status)``: status 0, or 1 (not bracketed) or 2 (no
+    convergence within ``maxiter``)."""
+    tol, flat = 4 * _EPS, 4 * _EPS
+    seen_x, seen_f = np.empty(maxiter + 64), np.empty(maxiter + 64)
+    top = log(alpha)                # d = alpha: the closure is >= 0 there
+    xp = min(log(alpha / (1 + shift / abs(S))), top)
+    fp = _closure(pc, py, pw, alpha, S, xp)
+    seen_x[0], seen_f[0] = xp, fp
+    n = 1
+    if abs(fp) <= flat:
+        return exp(xp), 1, _slope(pc, py, pw, alpha, S, xp, fp, seen_x, seen_f, n), 0
+    xl = min(xp - fp, top)               # the closure's slope in ln d is ~1 below alpha_c
+    reach = 1.1                          # overshoot of the secant, doubled while it falls short
+    fl = fp
+    for k in range(60):
+        if xl == xp:                     # at d = alpha and still below: no root
+            break
+        fl = _closure(pc, py, pw, alpha, S, xl)
+        seen_x[n], seen_f[n] = xl, fl
+        n += 1
+        if abs(fl) <= flat:              # landed on the root
+            return exp(xl), k + 2, _slope(pc, py, pw, alpha, S, xl, fl, seen_x, seen_f, n), 0
+        if (fl > 0) != (fp > 0):
+            break
+        slope = (fl - fp) / (xl - xp)
+        # at and above alpha_c the closure flattens towards a far root: the secant falls short
+        step = -reach * fl / slope if slope > 0 else 2 * (xl - xp)
+        reach = min(2 * reach, 64.0)
+        cap, least = 4 * abs(xl - xp) + 1, 16 * _EPS * max(1.0, abs(xl))
+        step = math.copysign(min(max(abs(step), least), cap), step)
+        xp, fp, xl = xl, fl, min(xl + step, top)
+    if xl == xp:                         # (also when the march ran out: then fl is fp's side)
+        fl = fp
+    a, fa, b, fb = (xp, fp, xl, fl) if xp < xl else (xl, fl, xp, fp)
+    if not fa <= 0 < fb:
+        return math.nan, 0, math.nan, 1
+    ga, gb = fa, fb
+    xp, fp, xl, fl = a, fa, b, fb
+    side = 0
+    it = 0
+    converged = False
+    while it < maxiter:
+        x = (a * fb - b * fa) / (fb - fa)
+        den = fl - fp
+        use = False
+        if it > 0 and den != 0:
+            sec = xl - fl * (xl - xp) / den
+            if a < sec < b:
+                x, use = sec, True
+        if not a < x < b:
+            # on an end (whose |f| is at rounding level): probe two ulps inside it, which
+            # collapses the bracket if the root is there, rather than bisect from the far end
+            nudge = 2 * _EPS * max(1.0, abs(a), abs(b))
+            x = (a + b) / 2 if b - a <= 4 * nudge else (a + nudge if x <= a else b - nudge)
+        fx = _closure(pc, py, pw, alpha, S, x)
+        if n < len(seen_x):
+            seen_x[n], seen_f[n] = x, fx
+            n += 1
+        if fx * gb > 0:
+            b, fb, gb = x, fx, fx
+            if side == -1:
+                fa /= 2
+            side = -1
+        else:
+            a, fa, ga = x, fx, fx
+            if side == 1:
+                fb /= 2
+            side = 1
+        small = tol * max(1.0, abs(x))
+        done = b - a <= small or abs(fx) <= flat or (use and abs(x - xl) <= small)
+        xp, fp, xl, fl = xl, fl, x, fx
+        it += 1
+        if done:
+            converged = True
+            break
+    if not converged:
+        return math.nan, maxiter, math.nan, 2
+    x, fx = (a, ga) if abs(ga) < abs(gb) else (b, gb)
+    if abs(fl) <= min(abs(ga), abs(gb)):
+        x, fx = xl, fl
+    return exp(x), it, _slope(pc, py, pw, alpha, S, x, fx, seen_x, seen_f, n), 0
+
+
+def _slope(pc, py, pw, alpha, S, x, fx, seen_x, seen_f, n):
+    """``d closure / d ln d`` at the root ``x``: from the nearest of the ``n`` earlier iterates
+    whose spacing is in :data:`SLOPE_SPACING` (no new evaluation), else by a central difference."""
+    scale = max(1.0, abs(x))
+    lo, hi = SLOPE_SPACING[0] * scale, SLOPE_SPACING[1] * scale
+    best, slope = math.inf, 0.0
+    for i in range(n):
+        h = abs(seen_x[i] - x)
+        if lo <= h < best:
+            best, slope = h, (seen_f[i] - fx) / (seen_x[i] - x)
+    if best <= hi:
+        return slope
+    delta = 1e-6
+    return (_closure(pc, py, pw, alpha, S, x + delta) - _closure(pc, py, pw, alpha, S, x - delta)) / (2 * delta)
+
+
+def _flux(c, y, v, S, d, f_plus, f_minus):
+    """Largest residual of eq. (6) over slices at one point: each unit source must carry a
+    flux jump of exactly 1, so the residual of a slice is that of its mix of sources."""
+    worst = 0.0
+    for j in range(len(c)):
+        jump = 0.0
+        for i in range(len(y)):
+            Pc, Pmc, dPc, dPmc = _edges(c[j], y[i], S, d)
+            jump += f_plus * v[i] * _jump(S, d, Pc, Pmc, dPc, dPmc)
+            Pc, Pmc, dPc, dPmc = _edges(c[j], -y[i], S, d)
+            jump += f_minus * v[i] * _jump(S, d, Pc, Pmc, dPc, dPmc)
+        worst = max(worst, abs(jump - 1))
+    return worst
+
+
+def _solve_point(pc, py, pw, c, y, v, alpha, shift, S, eps, r_root, r_moment, out):
+    """One point into the row ``out``: ``(status, *FIELDS)``, all floats, status as
+    :func:`_root`; the estimate is ``eps (r_root (1 + cond_root) + r_moment cond_moment)``
+    (:func:`.exact.rounding`)."""
+    d, iters, slope, status = _root(pc, py, pw, alpha, shift, S, 200)
+    out[0], out[1], out[2], out[3] = float(status), d, float(iters), slope
+    if status:
+        return status
+    T, f_plus, f_minus, mu, mu_abs = _combine(pc, py, pw, S, d, True)
+    g = 1 / T
+    sigma_M, abs_sigma = g * mu, g * mu_abs
+    cond_m = abs_sigma / max(abs(sigma_M), 1e-300)
+    cond_d = 1 / max(abs(slope), 1e-300)
+    out[4], out[5], out[6], out[7], out[8] = f_plus, f_minus, g, g * f_plus, g * f_minus
+    out[9], out[10], out[11], out[12] = sigma_M, abs_sigma, T * g, max(cond_m, cond_d)
+    out[13] = eps * (r_root * (1 + cond_d) + r_moment * cond_m)
+    out[14], out[15] = T * g - 1, d / (alpha * g) - 1
+    out[16] = _flux(c, y, v, S, d, f_plus, f_minus)
+    return 0
+
+
+def _solve_many(pc, py, pw, c, y, v, alpha, shift, S, eps, r_root, r_moment):
+    """:func:`_solve_point` at every float of the array ``S``: rows of shape ``(len(S), 17)``, up to
+    and including the first that failed (one call for the batch: no per-point argument unboxing)."""
+    out = np.zeros((len(S), 1 + len(FIELDS)))
+    for n in range(len(S)):
+        if _solve_point(pc, py, pw, c, y, v, alpha, shift, S[n], eps, r_root, r_moment, out[n]):
+            return out[:n + 1]
     return out
 
 
-def _unit_density(sig, c, y, Sigma, d, B=_Float):
-    """Pointwise ``G(sig; y, c)`` and the one-sided derivatives used by eq. (6)."""
-    if Sigma < 0:
-        return _unit_density(-sig, c, -y, -Sigma, d, B)
-    q = _pieces(c, y, Sigma, d, B)
-    lam_p, lam_m, k, aR, aL, atL, L2 = (q[n] for n in ("lam_p", "lam_m", "k", "aR", "aL", "atL", "L2"))
-    sig = B.array(sig)
-    u = np.where((sig >= y) & (sig < c), c - sig, 0 * sig)
-    right_in = aR * ((u / d) * _phis(k * u, B, "phi1")[0] + lam_m * B.exp(-k * u))
-    w = np.where((sig >= -c) & (sig < y), y - sig, 0 * sig)
-    v = L2 - w
-    left_in = atL * B.exp(-k * w) * (lam_p + (v / d) * _phis(k * v, B, "phi1")[0])
-    right_tail = aR * lam_m * B.exp(-lam_m * np.where(sig >= c, sig - c, 0 * sig))
-    left_tail = aL * lam_p * B.exp(lam_p * np.where(sig < -c, sig + c, 0 * sig))
-    return np.where(sig >= c, right_tail, np.where(sig >= y, right_in,
-                    np.where(sig >= -c, left_in, left_tail)))
+def _flux_many(c, y, v, S, d, f_plus, f_minus):
+    """:func:`_flux` at the points ``S`` of given roots ``d`` and yield split (arrays)."""
+    out = np.empty(len(S))
+    for n in range(len(S)):
+        out[n] = _flux(c, y, v, S[n], d[n], f_plus[n], f_minus[n])
+    return out
 
 
-def _edge_values(c, y, Sigma, d):
-    """``P(+-c)`` and the inner one-sided ``P'(+-c)`` of a unit source (float64, broadcast)."""
-    neg = Sigma < 0
-    q = _pieces(c, np.where(neg, -y, y), np.abs(Sigma), d, _Float)
-    aR, aL, lam_p, lam_m, k = q["aR"], q["aL"], q["lam_p"], q["lam_m"], q["k"]
-    Pc, Pmc, dPc, dPmc = aR * lam_m, aL * lam_p, -aR * lam_m * lam_m, aL * (k * lam_p + 1 / d)
-    return (np.where(neg, Pmc, Pc), np.where(neg, Pc, Pmc),
-            np.where(neg, -dPmc, dPc), np.where(neg, -dPc, dPmc))
+_FORMULAS = (_horner, _phi, _split, _source, _edges, _mix, _jump)
+_POINTWISE = (_combine, _closure, _root, _slope, _flux, _solve_point, _solve_many, _flux_many)
+
+
+# ------------------------------------------------------------------------------ backends
+
+def bind(primitives, functions=_FORMULAS, wrap=None):
+    """The ``functions`` of this module with their global names bound to ``primitives``
+    (``exp``, ``expm1``, ``sqrt``, ``log``, ``where``, ``count``, ``PHI2``, ``CHI2``, ``CHI3``):
+    a namespace of new function objects, each ``wrap``-ped (numba's jit, or as they are).
+    The module's own functions are never changed, so every backend lives side by side."""
+    ns = dict(globals())
+    ns.update(primitives)
+    out = types.SimpleNamespace()
+    for fn in functions:
+        new = types.FunctionType(fn.__code__, ns, fn.__name__, fn.__defaults__, fn.__closure__)
+        new.__doc__, new.__qualname__ = fn.__doc__, fn.__qualname__
+        ns[fn.__name__] = new if wrap is None else wrap(new)
+        setattr(out, fn.__name__.lstrip("_"), ns[fn.__name__])
+    return out
+
+
+def _float_primitives(where=_pick):
+    terms = 22       # the first neglected term is below 1e-21 at x = 1
+    return {"exp": math.exp, "expm1": math.expm1, "sqrt": math.sqrt, "log": math.log, "where": where,
+            "count": _count_from(cut_table(_EPS / 32, terms), terms),
+            **{k.upper(): tuple(float(t) for t in series(k, terms)) for k in ("phi2", "chi2", "chi3")}}
+
+
+_LOCK = threading.Lock()
+_KERNELS: dict = {}
+
+
+def available():
+    """Whether numba can be imported (checked without importing it: that costs half a second)."""
+    return importlib.util.find_spec("numba") is not None
+
+
+def kernel(name):
+    """The ``"plain"`` or ``"compiled"`` kernel: a namespace with ``solve_many`` and ``flux_many``.
+
+    The compiled one is built on first use, once per process, under a lock (numba raises
+    when two threads jit one function at once); it prints :data:`NOTE` on stderr before
+    numba compiles, and nothing when its on-disk cache serves. ImportError without numba.
+    """
+    k = _KERNELS.get(name)
+    if k is not None:
+        return k
+    with _LOCK:
+        if name not in _KERNELS:
+            _KERNELS[name] = _compile() if name == "compiled" else bind(_float_primitives(), _FORMULAS + _POINTWISE)
+        return _KERNELS[name]
+
+
+def _compile():
+    import numba
+
+    jit = numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy")
+    prims = _float_primitives(where=jit(_pick))
+    prims["count"] = jit(prims["count"])
+    k = bind(prims, _FORMULAS + _POINTWISE, wrap=jit)
+    arr = numba.float64[::1]
+    signatures = {"solve_many": (arr, arr, arr, arr, arr, arr) + (numba.float64,) * 2 + (arr,)
+                  + (numba.float64,) * 3,
+                  "flux_many": (arr,) * 7}
+    if not all(_cached(getattr(k, name), sig) for name, sig in signatures.items()):
+        print(NOTE, file=sys.stderr, flush=True)
+    for name, sig in signatures.items():
+        getattr(k, name).compile(sig)
+    return k
+
+
+def _cached(dispatcher, signature):
+    """Whether numba's on-disk cache holds ``dispatcher`` at ``signature`` (False when unsure)."""
+    try:
+        from numba.core.compiler_lock import global_compiler_lock
+
+        with global_compiler_lock:
+            return dispatcher._cache.load_overload(signature, dispatcher.targetctx) is not None
+    except Exception:   # a private numba API: when it moves, say "compiling" rather than stay silent
+        return False
+
+
+_points_seen = 0
+
+
+def choose(points, atomic):
+    """The path of one float64 call of ``points`` points: ``"compiled"``, ``"plain"`` or ``"numpy"``.
+
+    * ``"compiled"`` when numba is installed and either this process already loaded the
+      kernel or it has asked for :data:`COMPILE_AFTER` points in all (the load, about 1 s
+      with a warm cache, pays back after a few 10^4 points; a one-point ``alys flowcurve``
+      never imports numba);
+    * else ``"plain"`` for at most :data:`SCALAR_MAX` points of a point-mass model;
+    * else ``"numpy"``: the same formulas vectorised over points (:mod:`.exact_array`).
+
+    :data:`MODE` other than ``"auto"`` forces one path whatever the call (tests set it).
+    """
+    global _points_seen
+    if MODE != "auto":
+        return MODE
+    if "compiled" in _KERNELS:
+        return "compiled"
+    _points_seen += points
+    if _points_seen >= COMPILE_AFTER and available():
+        return "compiled"
+    return "plain" if atomic and points <= SCALAR_MAX else "numpy"
+
+
+#: ``"auto"`` (:func:`choose`'s rule), or ``"compiled"``, ``"plain"`` or ``"numpy"`` to force one path.
+MODE = "auto"
+
+
+def warm():
+    """Load (or compile) the compiled kernel now, when numba is installed; returns whether it is."""
+    if not available():
+        return False
+    kernel("compiled")
+    return True

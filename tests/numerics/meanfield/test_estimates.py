@@ -18,10 +18,10 @@ from hypothesis import given, settings, strategies as st
 
 from alys.core.errors import InputError
 from alys.core.model import Dirac, Discrete, Model, Uniform
-from alys.numerics.meanfield import bvp, exact
+from alys.numerics.meanfield import bvp, exact, exact_kernel
 from alys.numerics.meanfield.auto import auto_flow_curve
-from alys.numerics.meanfield.exact_kernel import LONG_EPS
-from alys.numerics.meanfield.exact_scalar import SCALAR_MAX
+from alys.numerics.meanfield.exact_array import LONG_EPS
+from alys.numerics.meanfield.exact_kernel import SCALAR_MAX
 
 
 def true_error(values, reference):
@@ -75,8 +75,8 @@ def test_mpmath_only_where_longdouble_is_not_enough():
 @pytest.mark.parametrize("model", ELSEWHERE + NEAR_CRITICAL[:2], ids=lambda m: m.key()[:40])
 def test_scalar_path_equals_the_vectorised_one(model, monkeypatch):
     S = np.array([-1e-2, 1e-13, 1e-8, 1e-4, 0.3, 1e3])
-    one = [exact.steady_state(model, [s], tol=math.inf) for s in S]      # scalar path
-    monkeypatch.setattr(exact, "max_points", lambda: SCALAR_MAX)          # compiled, it takes any number
+    one = [exact.steady_state(model, [s], tol=math.inf) for s in S]      # the per-point kernel
+    monkeypatch.setattr(exact_kernel, "MODE", "numpy")                   # the formulas on arrays
     many = exact.steady_state(model, np.concatenate([S] * 6), tol=math.inf)   # > SCALAR_MAX points
     assert len(S) * 6 > SCALAR_MAX
     bound = np.array([o.error_estimate[0] for o in one])
