@@ -5,12 +5,14 @@ Sigma in [1e-14, 1e3], for models in every regime. Prints a markdown table and w
 to benchmarks/results/exact.md.
 
 ``--speed`` measures before and after in the same run: the package of a git revision (default
-5db1117, before the scalar path and the longdouble rung; ``git archive`` into a temporary
-directory, timed in its own process) against today's, in alternating chunks of calls, for
-one point (HL, partial relaxation, two thresholds; min and median of repeated calls; also through
-``flow_curve`` and ``auto``) and for a
-1000-point batch at alpha_c and away from it, at the default tolerance. Writes
-benchmarks/results/exact_speed.md.
+103dad1, before the one float64 kernel; ``git archive`` into a temporary directory, timed in its
+own process) against today's, in alternating chunks of calls, for one point (HL, partial
+relaxation, two thresholds; min and median of repeated calls; also through ``flow_curve`` and
+``auto``), for a 1000-point batch at alpha_c and away from it, at the default tolerance, and
+for one point as a whole process (``alys flowcurve``). With numba installed each worker loads
+the compiled kernel before it is timed (``exact_kernel.warm``; the before tree compiles on its
+first call): the rows are the compiled path, the process rows what a user's first call costs.
+Writes benchmarks/results/exact_speed.md.
 
     python -m benchmarks.exact [--points 60]
     python -m benchmarks.exact --speed [--before REV]
@@ -25,6 +27,7 @@ import pathlib
 import subprocess
 import sys
 import tempfile
+import time
 
 import mpmath
 import numpy as np
@@ -69,6 +72,11 @@ from alys.core.model import Model, parse_spec
 from alys.numerics.meanfield.exact import steady_state
 from alys.numerics.meanfield.flow import flow_curve
 from alys.numerics.meanfield.auto import auto_flow_curve
+try:
+    from alys.numerics.meanfield.exact_kernel import warm      # the compiled kernel, when numba is there
+except ImportError:
+    warm = lambda: None                                         # (the before tree compiles on first use)
+warm()
 calls = {"steady_state": lambda m, S: steady_state(m, S), "flow_curve": lambda m, S: flow_curve(m, Sigma=S).steady,
          "auto": lambda m, S: auto_flow_curve(m, Sigma=S, rtol=1e-8)}
 for line in sys.stdin:
@@ -94,12 +102,7 @@ class Worker:
 
     def __init__(self, rev=None):
         root = pathlib.Path(__file__).resolve().parents[1]
-        if rev is None:
-            tree = root
-        else:
-            tree = pathlib.Path(tempfile.mkdtemp())
-            archive = subprocess.run(["git", "archive", rev], cwd=root, check=True, capture_output=True).stdout
-            subprocess.run(["tar", "-x", "-C", str(tree)], input=archive, check=True)
+        tree = root if rev is None else _tree(rev)
         env = {**os.environ, "PYTHONPATH": str(tree)}
         self.proc = subprocess.Popen([sys.executable, "-c", _WORKER], cwd=tree, env=env, stdin=subprocess.PIPE,
                                      stdout=subprocess.PIPE, text=True)
@@ -125,9 +128,11 @@ def speed(before_rev, out, reps=200, chunk=20):
     before, after = Worker(before_rev), Worker()
     try:
         import numba
-        compiled = f"numba {numba.__version__} installed: the scalar path is compiled"
+        compiled = (f"numba {numba.__version__} installed: the timed rows run the compiled kernel (loaded before "
+                    "timing)")
     except ImportError:
-        compiled = "numba not installed: the scalar path runs as plain Python (up to 32 points, then vectorised)"
+        compiled = ("numba not installed: the kernel runs as plain Python (up to 32 points of a point-mass model), "
+                    "else the formulas vectorised on numpy")
     lines = [f"# Exact solver: before ({before_rev}) and after, measured in the same run", "",
              f"Load average at start {os.getloadavg()[0]:.1f} on a shared {os.cpu_count()}-core machine; the ratio "
              "survives the load, absolute µs do not. Each side runs in its own process over its own tree "
@@ -181,11 +186,42 @@ def speed(before_rev, out, reps=200, chunk=20):
             print(lines[-1], flush=True)
     before.close()
     after.close()
+    lines += ["", "## One point as a whole process (`alys flowcurve --alpha 0.3 --Sigma 1e-6`)", "",
+              "Wall seconds of the whole process, against `python -c pass`, alternating; numba's on-disk cache "
+              "is warm.", "", "| command | before s min / median | after s min / median |", "|---|---:|---:|"]
+    trees = {"before": _tree(before_rev), "after": pathlib.Path(__file__).resolve().parents[1]}
+    runs = {"python -c pass": ["-c", "pass"],
+            "flowcurve, 1 point": ["-m", "alys", "flowcurve", "--alpha", "0.3", "--Sigma", "1e-6"]}
+    for label, args in runs.items():
+        t = {side: [] for side in trees}
+        for _ in range(7):
+            for side, tree in trees.items():
+                t[side].append(_process_time(tree, args))
+        lines.append(f"| {label} | {min(t['before']):.2f} / {np.median(t['before']):.2f} "
+                     f"| {min(t['after']):.2f} / {np.median(t['after']):.2f} |")
+        print(lines[-1], flush=True)
     lines.append(f"\nLoad average at the end {os.getloadavg()[0]:.1f}. Produced by "
                  f"`python -m benchmarks.exact --speed --before {before_rev} --out {out.name}`.")
     text = "\n".join(lines) + "\n"
     atomic_write(out, text)
     print(text)
+
+
+def _tree(rev):
+    """A temporary directory holding ``git archive rev``."""
+    root = pathlib.Path(__file__).resolve().parents[1]
+    tree = pathlib.Path(tempfile.mkdtemp())
+    archive = subprocess.run(["git", "archive", rev], cwd=root, check=True, capture_output=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(tree)], input=archive, check=True)
+    return tree
+
+
+def _process_time(tree, args):
+    """Wall seconds of ``python args`` run in ``tree``."""
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, *args], cwd=tree, env={**os.environ, "PYTHONPATH": str(tree)}, check=True,
+                   capture_output=True)
+    return time.perf_counter() - t0
 
 
 def _true_error(values, reference):
@@ -198,7 +234,7 @@ def main(argv=None):
     ap.add_argument("--out", help="the table's file; a bare name goes to benchmarks/results "
                                   "(default exact.md, with --speed exact_speed.md)")
     ap.add_argument("--speed", action="store_true", help="before/after timings only")
-    ap.add_argument("--before", default="5db1117", help="git revision of the 'before' solver")
+    ap.add_argument("--before", default="103dad1", help="git revision of the 'before' solver")
     args = ap.parse_args(argv)
     out = pathlib.Path(args.out or ("exact_speed.md" if args.speed else "exact.md"))
     out = out if out.parent.name else pathlib.Path(__file__).with_name("results") / out

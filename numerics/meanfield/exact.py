@@ -218,10 +218,10 @@ def steady_state(model, Sigma, dps=None, nodes=32, tol=1e-13):
 
     Examples
     --------
-    >>> from alys.core.model import Model
-    >>> ss = steady_state(Model(0.3), [1e-6, 1e-2])
-    >>> ss.sigma_M.round(6)
-    array([0.220828, 0.263606])
+    >>> from alys.core.model import Dirac, Model
+    >>> ss = steady_state(Model(0.2, residual=Dirac(0.3)), [1e-6, -1e-2])
+    >>> ss.sigma_M.round(6), list(ss.rung)
+    (array([ 0.373396, -0.421654]), ['float64', 'float64'])
     """
     return _SOLVER.solve(model, Sigma, dps=dps, nodes=nodes, tol=tol)
 
