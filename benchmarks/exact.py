@@ -16,6 +16,12 @@ Writes benchmarks/results/exact_speed.md.
 
     python -m benchmarks.exact [--points 60]
     python -m benchmarks.exact --speed [--before REV]
+    python -m benchmarks.exact --threshold
+
+``--threshold`` measures what :func:`alys.numerics.meanfield.exact_kernel.choose` decides on:
+the plain kernel against the numpy path at 1 to 256 points, the compiled kernel per point, and
+the cost of loading numba and the cached kernels in a new process. Writes
+benchmarks/results/exact_speed_threshold.md.
 """
 from __future__ import annotations
 
@@ -207,6 +213,56 @@ def speed(before_rev, out, reps=200, chunk=20):
     print(text)
 
 
+_LOAD = """
+import time
+t0 = time.perf_counter()
+from alys.numerics.meanfield import exact_kernel
+exact_kernel.warm()
+print(time.perf_counter() - t0)
+"""
+
+
+def threshold(out, reps=30):
+    """The timings behind :data:`.exact_kernel.SCALAR_MAX` and :data:`.exact_kernel.COMPILE_AFTER`."""
+    from alys.numerics.meanfield import exact_kernel
+
+    lines = ["# Exact solver: which float64 path a call takes", "",
+             f"Load average at start {os.getloadavg()[0]:.1f} on a shared {os.cpu_count()}-core machine. "
+             "µs per call of `steady_state(model, Sigma, tol=inf)`, min / median over repeated calls, "
+             "each path forced by `exact_kernel.MODE` in one process.", "",
+             "| model | points | plain | numpy | compiled |", "|---|---:|---:|---:|---:|"]
+    paths = ["plain", "numpy"] + (["compiled"] if exact_kernel.warm() else [])
+    for name, model in {"HL α=0.3": Model("0.3"), "HL α=α_c": Model("0.5"),
+                        "Uniform ρ (GL32)": Model("0.3", Uniform("0.5", "1.5"))}.items():
+        for n in (1, 8, 32, 128, 1000):
+            if name.startswith("Uniform") and n > 128:
+                continue
+            S = np.logspace(-10, 0, n)
+            cells = []
+            for path in ["plain", "numpy", "compiled"]:
+                if path not in paths or (path == "plain" and name.startswith("Uniform") and n > 8):
+                    cells.append("–")
+                    continue
+                exact_kernel.MODE = path
+                times = repeat_times(lambda: steady_state(model, S, tol=math.inf), max(3, reps // max(1, n // 32)))
+                cells.append(f"{1e6 * min(times):,.0f} / {1e6 * np.median(times):,.0f}")
+            exact_kernel.MODE = "auto"
+            lines.append(f"| {name} | {n} | " + " | ".join(cells) + " |")
+            print(lines[-1], flush=True)
+    if "compiled" in paths:
+        root = pathlib.Path(__file__).resolve().parents[1]
+        env = {**os.environ, "PYTHONPATH": str(root)}
+        load = [float(subprocess.run([sys.executable, "-c", _LOAD], cwd=root, env=env, check=True,
+                                     capture_output=True, text=True).stdout) for _ in range(5)]
+        lines += ["", f"Loading numba and the cached compiled kernels in a new process: {min(load):.2f} s min, "
+                      f"{np.median(load):.2f} s median (5 processes)."]
+    lines.append(f"\nLoad average at the end {os.getloadavg()[0]:.1f}. Produced by "
+                 f"`python -m benchmarks.exact --threshold`.")
+    text = "\n".join(lines) + "\n"
+    atomic_write(out, text)
+    print(text)
+
+
 def _tree(rev):
     """A temporary directory holding ``git archive rev``."""
     root = pathlib.Path(__file__).resolve().parents[1]
@@ -234,12 +290,17 @@ def main(argv=None):
     ap.add_argument("--out", help="the table's file; a bare name goes to benchmarks/results "
                                   "(default exact.md, with --speed exact_speed.md)")
     ap.add_argument("--speed", action="store_true", help="before/after timings only")
+    ap.add_argument("--threshold", action="store_true", help="the timings behind the choice of float64 path")
     ap.add_argument("--before", default="103dad1", help="git revision of the 'before' solver")
     args = ap.parse_args(argv)
-    out = pathlib.Path(args.out or ("exact_speed.md" if args.speed else "exact.md"))
+    out = pathlib.Path(args.out or ("exact_speed.md" if args.speed else "exact_speed_threshold.md" if args.threshold
+                                    else "exact.md"))
     out = out if out.parent.name else pathlib.Path(__file__).with_name("results") / out
     if args.speed:
         speed(args.before, out)
+        return
+    if args.threshold:
+        threshold(out)
         return
     S = np.logspace(-14, 3, args.points)
     rows = []

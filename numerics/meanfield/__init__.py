@@ -5,9 +5,9 @@
 ``METHODS`` (one :class:`SteadySolver` per method, :mod:`.registry`).
 
 Modules: :mod:`.base` (solver protocol, SteadyState, input checks, per-model memo),
-:mod:`.exact` (driver, closure root, float64 -> longdouble -> mpmath ladder) with
-:mod:`.exact_kernel` (backends, unit-source response) and :mod:`.exact_scalar` (the float64
-path on Python floats for a few points), :mod:`.bvp` (driver) with :mod:`.bvp_problem` and
+:mod:`.exact` (driver, float64 -> longdouble -> mpmath ladder) with
+:mod:`.exact_kernel` (the formulas, written once, and the per-point float64 kernel, plain or
+compiled) and :mod:`.exact_array` (the formulas on numpy arrays: float64, longdouble, mpmath), :mod:`.bvp` (driver) with :mod:`.bvp_problem` and
 :mod:`.bvp_solve`, :mod:`.registry`, :mod:`.flow` (FlowCurve), :mod:`.asymptotic` (the
 series method) and :mod:`.auto` (``method="auto"``).
 """

@@ -86,13 +86,20 @@ class _Nodes:
         self.args = (np.repeat(prob.c, I), np.tile(prob.y, J), np.ascontiguousarray(prob.cw.ravel()),
                      *(np.ascontiguousarray(a, dtype=float) for a in (prob.c, prob.y, prob.v)),
                      float(alpha), float(prob.c.max() - prob.y.min()))
+        # the plain kernel on Python floats: numpy scalars would cost it twice the time
+        self.plain = tuple(a.tolist() if isinstance(a, np.ndarray) else a for a in self.args)
+
+    def of(self, path, *arrays):
+        """The node arguments of the ``path`` kernel, followed by ``arrays`` in its form."""
+        if path == "plain":
+            return (*self.plain, *(np.asarray(a, dtype=float).tolist() for a in arrays))
+        return (*self.args, *(np.ascontiguousarray(a, dtype=float) for a in arrays))
 
 
 def _rows(model, prob, S64, path):
     """The kernel's rows (:data:`.exact_kernel.FIELDS`, as a dict of arrays) at the floats ``S64``."""
     k = kernel.kernel(path)
-    rows = k.solve_many(*prob.nodes.args, np.ascontiguousarray(S64, dtype=float), float(_EPS), float(ROUNDING),
-                        float(ROUNDING_MOMENT))
+    rows = k.solve_many(*prob.nodes.of(path, S64), float(_EPS), float(ROUNDING), float(ROUNDING_MOMENT))
     if len(rows) and rows[-1, 0]:
         raise SolverError(kernel.FAILURES[int(rows[-1, 0])], Sigma=[float(S64[len(rows) - 1])],
                           iterations=int(rows[-1, 2]))
@@ -138,7 +145,7 @@ class ExactSolver(SteadySolver):
             return None
         prob = _float_problem(model, nodes)
         S = np.array([Sigma])
-        row = kernel.kernel(path).solve_many(*prob.nodes.args, S, float(_EPS), float(ROUNDING),
+        row = kernel.kernel(path).solve_many(*prob.nodes.of(path, S), float(_EPS), float(ROUNDING),
                                              float(ROUNDING_MOMENT))[0]
         if row[0] or not row[_ROW_ERROR] <= tol:       # failed (the general path raises) or needs a rung
             return None
@@ -325,9 +332,8 @@ def _flux(prob, path, S64, d, f_plus, f_minus):
     """The residual of eq. (6) at given roots and yield split (:func:`.exact_kernel._flux`), float64."""
     if path == "numpy":
         return prob.flux(S64, d, f_plus, f_minus)
-    a = prob.nodes.args
-    return kernel.kernel(path).flux_many(a[3], a[4], a[5], *(np.ascontiguousarray(v, dtype=float)
-                                                             for v in (S64, d, f_plus, f_minus)))
+    a = prob.nodes.of(path, S64, d, f_plus, f_minus)
+    return kernel.kernel(path).flux_many(*a[3:6], *a[8:])
 
 
 def _refine(model, prob, S64, d, slope, sol, err, refined, cond, cond_d, nodes, tol, rung):

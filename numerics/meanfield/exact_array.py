@@ -22,8 +22,7 @@ import numpy as np
 
 from alys.core.result import SolverError
 
-from . import exact_kernel as _kernel
-from .exact_kernel import SLOPE_SPACING, bind, cut_table, series
+from .exact_kernel import FAILURES, SLOPE_SPACING, bind, count_from, cut_table, series
 
 __all__ = ["Backend", "FLOAT", "LONG", "LONG_EPS", "mp_backend", "Problem", "unit_source", "closure", "polish",
            "root", "density", "MODEL_LOCK", "to_float", "global_mpf"]
@@ -33,7 +32,7 @@ MODEL_LOCK = threading.RLock()
 
 
 def _np_count(cut, terms):
-    scalar = _kernel._count_from(cut, terms)
+    scalar = count_from(cut, terms)
 
     def count(x):
         return scalar(float(np.max(x)))
@@ -66,16 +65,18 @@ class Backend:
         self.name, self.dtype, self.eps, self.terms, self.const, self.dps = name, dtype, eps, terms, const, dps
         self.exp, self.expm1, self.sqrt, self.log = exp, expm1, sqrt, log
         bound = eps / 32 if dps is None else 10.0 ** -(dps + 12)
-        self.f = bind({"exp": exp, "expm1": expm1, "sqrt": sqrt, "log": log, "where": np.where,
+        self.f = bind({"exp": exp, "expm1": expm1, "sqrt": sqrt, "log": log, "where": np.where, "every": np.all,
+                       "some": np.any,
                        "count": _np_count(cut_table(bound, terms), terms),
                        **{k.upper(): tuple(const(t) for t in series(k, terms)) for k in ("phi2", "chi2", "chi3")}})
 
     def array(self, x):
-        """``x`` as an array of this type (element by element for mpmath)."""
-        if self.dtype is object:
-            flat = [self.const(v) for v in np.ravel(np.asarray(x, dtype=object))]
-            return np.array(flat, dtype=object).reshape(np.shape(x))
-        return np.asarray(x, dtype=self.dtype)
+        """``x`` as an array of this type: element by element (through :attr:`const`) unless ``x``
+        is a numpy array of floats already (an mpf or SymPy number must not pass through float64)."""
+        if self.dtype is not object and isinstance(x, np.ndarray) and x.dtype.kind == "f":
+            return np.asarray(x, dtype=self.dtype)
+        flat = [self.const(v) for v in np.ravel(np.asarray(x, dtype=object))]
+        return np.array(flat, dtype=self.dtype).reshape(np.shape(x))
 
 
 _LONG_CTX = mpmath.MPContext()
@@ -284,7 +285,7 @@ def root(prob, Sigma, x0=None, maxiter=200):
         on_root = np.zeros(np.shape(Sigma), bool)
     unbracketed = ~on_root & ((fa > 0) | (fb < 0))
     if unbracketed.any():
-        raise SolverError(_kernel.FAILURES[1], Sigma=to_float(Sigma)[unbracketed][:3])
+        raise SolverError(FAILURES[1], Sigma=to_float(Sigma)[unbracketed][:3])
     side = np.zeros(np.shape(Sigma), int)
     active = ~on_root
     ga, gb = fa.copy(), fb.copy()               # unscaled values at the ends
@@ -315,7 +316,7 @@ def root(prob, Sigma, x0=None, maxiter=200):
         xp[i], fp[i], xl[i], fl[i] = xl[i], fl[i], x, fx
         active[i[done]] = False
     if active.any():
-        raise SolverError(_kernel.FAILURES[2], iterations=maxiter, Sigma=to_float(Sigma)[active][:3],
+        raise SolverError(FAILURES[2], iterations=maxiter, Sigma=to_float(Sigma)[active][:3],
                           worst_width=float(np.max(np.abs(to_float(b - a)))))
     x, fx = np.where(abs(ga) < abs(gb), a, b), np.where(abs(ga) < abs(gb), ga, gb)
     last = abs(fl) <= np.minimum(abs(ga), abs(gb))

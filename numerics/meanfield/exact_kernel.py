@@ -6,8 +6,8 @@ The physics and the names are those of :mod:`.exact` (its docstring). This modul
   below ``x = 1`` so that nothing cancels), the response of a slice to a unit source
   (:func:`_split`, :func:`_source`), its edge values for the flux balance of eq. (6)
   (:func:`_edges`) and the yield split (:func:`_mix`). They are written element-wise over a
-  few primitives (``exp``, ``expm1``, ``sqrt``, ``log``, ``where``, ``count``, the series
-  coefficients), so that one text serves every number type: Python floats (the kernel
+  few primitives (``exp``, ``expm1``, ``sqrt``, ``log``, ``where``, ``every``, ``some``,
+  ``count``, the series coefficients), so that one text serves every number type: Python floats (the kernel
   below, plain or compiled by numba) and numpy arrays of float64, longdouble or mpmath
   numbers (:mod:`.exact_array`, the vectorised path and the longdouble and mpmath rungs).
   :func:`bind` makes the functions of one set of primitives;
@@ -41,7 +41,7 @@ from fractions import Fraction
 
 import numpy as np
 
-__all__ = ["bind", "kernel", "choose", "available", "warm", "series", "cut_table", "FIELDS", "SLOPE_SPACING",
+__all__ = ["bind", "kernel", "choose", "available", "warm", "series", "cut_table", "count_from", "FIELDS", "SLOPE_SPACING",
            "SCALAR_MAX", "COMPILE_AFTER", "NOTE", "FAILURES"]
 
 _EPS = 2.0 ** -52
@@ -82,7 +82,7 @@ def cut_table(bound, terms):
     return tuple(math.exp((math.log(bound) + math.lgamma(n + 1)) / n) for n in range(2, terms + 1))
 
 
-def _count_from(cut, terms):
+def count_from(cut, terms):
     """The series length at a float argument ``x`` (the primitive ``count`` on floats)."""
     def count(x):
         for i in range(len(cut)):
@@ -98,8 +98,8 @@ def _pick(c, a, b):
 
 
 # ---------------------------------------------------------------------------- formulas
-# Written once over the primitives exp, expm1, sqrt, log, where, count and the tuples PHI2,
-# CHI2, CHI3 (bind()); every argument may be a float or an array.
+# Written once over the primitives exp, expm1, sqrt, log, where, every, some, count and the
+# tuples PHI2, CHI2, CHI3 (bind()); every argument may be a float or an array.
 
 def _horner(coef, x, n):
     """``sum_{j<n} coef[j] (-x)**j``."""
@@ -111,22 +111,36 @@ def _horner(coef, x, n):
 
 def _phi(x, moments):
     """``phi1 = (1-e^-x)/x``, ``phi2 = (1-phi1)/x``, ``chi1 = phi1-phi2`` and, with ``moments``,
-    ``chi2 = (chi1 - e^-x/2)/x`` and ``chi3 = (1/2 - chi1)/x`` at ``x >= 0`` (series below 1)."""
+    ``chi2 = (chi1 - e^-x/2)/x`` and ``chi3 = (1/2 - chi1)/x`` at ``x >= 0`` (series below 1;
+    a float, or an array all of whose elements are on one side, evaluates one form only)."""
     small = x < 1.0
-    xs = where(small, x, 0.0)
-    xl = where(small, 1.0, x)
-    n = count(xs)
-    s2 = _horner(PHI2, xs, n)
-    s1 = 1.0 - xs * s2
-    e = exp(-xl)
-    d1 = -expm1(-xl) / xl
-    c1 = (d1 - e) / xl
-    phi1, phi2 = where(small, s1, d1), where(small, s2, (1.0 - d1) / xl)
-    chi1 = where(small, s1 - s2, c1)
+    if every(small):
+        return _phi_series(x, moments)
+    if not some(small):
+        return _phi_direct(x, moments)
+    s, d = _phi_series(where(small, x, 0.0), moments), _phi_direct(where(small, 1.0, x), moments)
+    return (where(small, s[0], d[0]), where(small, s[1], d[1]), where(small, s[2], d[2]),
+            where(small, s[3], d[3]), where(small, s[4], d[4]))
+
+
+def _phi_series(x, moments):
+    """:func:`_phi` by its Taylor series (``x < 1``), summed as far as ``count(x)`` terms."""
+    n = count(x)
+    phi2 = _horner(PHI2, x, n)
+    phi1 = 1.0 - x * phi2
     if not moments:
-        return phi1, phi2, chi1, 0.0 * x, 0.0 * x
-    return (phi1, phi2, chi1, where(small, _horner(CHI2, xs, n), (c1 - e / 2) / xl),
-            where(small, _horner(CHI3, xs, n), (0.5 - c1) / xl))
+        return phi1, phi2, phi1 - phi2, 0.0 * x, 0.0 * x
+    return phi1, phi2, phi1 - phi2, _horner(CHI2, x, n), _horner(CHI3, x, n)
+
+
+def _phi_direct(x, moments):
+    """:func:`_phi` by its closed forms (``x >= 1``: nothing cancels there)."""
+    e = exp(-x)
+    phi1 = -expm1(-x) / x
+    chi1 = (phi1 - e) / x
+    if not moments:
+        return phi1, (1.0 - phi1) / x, chi1, 0.0 * x, 0.0 * x
+    return phi1, (1.0 - phi1) / x, chi1, (chi1 - e / 2) / x, (0.5 - chi1) / x
 
 
 def _split(c, y, S, d, moments):
@@ -379,7 +393,7 @@ def _flux_many(c, y, v, S, d, f_plus, f_minus):
     return out
 
 
-_FORMULAS = (_horner, _phi, _split, _source, _edges, _mix, _jump)
+_FORMULAS = (_horner, _phi_series, _phi_direct, _phi, _split, _source, _edges, _mix, _jump)
 _POINTWISE = (_combine, _closure, _root, _slope, _flux, _solve_point, _solve_many, _flux_many)
 
 
@@ -387,7 +401,8 @@ _POINTWISE = (_combine, _closure, _root, _slope, _flux, _solve_point, _solve_man
 
 def bind(primitives, functions=_FORMULAS, wrap=None):
     """The ``functions`` of this module with their global names bound to ``primitives``
-    (``exp``, ``expm1``, ``sqrt``, ``log``, ``where``, ``count``, ``PHI2``, ``CHI2``, ``CHI3``):
+    (``exp``, ``expm1``, ``sqrt``, ``log``, ``where``, ``every``, ``some``, ``count``, ``PHI2``, ``CHI2``,
+    ``CHI3``):
     a namespace of new function objects, each ``wrap``-ped (numba's jit, or as they are).
     The module's own functions are never changed, so every backend lives side by side."""
     ns = dict(globals())
@@ -401,10 +416,16 @@ def bind(primitives, functions=_FORMULAS, wrap=None):
     return out
 
 
-def _float_primitives(where=_pick):
+def _same(c):
+    """The primitives ``every`` and ``some`` on a float's comparison."""
+    return c
+
+
+def _float_primitives(where=_pick, every=bool):
     terms = 22       # the first neglected term is below 1e-21 at x = 1
     return {"exp": math.exp, "expm1": math.expm1, "sqrt": math.sqrt, "log": math.log, "where": where,
-            "count": _count_from(cut_table(_EPS / 32, terms), terms),
+            "every": every, "some": every,
+            "count": count_from(cut_table(_EPS / 32, terms), terms),
             **{k.upper(): tuple(float(t) for t in series(k, terms)) for k in ("phi2", "chi2", "chi3")}}
 
 
@@ -437,7 +458,7 @@ def _compile():
     import numba
 
     jit = numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy")
-    prims = _float_primitives(where=jit(_pick))
+    prims = _float_primitives(where=jit(_pick), every=jit(_same))
     prims["count"] = jit(prims["count"])
     k = bind(prims, _FORMULAS + _POINTWISE, wrap=jit)
     arr = numba.float64[::1]

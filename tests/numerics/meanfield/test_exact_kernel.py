@@ -207,3 +207,13 @@ def test_a_solve_ignores_the_global_mpmath_precision():
     with mpmath.workdps(60):
         ss = exact.steady_state(model, S, dps=40)
     assert all(a == b for a, b in zip(ss.sigma_M, ref.sigma_M))
+
+
+@pytest.mark.skipif(exact_array.LONG_EPS is None, reason="longdouble is float64 on this platform")
+def test_the_longdouble_rung_keeps_the_model_exact(path):
+    # near alpha_c the points go up to longdouble; rejects a rung whose model (residual stress
+    # 0.3, alpha 91/200) passed through float64 on its way: an error of 9e-13 against 2e-14
+    model, S = Model("91/200", residual=Dirac("0.3")), np.array([1e-14, 1e-12, 1e-10])
+    ss = exact.steady_state(model, S)
+    assert set(ss.rung) == {"longdouble"}
+    assert (true_error(ss.sigma_M, exact.steady_state(model, S, dps=45).sigma_M) <= ss.error_estimate).all()
