@@ -178,7 +178,7 @@ def speed(before_rev, out, reps=200, chunk=20):
         for lo in (-14, -6):
             S = np.logspace(lo, 0, 1000)
             tb, ta = [], []
-            for _ in range(2):
+            for _ in range(4):
                 times, refined_before = before.time(model, S, 1)
                 tb += times
                 ta += after.time(model, S, 1)[0]
