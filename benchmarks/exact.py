@@ -137,8 +137,10 @@ def speed(before_rev, out, reps=200, chunk=20):
         compiled = (f"numba {numba.__version__} installed: the timed rows run the compiled kernel (loaded before "
                     "timing)")
     except ImportError:
-        compiled = ("numba not installed: the kernel runs as plain Python (up to 32 points of a point-mass model), "
-                    "else the formulas vectorised on numpy")
+        from alys.numerics.meanfield.exact_kernel import SCALAR_MAX
+
+        compiled = (f"numba not installed: the kernel runs as plain Python (up to {SCALAR_MAX} points of a point-mass "
+                    "model), else the formulas vectorised on numpy")
     lines = [f"# Exact solver: before ({before_rev}) and after, measured in the same run", "",
              f"Load average at start {os.getloadavg()[0]:.1f} on a shared {os.cpu_count()}-core machine; the ratio "
              "survives the load, absolute µs do not. Each side runs in its own process over its own tree "

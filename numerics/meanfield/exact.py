@@ -92,14 +92,14 @@ class _Nodes:
     def of(self, path, *arrays):
         """The node arguments of the ``path`` kernel, followed by ``arrays`` in its form."""
         if path == "plain":
-            return (*self.plain, *(np.asarray(a, dtype=float).tolist() for a in arrays))
+            return (*self.plain, *(a if type(a) is list else np.asarray(a, dtype=float).tolist() for a in arrays))
         return (*self.args, *(np.ascontiguousarray(a, dtype=float) for a in arrays))
 
 
 def _rows(model, prob, S64, path):
     """The kernel's rows (:data:`.exact_kernel.FIELDS`, as a dict of arrays) at the floats ``S64``."""
     k = kernel.kernel(path)
-    rows = k.solve_many(*prob.nodes.of(path, S64), float(_EPS), float(ROUNDING), float(ROUNDING_MOMENT))
+    rows = np.asarray(k.solve_many(*prob.nodes.of(path, S64), float(_EPS), float(ROUNDING), float(ROUNDING_MOMENT)))
     if len(rows) and rows[-1, 0]:
         raise SolverError(kernel.FAILURES[int(rows[-1, 0])], Sigma=[float(S64[len(rows) - 1])],
                           iterations=int(rows[-1, 2]))
@@ -144,12 +144,11 @@ class ExactSolver(SteadySolver):
         if path == "numpy":
             return None
         prob = _float_problem(model, nodes)
-        S = np.array([Sigma])
-        row = kernel.kernel(path).solve_many(*prob.nodes.of(path, S), float(_EPS), float(ROUNDING),
-                                             float(ROUNDING_MOMENT))[0]
+        row = np.asarray(kernel.kernel(path).solve_many(*prob.nodes.of(path, [Sigma]), float(_EPS), float(ROUNDING),
+                                                        float(ROUNDING_MOMENT))[0])
         if row[0] or not row[_ROW_ERROR] <= tol:       # failed (the general path raises) or needs a rung
             return None
-        out = _from_rows(model, prob, S, dict(zip(kernel.FIELDS, row[1:].reshape(-1, 1))))
+        out = _from_rows(model, prob, np.array([Sigma]), dict(zip(kernel.FIELDS, row[1:].reshape(-1, 1))))
         out["tol"] = tol
         return self._finish(out, model, {"dps": None, "nodes": nodes, "tol": tol}, t0)
 
@@ -333,7 +332,7 @@ def _flux(prob, path, S64, d, f_plus, f_minus):
     if path == "numpy":
         return prob.flux(S64, d, f_plus, f_minus)
     a = prob.nodes.of(path, S64, d, f_plus, f_minus)
-    return kernel.kernel(path).flux_many(*a[3:6], *a[8:])
+    return np.asarray(kernel.kernel(path).flux_many(*a[3:6], *a[8:]))
 
 
 def _refine(model, prob, S64, d, slope, sol, err, refined, cond, cond_d, nodes, tol, rung):

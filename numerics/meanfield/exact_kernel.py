@@ -7,7 +7,7 @@ The physics and the names are those of :mod:`.exact` (its docstring). This modul
   (:func:`_split`, :func:`_source`), its edge values for the flux balance of eq. (6)
   (:func:`_edges`) and the yield split (:func:`_mix`). They are written element-wise over a
   few primitives (``exp``, ``expm1``, ``sqrt``, ``log``, ``where``, ``every``, ``some``,
-  ``count``, the series coefficients), so that one text serves every number type: Python floats (the kernel
+  ``count``, the series coefficients; the per-point solve adds ``buffer`` and ``table``), so that one text serves every number type: Python floats (the kernel
   below, plain or compiled by numba) and numpy arrays of float64, longdouble or mpmath
   numbers (:mod:`.exact_array`, the vectorised path and the longdouble and mpmath rungs).
   :func:`bind` makes the functions of one set of primitives;
@@ -20,10 +20,10 @@ The physics and the names are those of :mod:`.exact` (its docstring). This modul
   Gauss-Legendre nodes, which the same kernel sums as it sums atoms (they are extra nodes,
   nothing else).
 
-Backends (:func:`kernel`): ``"plain"`` runs the per-point solve as Python on floats (about
-150 µs a point: no numpy call overhead, so it wins on a few points of a point-mass model);
-``"compiled"`` is the same functions compiled by numba (the ``fast`` extra: 2-5 µs a point,
-any model). Compilation happens once per process under a lock (threads that get there
+Backends (:func:`kernel`): ``"plain"`` runs the per-point solve as Python on floats and lists
+(60-170 µs a point of a point-mass model: no numpy call overhead, so it wins on a few points);
+``"compiled"`` is the same functions compiled by numba (the ``fast`` extra: 2-4 µs a point of a
+point-mass model, 40 µs of a 32-node continuous one). Compilation happens once per process under a lock (threads that get there
 together wait for it), says so in one line on stderr, and is cached on disk by numba
 (``cache=True``) so that a new process loads it instead of compiling. :func:`choose`
 decides which path a call takes (its docstring gives the rule and the measured threshold).
@@ -42,17 +42,24 @@ from fractions import Fraction
 import numpy as np
 
 __all__ = ["bind", "kernel", "choose", "available", "warm", "series", "cut_table", "count_from", "FIELDS", "SLOPE_SPACING",
-           "SCALAR_MAX", "COMPILE_AFTER", "NOTE", "FAILURES"]
+           "SCALAR_MAX", "COMPILE_AFTER", "CONTINUOUS_WEIGHT", "NOTE", "FAILURES", "MODE"]
 
 _EPS = 2.0 ** -52
-#: Most points of a point-mass model that the plain kernel takes in one call (about 150 µs a
-#: point against about 3 ms + 10-40 µs a point for the vectorised numpy path, measured).
-SCALAR_MAX = 32
-#: Points (summed over the calls of a process) after which the compiled kernel is loaded:
-#: importing numba and loading the cached kernels costs about 1 s of a process; the compiled
-#: kernel saves 10-40 µs a point over numpy (more on continuous models), so it pays back
-#: after a few 10^4 points. Once loaded it takes every call, one point included (:func:`choose`).
-COMPILE_AFTER = 20000
+#: Most points of a point-mass model that the plain kernel takes in one call. Measured
+#: (``python -m benchmarks.exact --threshold``, benchmarks/results/exact_speed_threshold.md):
+#: plain costs 60-170 µs a point, the numpy path about 3 ms plus 20 µs a point; they cross
+#: between 50 and 70 points (HL at alpha = 0.3 and at alpha_c).
+SCALAR_MAX = 48
+#: Point-equivalents (summed over the calls of a process; a point of a continuous model counts
+#: :data:`CONTINUOUS_WEIGHT`) after which the compiled kernel is loaded. Measured on the same
+#: run: importing numba and loading the cached kernels costs a new process 1.9 s (load 6; the
+#: compute below scales alike), and the compiled kernel saves about 20 µs a point of a
+#: point-mass model over numpy (180 µs of a 32-node continuous one): it pays back after about
+#: 10^5 points. Deferring the load until the work done would have paid for it costs at most
+#: twice the best choice in hindsight (the ski-rental bound). Once loaded it takes every call.
+COMPILE_AFTER = 100_000
+#: What a point of a continuous model counts towards :data:`COMPILE_AFTER` (its saving is 9 times larger).
+CONTINUOUS_WEIGHT = 8
 #: The line printed on stderr before numba compiles (once per process, never on a cache hit).
 NOTE = "alys: compiling the exact solver's kernels once (about 10 s)"
 #: Spacings (relative to max(1, |x|)) at which an iterate gives the slope of the closure as
@@ -99,7 +106,8 @@ def _pick(c, a, b):
 
 # ---------------------------------------------------------------------------- formulas
 # Written once over the primitives exp, expm1, sqrt, log, where, every, some, count and the
-# tuples PHI2, CHI2, CHI3 (bind()); every argument may be a float or an array.
+# tuples PHI2, CHI2, CHI3 (bind()); every argument may be a float or an array. The per-point
+# solve below also uses buffer(n) and table(n, m), its scratch and result storage.
 
 def _horner(coef, x, n):
     """``sum_{j<n} coef[j] (-x)**j``."""
@@ -243,7 +251,7 @@ def _root(pc, py, pw, alpha, shift, S, maxiter):
     Returns ``(d, iterations, slope, status)``: status 0, or 1 (not bracketed) or 2 (no
     convergence within ``maxiter``)."""
     tol, flat = 4 * _EPS, 4 * _EPS
-    seen_x, seen_f = np.empty(maxiter + 64), np.empty(maxiter + 64)
+    seen_x, seen_f = buffer(maxiter + 64), buffer(maxiter + 64)
     top = log(alpha)                # d = alpha: the closure is >= 0 there
     xp = min(log(alpha / (1 + shift / abs(S))), top)
     fp = _closure(pc, py, pw, alpha, S, xp)
@@ -376,9 +384,9 @@ def _solve_point(pc, py, pw, c, y, v, alpha, shift, S, eps, r_root, r_moment, ou
 
 
 def _solve_many(pc, py, pw, c, y, v, alpha, shift, S, eps, r_root, r_moment):
-    """:func:`_solve_point` at every float of the array ``S``: rows of shape ``(len(S), 17)``, up to
+    """:func:`_solve_point` at every float of ``S``: rows of shape ``(len(S), 17)``, up to
     and including the first that failed (one call for the batch: no per-point argument unboxing)."""
-    out = np.zeros((len(S), 1 + len(FIELDS)))
+    out = table(len(S), 1 + len(FIELDS))
     for n in range(len(S)):
         if _solve_point(pc, py, pw, c, y, v, alpha, shift, S[n], eps, r_root, r_moment, out[n]):
             return out[:n + 1]
@@ -387,7 +395,7 @@ def _solve_many(pc, py, pw, c, y, v, alpha, shift, S, eps, r_root, r_moment):
 
 def _flux_many(c, y, v, S, d, f_plus, f_minus):
     """:func:`_flux` at the points ``S`` of given roots ``d`` and yield split (arrays)."""
-    out = np.empty(len(S))
+    out = buffer(len(S))
     for n in range(len(S)):
         out[n] = _flux(c, y, v, S[n], d[n], f_plus[n], f_minus[n])
     return out
@@ -421,10 +429,25 @@ def _same(c):
     return c
 
 
-def _float_primitives(where=_pick, every=bool):
+def _list(n):
+    """The primitive ``buffer`` of the plain kernel: a list (numpy items would cost it µs)."""
+    return [0.0] * n
+
+
+def _table(n, m):
+    """The primitive ``table`` of the plain kernel: ``n`` rows of ``m`` floats as lists."""
+    return [[0.0] * m for _ in range(n)]
+
+
+def _zeros(n, m):
+    """The primitive ``table`` of the compiled kernel."""
+    return np.zeros((n, m))
+
+
+def _float_primitives(where=_pick, every=bool, buffer=_list, table=_table):
     terms = 22       # the first neglected term is below 1e-21 at x = 1
     return {"exp": math.exp, "expm1": math.expm1, "sqrt": math.sqrt, "log": math.log, "where": where,
-            "every": every, "some": every,
+            "every": every, "some": every, "buffer": buffer, "table": table,
             "count": count_from(cut_table(_EPS / 32, terms), terms),
             **{k.upper(): tuple(float(t) for t in series(k, terms)) for k in ("phi2", "chi2", "chi3")}}
 
@@ -458,7 +481,7 @@ def _compile():
     import numba
 
     jit = numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy")
-    prims = _float_primitives(where=jit(_pick), every=jit(_same))
+    prims = _float_primitives(where=jit(_pick), every=jit(_same), buffer=np.empty, table=jit(_zeros))
     prims["count"] = jit(prims["count"])
     k = bind(prims, _FORMULAS + _POINTWISE, wrap=jit)
     arr = numba.float64[::1]
@@ -490,9 +513,9 @@ def choose(points, atomic):
     """The path of one float64 call of ``points`` points: ``"compiled"``, ``"plain"`` or ``"numpy"``.
 
     * ``"compiled"`` when numba is installed and either this process already loaded the
-      kernel or it has asked for :data:`COMPILE_AFTER` points in all (the load, about 1 s
-      with a warm cache, pays back after a few 10^4 points; a one-point ``alys flowcurve``
-      never imports numba);
+      kernel (:func:`warm` loads it at once) or it has asked for :data:`COMPILE_AFTER`
+      point-equivalents in all (the load, about 2 s with a warm cache on this machine,
+      pays back after about 10^5 points; a one-point ``alys flowcurve`` never imports numba);
     * else ``"plain"`` for at most :data:`SCALAR_MAX` points of a point-mass model;
     * else ``"numpy"``: the same formulas vectorised over points (:mod:`.exact_array`).
 
@@ -503,7 +526,7 @@ def choose(points, atomic):
         return MODE
     if "compiled" in _KERNELS:
         return "compiled"
-    _points_seen += points
+    _points_seen += points * (1 if atomic else CONTINUOUS_WEIGHT)
     if _points_seen >= COMPILE_AFTER and available():
         return "compiled"
     return "plain" if atomic and points <= SCALAR_MAX else "numpy"

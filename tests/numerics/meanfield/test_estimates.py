@@ -77,8 +77,8 @@ def test_scalar_path_equals_the_vectorised_one(model, monkeypatch):
     S = np.array([-1e-2, 1e-13, 1e-8, 1e-4, 0.3, 1e3])
     one = [exact.steady_state(model, [s], tol=math.inf) for s in S]      # the per-point kernel
     monkeypatch.setattr(exact_kernel, "MODE", "numpy")                   # the formulas on arrays
-    many = exact.steady_state(model, np.concatenate([S] * 6), tol=math.inf)   # > SCALAR_MAX points
-    assert len(S) * 6 > SCALAR_MAX
+    many = exact.steady_state(model, np.concatenate([S] * 9), tol=math.inf)   # > SCALAR_MAX points
+    assert len(S) * 9 > SCALAR_MAX
     bound = np.array([o.error_estimate[0] for o in one])
     for key in ("sigma_M", "D_tau", "Gamma_plus_tau"):
         a = np.array([o[key][0] for o in one])

@@ -115,6 +115,9 @@ def test_choose_loads_numba_only_when_it_pays(monkeypatch):
     assert exact_kernel.choose(exact_kernel.SCALAR_MAX + 1, True) == "numpy"
     assert exact_kernel.choose(5, False) == "numpy"
     assert exact_kernel.choose(exact_kernel.COMPILE_AFTER, True) == "compiled"
+    monkeypatch.setattr(exact_kernel, "_points_seen", 0)      # a continuous point counts more
+    assert exact_kernel.choose(exact_kernel.COMPILE_AFTER // 2, True) == "numpy"
+    assert exact_kernel.choose(exact_kernel.COMPILE_AFTER // exact_kernel.CONTINUOUS_WEIGHT, False) == "compiled"
     monkeypatch.setattr(exact_kernel, "_points_seen", 0)
     monkeypatch.setattr(exact_kernel, "available", lambda: False)
     assert exact_kernel.choose(10 * exact_kernel.COMPILE_AFTER, True) == "numpy"
