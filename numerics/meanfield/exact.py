@@ -109,7 +109,8 @@ def _rows(model, prob, S64, path):
 class ExactSolver(SteadySolver):
     """The exact semi-analytic solver (this module's docstring); ``method="exact"``.
 
-    Options: ``dps`` (None: float64, vectorised; or digits in ``[MIN_DPS, MAX_DPS]``),
+    Options: ``dps`` (None: float64, on the path :func:`.exact_kernel.choose` picks; or digits in
+    ``[MIN_DPS, MAX_DPS]``),
     ``nodes`` (Gauss-Legendre nodes per continuous distribution, >= 2) and ``tol``
     (relative error of ``sigma_M`` tolerated in float64, in ``[1e-15, inf]``).
     Negative ``Sigma`` (reversed shear) is allowed. Besides the common fields the result
@@ -199,7 +200,9 @@ def steady_state(model, Sigma, dps=None, nodes=32, tol=1e-13):
         ``Sigma`` is shear in the opposite direction). Strings and mpf keep their full
         precision in an mpmath solve. An empty ``Sigma`` gives an empty result.
     dps : int, optional
-        Decimal digits of an mpmath solve, in ``[15, 1000]``; float64 (vectorised) when None.
+        Decimal digits of an mpmath solve, in ``[15, 1000]`` (in a private mpmath context: the
+        global ``mpmath.mp`` is neither read nor changed, so threads may solve at once);
+        float64 when None.
     nodes : int
         Gauss-Legendre nodes per continuous distribution (>= 2).
     tol : float
