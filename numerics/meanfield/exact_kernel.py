@@ -175,52 +175,31 @@ def _source(c, y, S, d, moments):
     ``(aR, aL, m, mu, mu_abs)``, the probabilities of being killed at ``s > c`` and ``s < -c``,
     the mean lifetime ``int G``, and with ``moments`` ``int s G`` and a bound on ``int |s| G``
     (the scale of the terms summed into ``mu``; zeros otherwise). For ``Sigma < 0`` the mirror
-    image is solved: ``G(s; y, Sigma) = G(-s; -y, -Sigma)`` (a float, or an array of one sign,
-    selects nothing)."""
+    image is solved: ``G(s; y, Sigma) = G(-s; -y, -Sigma)``."""
     neg = S < 0
-    if not some(neg):
-        return _source_right(c, y, S, d, moments)
-    if every(neg):
-        q = _source_right(c, -y, -S, d, moments)
-        return q[1], q[0], q[2], -q[3], q[4]
-    q = _source_right(c, where(neg, -y, y), where(neg, -S, S), d, moments)
-    return where(neg, q[1], q[0]), where(neg, q[0], q[1]), q[2], where(neg, -q[3], q[3]), q[4]
-
-
-def _source_right(c, y, S, d, moments):
-    """:func:`_source` at ``S >= 0``."""
-    q = _split(c, y, S, d, moments)
+    y = where(neg, -y, y)
+    q = _split(c, y, where(neg, -S, S), d, moments)
     aR, aL, atL, lam_p, lam_m, L1, L2, at_1, at_2 = q[0], q[1], q[2], q[3], q[4], q[6], q[7], q[8], q[9]
     mRi = aR * ((L1 * L1 / d) * at_1[1] + lam_m * L1 * at_1[0])
     mLi = atL * (lam_p * L2 * at_2[0] + (L2 * L2 / d) * at_2[2])
     m = aR + mRi + mLi + aL
-    if not moments:
-        return aR, aL, m, 0.0 * m, 0.0 * m
-    uG = aR * ((L1 ** 3 / d) * at_1[4] + lam_m * L1 ** 2 * at_1[2])
-    wG = atL * (lam_p * L2 ** 2 * at_2[2] + (L2 ** 3 / d) * at_2[3])
-    tails_R, tails_L = aR * (c + 1 / lam_m), aL * (c + 1 / lam_p)
-    mu = tails_R - tails_L + (c * mRi - uG) + (y * mLi - wG)
-    return aR, aL, m, mu, tails_R + tails_L + c * (mRi + mLi)
+    mu = mu_abs = 0.0 * m
+    if moments:
+        uG = aR * ((L1 ** 3 / d) * at_1[4] + lam_m * L1 ** 2 * at_1[2])
+        wG = atL * (lam_p * L2 ** 2 * at_2[2] + (L2 ** 3 / d) * at_2[3])
+        tails_R, tails_L = aR * (c + 1 / lam_m), aL * (c + 1 / lam_p)
+        mu = tails_R - tails_L + (c * mRi - uG) + (y * mLi - wG)
+        mu_abs = tails_R + tails_L + c * (mRi + mLi)
+    return where(neg, aL, aR), where(neg, aR, aL), m, where(neg, -mu, mu), mu_abs
 
 
 def _edges(c, y, S, d):
-    """``P(+-c)`` and the inner one-sided ``P'(+-c)`` of a unit source at ``y``, either sign of ``S``
-    (selected as in :func:`_source`)."""
+    """``P(+-c)`` and the inner one-sided ``P'(+-c)`` of a unit source at ``y``, either sign of ``S``."""
     neg = S < 0
-    if not some(neg):
-        return _edges_right(c, y, S, d)
-    if every(neg):
-        q = _edges_right(c, -y, -S, d)
-        return q[1], q[0], -q[3], -q[2]
-    q = _edges_right(c, where(neg, -y, y), where(neg, -S, S), d)
-    return where(neg, q[1], q[0]), where(neg, q[0], q[1]), where(neg, -q[3], q[2]), where(neg, -q[2], q[3])
-
-
-def _edges_right(c, y, S, d):
-    """:func:`_edges` at ``S >= 0``."""
-    q = _split(c, y, S, d, False)
+    q = _split(c, where(neg, -y, y), where(neg, -S, S), d, False)
     aR, aL, lam_p, lam_m, k = q[0], q[1], q[3], q[4], q[5]
-    return aR * lam_m, aL * lam_p, -aR * lam_m * lam_m, aL * (k * lam_p + 1 / d)
+    Pc, Pmc, dPc, dPmc = aR * lam_m, aL * lam_p, -aR * lam_m * lam_m, aL * (k * lam_p + 1 / d)
+    return where(neg, Pmc, Pc), where(neg, Pc, Pmc), where(neg, -dPmc, dPc), where(neg, -dPc, dPmc)
 
 
 def _mix(AL_p, AR_m, Mp, Mm, mu_p, mu_m, ab_p, ab_m):
@@ -422,7 +401,7 @@ def _flux_many(c, y, v, S, d, f_plus, f_minus):
     return out
 
 
-_FORMULAS = (_horner, _phi_series, _phi_direct, _phi, _split, _source_right, _source, _edges_right, _edges, _mix, _jump)
+_FORMULAS = (_horner, _phi_series, _phi_direct, _phi, _split, _source, _edges, _mix, _jump)
 _POINTWISE = (_combine, _closure, _root, _slope, _flux, _solve_point, _solve_many, _flux_many)
 
 
