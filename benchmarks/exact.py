@@ -5,15 +5,23 @@ Sigma in [1e-14, 1e3], for models in every regime. Prints a markdown table and w
 to benchmarks/results/exact.md.
 
 ``--speed`` measures before and after in the same run: the package of a git revision (default
-5db1117, before the scalar path and the longdouble rung; ``git archive`` into a temporary
-directory, timed in its own process) against today's, in alternating chunks of calls, for
-one point (HL, partial relaxation, two thresholds; min and median of repeated calls; also through
-``flow_curve`` and ``auto``) and for a
-1000-point batch at alpha_c and away from it, at the default tolerance. Writes
-benchmarks/results/exact_speed.md.
+103dad1, before the one float64 kernel; ``git archive`` into a temporary directory, timed in its
+own process) against today's, in alternating chunks of calls, for one point (HL, partial
+relaxation, two thresholds; min and median of repeated calls; also through ``flow_curve`` and
+``auto``), for a 1000-point batch at alpha_c and away from it, at the default tolerance, and
+for one point as a whole process (``alys flowcurve``). With numba installed each worker loads
+the compiled kernel before it is timed (``exact_kernel.warm``; the before tree compiles on its
+first call): the rows are the compiled path, the process rows what a user's first call costs.
+Writes benchmarks/results/exact_speed.md.
 
     python -m benchmarks.exact [--points 60]
     python -m benchmarks.exact --speed [--before REV]
+    python -m benchmarks.exact --threshold
+
+``--threshold`` measures what :func:`alys.numerics.meanfield.exact_kernel.choose` decides on:
+the plain kernel against the numpy path at 1 to 256 points, the compiled kernel per point, and
+the cost of loading numba and the cached kernels in a new process. Writes
+benchmarks/results/exact_speed_threshold.md.
 """
 from __future__ import annotations
 
@@ -25,6 +33,7 @@ import pathlib
 import subprocess
 import sys
 import tempfile
+import time
 
 import mpmath
 import numpy as np
@@ -69,6 +78,11 @@ from alys.core.model import Model, parse_spec
 from alys.numerics.meanfield.exact import steady_state
 from alys.numerics.meanfield.flow import flow_curve
 from alys.numerics.meanfield.auto import auto_flow_curve
+try:
+    from alys.numerics.meanfield.exact_kernel import warm      # the compiled kernel, when numba is there
+except ImportError:
+    warm = lambda: None                                         # (the before tree compiles on first use)
+warm()
 calls = {"steady_state": lambda m, S: steady_state(m, S), "flow_curve": lambda m, S: flow_curve(m, Sigma=S).steady,
          "auto": lambda m, S: auto_flow_curve(m, Sigma=S, rtol=1e-8)}
 for line in sys.stdin:
@@ -94,12 +108,7 @@ class Worker:
 
     def __init__(self, rev=None):
         root = pathlib.Path(__file__).resolve().parents[1]
-        if rev is None:
-            tree = root
-        else:
-            tree = pathlib.Path(tempfile.mkdtemp())
-            archive = subprocess.run(["git", "archive", rev], cwd=root, check=True, capture_output=True).stdout
-            subprocess.run(["tar", "-x", "-C", str(tree)], input=archive, check=True)
+        tree = root if rev is None else _tree(rev)
         env = {**os.environ, "PYTHONPATH": str(tree)}
         self.proc = subprocess.Popen([sys.executable, "-c", _WORKER], cwd=tree, env=env, stdin=subprocess.PIPE,
                                      stdout=subprocess.PIPE, text=True)
@@ -125,9 +134,13 @@ def speed(before_rev, out, reps=200, chunk=20):
     before, after = Worker(before_rev), Worker()
     try:
         import numba
-        compiled = f"numba {numba.__version__} installed: the scalar path is compiled"
+        compiled = (f"numba {numba.__version__} installed: the timed rows run the compiled kernel (loaded before "
+                    "timing)")
     except ImportError:
-        compiled = "numba not installed: the scalar path runs as plain Python (up to 32 points, then vectorised)"
+        from alys.numerics.meanfield.exact_kernel import SCALAR_MAX
+
+        compiled = (f"numba not installed: the kernel runs as plain Python (up to {SCALAR_MAX} points of a point-mass "
+                    "model), else the formulas vectorised on numpy")
     lines = [f"# Exact solver: before ({before_rev}) and after, measured in the same run", "",
              f"Load average at start {os.getloadavg()[0]:.1f} on a shared {os.cpu_count()}-core machine; the ratio "
              "survives the load, absolute µs do not. Each side runs in its own process over its own tree "
@@ -167,7 +180,7 @@ def speed(before_rev, out, reps=200, chunk=20):
         for lo in (-14, -6):
             S = np.logspace(lo, 0, 1000)
             tb, ta = [], []
-            for _ in range(2):
+            for _ in range(4):
                 times, refined_before = before.time(model, S, 1)
                 tb += times
                 ta += after.time(model, S, 1)[0]
@@ -181,11 +194,92 @@ def speed(before_rev, out, reps=200, chunk=20):
             print(lines[-1], flush=True)
     before.close()
     after.close()
+    lines += ["", "## One point as a whole process (`alys flowcurve --alpha 0.3 --Sigma 1e-6`)", "",
+              "Wall seconds of the whole process, against `python -c pass`, alternating; numba's on-disk cache "
+              "is warm.", "", "| command | before s min / median | after s min / median |", "|---|---:|---:|"]
+    trees = {"before": _tree(before_rev), "after": pathlib.Path(__file__).resolve().parents[1]}
+    runs = {"python -c pass": ["-c", "pass"],
+            "flowcurve, 1 point": ["-m", "alys", "flowcurve", "--alpha", "0.3", "--Sigma", "1e-6"]}
+    for label, args in runs.items():
+        t = {side: [] for side in trees}
+        for _ in range(7):
+            for side, tree in trees.items():
+                t[side].append(_process_time(tree, args))
+        lines.append(f"| {label} | {min(t['before']):.2f} / {np.median(t['before']):.2f} "
+                     f"| {min(t['after']):.2f} / {np.median(t['after']):.2f} |")
+        print(lines[-1], flush=True)
     lines.append(f"\nLoad average at the end {os.getloadavg()[0]:.1f}. Produced by "
                  f"`python -m benchmarks.exact --speed --before {before_rev} --out {out.name}`.")
     text = "\n".join(lines) + "\n"
     atomic_write(out, text)
     print(text)
+
+
+_LOAD = """
+import time
+t0 = time.perf_counter()
+from alys.numerics.meanfield import exact_kernel
+exact_kernel.warm()
+print(time.perf_counter() - t0)
+"""
+
+
+def threshold(out, reps=30):
+    """The timings behind :data:`.exact_kernel.SCALAR_MAX` and :data:`.exact_kernel.COMPILE_AFTER`."""
+    from alys.numerics.meanfield import exact_kernel
+
+    lines = ["# Exact solver: which float64 path a call takes", "",
+             f"Load average at start {os.getloadavg()[0]:.1f} on a shared {os.cpu_count()}-core machine. "
+             "µs per call of `steady_state(model, Sigma, tol=inf)`, min / median over repeated calls, "
+             "each path forced by `exact_kernel.MODE` in one process.", "",
+             "| model | points | plain | numpy | compiled |", "|---|---:|---:|---:|---:|"]
+    paths = ["plain", "numpy"] + (["compiled"] if exact_kernel.warm() else [])
+    for name, model in {"HL α=0.3": Model("0.3"), "HL α=α_c": Model("0.5"),
+                        "Uniform ρ (GL32)": Model("0.3", Uniform("0.5", "1.5"))}.items():
+        for n in (1, 8, 32, 128, 1000):
+            if name.startswith("Uniform") and n > 128:
+                continue
+            S = np.logspace(-10, 0, n)
+            cells = []
+            for path in ["plain", "numpy", "compiled"]:
+                if path not in paths or (path == "plain" and name.startswith("Uniform") and n > 8):
+                    cells.append("–")
+                    continue
+                exact_kernel.MODE = path
+                times = repeat_times(lambda: steady_state(model, S, tol=math.inf), max(3, reps // max(1, n // 32)))
+                cells.append(f"{1e6 * min(times):,.0f} / {1e6 * np.median(times):,.0f}")
+            exact_kernel.MODE = "auto"
+            lines.append(f"| {name} | {n} | " + " | ".join(cells) + " |")
+            print(lines[-1], flush=True)
+    if "compiled" in paths:
+        root = pathlib.Path(__file__).resolve().parents[1]
+        env = {**os.environ, "PYTHONPATH": str(root)}
+        load = [float(subprocess.run([sys.executable, "-c", _LOAD], cwd=root, env=env, check=True,
+                                     capture_output=True, text=True).stdout) for _ in range(5)]
+        lines += ["", f"Loading numba and the cached compiled kernels in a new process: {min(load):.2f} s min, "
+                      f"{np.median(load):.2f} s median (5 processes)."]
+    lines.append(f"\nLoad average at the end {os.getloadavg()[0]:.1f}. Produced by "
+                 f"`python -m benchmarks.exact --threshold`.")
+    text = "\n".join(lines) + "\n"
+    atomic_write(out, text)
+    print(text)
+
+
+def _tree(rev):
+    """A temporary directory holding ``git archive rev``."""
+    root = pathlib.Path(__file__).resolve().parents[1]
+    tree = pathlib.Path(tempfile.mkdtemp())
+    archive = subprocess.run(["git", "archive", rev], cwd=root, check=True, capture_output=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(tree)], input=archive, check=True)
+    return tree
+
+
+def _process_time(tree, args):
+    """Wall seconds of ``python args`` run in ``tree``."""
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, *args], cwd=tree, env={**os.environ, "PYTHONPATH": str(tree)}, check=True,
+                   capture_output=True)
+    return time.perf_counter() - t0
 
 
 def _true_error(values, reference):
@@ -198,12 +292,17 @@ def main(argv=None):
     ap.add_argument("--out", help="the table's file; a bare name goes to benchmarks/results "
                                   "(default exact.md, with --speed exact_speed.md)")
     ap.add_argument("--speed", action="store_true", help="before/after timings only")
-    ap.add_argument("--before", default="5db1117", help="git revision of the 'before' solver")
+    ap.add_argument("--threshold", action="store_true", help="the timings behind the choice of float64 path")
+    ap.add_argument("--before", default="103dad1", help="git revision of the 'before' solver")
     args = ap.parse_args(argv)
-    out = pathlib.Path(args.out or ("exact_speed.md" if args.speed else "exact.md"))
+    out = pathlib.Path(args.out or ("exact_speed.md" if args.speed else "exact_speed_threshold.md" if args.threshold
+                                    else "exact.md"))
     out = out if out.parent.name else pathlib.Path(__file__).with_name("results") / out
     if args.speed:
         speed(args.before, out)
+        return
+    if args.threshold:
+        threshold(out)
         return
     S = np.logspace(-14, 3, args.points)
     rows = []
