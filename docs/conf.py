@@ -156,9 +156,12 @@ def _short_repr(obj):
     return text if len(text) <= 60 else text[:57] + "..."
 
 
-#: Lines of a result file that state when, where and how it was made.
-_PROVENANCE = re.compile(r"(\d{4}-\d{2}-\d{2}|machine|load|cores|python -m|Python \d|Generated|generated)",
-                         re.IGNORECASE)
+#: Lines of a result file that state when or where it was measured.
+_WHEN_WHERE = re.compile(r"(\b20\d\d-\d\d-\d\d\b|machine|load average|\bload\b|\bcores?\b)", re.IGNORECASE)
+
+
+def _clip(line, width=400):
+    return line if len(line) <= width else line[:width].rsplit(" ", 1)[0] + " …"
 
 
 def _command_for(stem, text):
@@ -197,8 +200,11 @@ def _benchmark_pages():
             head.append(f"Made by `{command}` (as {where} says).")
         else:
             head.append("The file does not name the command that made it.")
-        stated = [ln.strip() for ln in lines[1:8] if _PROVENANCE.search(ln) and not ln.startswith("|")]
-        if not stated:
+        stated = [ln.strip() for ln in lines[1:] if _WHEN_WHERE.search(ln) and not ln.lstrip().startswith("|")]
+        if stated:
+            head += ["", "Date, machine and load, as the file states them:", ""]
+            head += [f"> {_clip(ln.lstrip('#-* '))}" + "\n>" for ln in stated[:3]]
+        else:
             head.append("The file states no date, machine or load.")
         page = "\n".join(head) + "\n\n" + body.strip() + "\n"
         _write(out / f"{src.stem}.md", page)

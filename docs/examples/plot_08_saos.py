@@ -1,6 +1,6 @@
 """
 SAOS: the moduli of the arrested state, with a negative :math:`G'`
-=================================================================
+==================================================================
 
 Small-amplitude oscillatory shear (:func:`alys.saos`) linearises eq. (1) around a state
 and returns :math:`G'(\\omega)` and :math:`G''(\\omega)`. Around the arrested state left
