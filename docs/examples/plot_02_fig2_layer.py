@@ -1,6 +1,6 @@
 """
-Fig. 2: the layer of overstressed sites at :math:`\\pm\\sigma_c`
-==============================================================
+Fig. 2: the layer of overstressed sites at ±σ_c
+===============================================
 
 Below :math:`\\alpha_c` the steady density of eq. (5) decays beyond :math:`\\sigma_c` as
 :math:`e^{-(|\\sigma| - \\sigma_c)/\\sqrt{D\\tau}}`, in a layer whose width shrinks as

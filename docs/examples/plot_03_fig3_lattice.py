@@ -1,6 +1,6 @@
 """
-Fig. 3: the 1/2 exponent of the lattice model, for several :math:`\\gamma_c`
-===========================================================================
+Fig. 3: the 1/2 exponent of the lattice model, for several γ_c
+==============================================================
 
 The paper's Fig. 3 from the package's own lattice runs (eqs. (9)–(10),
 :class:`alys.LatticeModel`, :math:`L = 128`), **read from the committed results** — the

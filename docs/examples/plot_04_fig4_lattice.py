@@ -1,6 +1,6 @@
 """
-Fig. 4: rate-dependent :math:`G_0` and :math:`\\gamma_c` in the lattice model
-============================================================================
+Fig. 4: rate-dependent G₀ and γ_c in the lattice model
+======================================================
 
 The paper's Fig. 4 over its full :math:`\\psi` sets, :math:`\\psi_1 \\in \\{0, 0.05, 0.1,
 0.15, 0.2\\}` (:math:`G_0 = \\dot\\gamma^{\\psi_1}`) and :math:`\\psi_2 \\in \\{0, 0.05,

@@ -1,14 +1,14 @@
 """
-SAOS: the moduli of the arrested state, with a negative :math:`G'`
-==================================================================
+SAOS: the moduli of the arrested and the flowing state, with a negative G′
+==========================================================================
 
 Small-amplitude oscillatory shear (:func:`alys.saos`) linearises eq. (1) around a state
 and returns :math:`G'(\\omega)` and :math:`G''(\\omega)`. Around the arrested state left
 after slow flow (``around="rest:0.01"``) and around a flowing steady state
 (``around_Sigma``), the HL model at :math:`\\alpha = 0.3`. The storage modulus of the
 flowing state turns **negative** at low frequency (drawn as :math:`|G'|`, open symbols
-where :math:`G' < 0`): in a flowing state, stress and strain are out of phase over the
-slow plastic time.
+where :math:`G' < 0`); around the arrested state both moduli stay positive. The
+printed lines give the frequencies where it happens.
 """
 import numpy as np
 import matplotlib.pyplot as plt
@@ -26,7 +26,8 @@ for ax, (name, kw) in zip(axes, cases):
     print(f"{name}: G' < 0 at {neg.sum()} of {len(omega)} frequencies"
           + (f", omega <= {omega[neg].max():.3g}" if neg.any() else ""))
     ax.loglog(omega[~neg], Gp[~neg], "o", ms=4, color="C0", label=r"$G'$")
-    ax.loglog(omega[neg], -Gp[neg], "o", ms=4, mfc="none", color="C0", label=r"$-G'$ ($G' < 0$)")
+    if neg.any():
+        ax.loglog(omega[neg], -Gp[neg], "o", ms=4, mfc="none", color="C0", label=r"$-G'$ ($G' < 0$)")
     ax.loglog(omega, np.abs(Gpp), "s-", ms=3, color="C1", label=r"$G''$")
     ax.set_xlabel(r"$\omega\tau$")
     ax.set_title(name)
