@@ -239,3 +239,68 @@ def _derivation_list():
 _api_pages()
 _benchmark_pages()
 _derivation_list()
+
+
+# ------------------------------------------- references to a public object by its home path
+
+def _resolve(path):
+    """The object a dotted ``path`` names (module prefix imported), or None."""
+    import importlib
+    parts = path.split(".")
+    for i in range(len(parts), 0, -1):
+        try:
+            obj = importlib.import_module(".".join(parts[:i]))
+        except Exception:
+            continue
+        try:
+            for attr in parts[i:]:
+                obj = getattr(obj, attr)
+        except AttributeError:
+            return None
+        return obj
+    return None
+
+
+def _public_names():
+    names = {}
+    for module_name, module in (("alys", alys), ("alys.testing", alys.testing)):
+        for name in module.__all__:
+            obj = getattr(module, name)
+            if callable(obj):
+                names.setdefault(id(obj), f"{module_name}.{name}")
+    return names
+
+
+_PUBLIC = _public_names()
+
+
+def _public_alias(target):
+    """``alys.numerics.fitting.hb.fit_hb`` -> ``alys.fit_hb``: the public name of the object a
+    home-module path names (also a method or attribute of a public class), or None."""
+    if not target.startswith(("alys.", "numerics.", "asymptotics.")):
+        return None
+    if not target.startswith("alys."):
+        target = "alys." + target
+    obj = _resolve(target)
+    if obj is not None and id(obj) in _PUBLIC:
+        return _PUBLIC[id(obj)]
+    owner, _, attr = target.rpartition(".")
+    parent = _resolve(owner)
+    if parent is not None and id(parent) in _PUBLIC and hasattr(parent, attr):
+        return f"{_PUBLIC[id(parent)]}.{attr}"
+    return None
+
+
+def _missing_reference(app, env, node, contnode):
+    """Resolve a reference to a public object written with its home module's path."""
+    if node.get("refdomain") != "py":
+        return None
+    alias = _public_alias(node.get("reftarget", ""))
+    if alias is None:
+        return None
+    py = env.get_domain("py")
+    return py.resolve_xref(env, node.get("refdoc"), app.builder, node.get("reftype"), alias, node, contnode)
+
+
+def setup(app):
+    app.connect("missing-reference", _missing_reference)
