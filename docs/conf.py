@@ -173,13 +173,20 @@ def _command_for(stem, text):
     m = re.search(r"`(benchmarks/[a-z_]+\.py)`", text)
     if m:
         return "python -m " + m.group(1)[:-3].replace("/", "."), "the file"
-    writers = []
+    writers = {}
+    mention = re.compile(rf"(results/{re.escape(stem)}\.md\b|[\"']{re.escape(stem)}\.md[\"'])")
     for module in sorted((ROOT / "benchmarks").glob("*.py")):
-        src = module.read_text(encoding="utf-8")
-        if re.search(rf"[\"'/]{re.escape(stem)}\.md[\"']", src) or re.search(rf"[\"']{re.escape(stem)}[\"']", src):
-            writers.append(module.stem)
+        for line in module.read_text(encoding="utf-8").splitlines():
+            if mention.search(line):
+                # a usage line of the module docstring names the exact command
+                m = re.search(r"(python3? -m benchmarks\.[\w.]+(?: [^#>`]*?)?)\s*(?:#|->|`|$)", line)
+                if m:
+                    writers.setdefault(module.stem, m.group(1).strip())
+                else:
+                    writers.setdefault(module.stem, None)
     if writers:
-        return " or ".join(f"python -m benchmarks.{w}" for w in writers), "the source of benchmarks/"
+        commands = [c or f"python -m benchmarks.{name}" for name, c in writers.items()]
+        return " or ".join(commands), "the source of benchmarks/"
     return None, None
 
 
