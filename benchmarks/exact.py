@@ -76,7 +76,7 @@ import json, sys, time
 import numpy as np
 from alys.core.model import Model, parse_spec
 from alys.numerics.meanfield.exact import steady_state
-from alys.numerics.meanfield.flow import flow_curve
+from alys.numerics.meanfield import flow_curve
 from alys.numerics.meanfield.auto import auto_flow_curve
 try:
     from alys.numerics.meanfield.exact_kernel import warm      # the compiled kernel, when numba is there

@@ -13,7 +13,7 @@ from scipy.integrate import quad
 
 from alys.core.model import Dirac, Discrete, Laws, Model, Uniform
 from alys.numerics.meanfield.exact import steady_state
-from alys.numerics.meanfield.flow import flow_curve
+from alys.numerics.meanfield import flow_curve
 
 SIGMAS = np.logspace(-14, 3, 18)
 

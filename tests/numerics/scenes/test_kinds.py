@@ -222,7 +222,9 @@ def test_transient_defaults_are_the_librarys(kind):
     nodes, Sigma0, tol, periods_max, samples, ...), and no degree means the library's grid."""
     scene = load_scene({"model": {"alpha": 0.3}, "protocol": {"kind": kind, **MINIMAL[kind]}})
     function = getattr(transient, kind)
-    params = inspect.signature(function).parameters
+    keyword = type(scene).KEYWORDS          # scene key -> the library's keyword (quantity table)
+    params = {k: v for k, v in inspect.signature(function).parameters.items()}
+    params.update({old: params[new] for old, new in keyword.items() if new in params})
     assert set(scene.arguments) <= set(params)
     for name, value in scene.arguments.items():
         if name in MINIMAL[kind]:
@@ -235,8 +237,10 @@ def test_transient_defaults_are_the_librarys(kind):
             assert value == params[name].default, name
     if scene.time_steps:
         assert scene.rtol == params["rtol"].default
-    forwarded = set(scene.arguments) | {"model", "checkpoint", "resume", "progress", "arrest_ratio"}
-    assert forwarded >= set(params), set(params) - forwarded     # every library argument is a scene key
+    forwarded = {keyword.get(k, k) for k in scene.arguments} | {"model", "checkpoint", "resume", "progress",
+                                                                "arrest_ratio"}
+    library = set(inspect.signature(function).parameters) - {"shear_rate", "reduced_rate"} - set(keyword)
+    assert forwarded >= library, library - forwarded     # every library argument is a scene key
 
 
 def test_transient_degree_and_nodes_defaults_are_the_limits():

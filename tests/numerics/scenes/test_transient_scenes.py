@@ -11,6 +11,8 @@ import pathlib
 import numpy as np
 import pytest
 
+from alys.core.quantities import table_name
+
 import alys
 import alys.numerics.transient as transient
 from alys.cli import main
@@ -32,17 +34,17 @@ CLOCK = ("wall_s",)
 CASES = {
     "startup": ({"kind": "startup", "gammadot": 0.1, "t_end": 2, "initial": "quench", "rtol": 1e-5,
                  "observables": ["sigma_M", "strain"]},
-                lambda m: transient.startup(m, gammadot=0.1, t_end=2, initial="quench", rtol=1e-5)),
+                lambda m: transient.startup(m, shear_rate=0.1, duration=2, initial="quench", rtol=1e-5)),
     "creep": ({"kind": "creep", "sigma": 0.35, "t_end": 5, "initial": "steady:0.01", "rtol": 1e-5, "degree": 6},
               lambda m: transient.creep(m, 0.35, 5, initial="steady:0.01", rtol=1e-5, grid={"p": 6})),
     "relaxation": ({"kind": "relaxation", "t_end": 2, "strain": 0.05, "rtol": 1e-5,
                     "observables": ["sigma_M", "Gamma"]},
                    lambda m: transient.relaxation(m, 2, strain=0.05, rtol=1e-5)),
     "saos": ({"kind": "saos", "omega": {"start": 0.1, "stop": 10, "num": 3}, "around_Sigma": 0.1},
-             lambda m: transient.saos(m, [0.1, 1, 10], around_Sigma=0.1)),
+             lambda m: transient.saos(m, [0.1, 1, 10], reduced_rate=0.1)),
     "laos": ({"kind": "laos", "gamma0": 0.01, "omega": 3.0, "Sigma0": 0.3, "initial": "steady:0.3", "tol": 1e-3,
               "rtol": 1e-4, "samples": 8, "degree": 4, "observables": ["sigma_M", "harmonics"]},
-             lambda m: transient.laos(m, 0.01, 3.0, Sigma0=0.3, initial="steady:0.3", tol=1e-3, rtol=1e-4,
+             lambda m: transient.laos(m, 0.01, 3.0, reduced_rate=0.3, initial="steady:0.3", tol=1e-3, rtol=1e-4,
                                       samples=8, grid={"p": 4})),
 }
 
@@ -195,10 +197,16 @@ def test_cli_json_has_the_keys_of_alys_transient(capsys, tmp_path):
     path = write(tmp_path, STARTUP.replace('["sigma_M", "D"]', '["sigma_M", "D", "Gamma", "strain"]'))
     assert main(["run", str(path), "--json", "--out", str(tmp_path / "out")]) == 0
     doc = json.loads(capsys.readouterr().out)
-    assert main(["transient", "--alpha", "0.3", "--protocol", "startup", "--gammadot", "0.1", "--t-end", "2",
+    assert main(["transient", "--alpha", "0.3", "--protocol", "startup", "--shear-rate", "0.1", "--duration", "2",
                  "--initial", "quench", "--rtol", "1e-5", "--json"]) == 0
     ref = json.loads(capsys.readouterr().out)
-    dropped = {"gammadot", "Sigma", "Gamma_plus", "Gamma_minus"}
+    # alys transient --json names its keys by the quantity table; a scene's JSON keeps the
+    # Python result's keys (scene observables, store rows): compare under the table's names
+    doc_keys = {table_name(k): k for k in doc}
+    ref = {doc_keys.get(k, k): v for k, v in ref.items()}
+    ref = {k: ({kk: vv for kk, vv in zip(doc[k], v.values())} if isinstance(v, dict) and isinstance(doc.get(k), dict)
+               and [table_name(a) for a in doc[k]] == list(v) else v) for k, v in ref.items()}
+    dropped = {"shear_rate", "reduced_rate", "Gamma_plus", "Gamma_minus"}
     assert set(doc) == (set(ref) - dropped) | {"kind", "observables", "rtol"}
     # the start-up keys
     assert {"t", "sigma_M", "D", "Gamma", "strain", "final", "overshoot", "error_estimate"} <= set(doc)
