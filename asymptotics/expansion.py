@@ -57,8 +57,10 @@ CLOSED_FORMS = {
 class Expansion(Result):
     """The matched asymptotic expansion of one model as ``Sigma -> 0``.
 
-    Fields (SymPy objects unless said otherwise)
-    ---------------------------------------------
+    Attributes
+    ----------
+    SymPy objects unless said otherwise.
+
     regime : str
         ``'below'``, ``'critical'`` or ``'above'`` (alpha vs alpha_c).
     alpha_c : sympy number
