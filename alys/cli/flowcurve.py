@@ -58,6 +58,12 @@ def add(sub):
     p.set_defaults(func=run)
 
 
+def json_points(curve):
+    """The points of ``--json``: the curve's records under the quantity table's names
+    (without ``sigma_err``, 0.1's spelling of ``sigma_M_err``)."""
+    return [table_keys({k: v for k, v in r.items() if k != "sigma_err"}) for r in curve.records()]
+
+
 def run(args):
     from alys.numerics.meanfield import flow_curve
     model = build_model(args)
@@ -80,7 +86,7 @@ def run(args):
     if args.tol is not None:
         options["tol"] = args.tol
     curve = flow_curve(model, method=args.method, **kw, **options)
-    rows = [{k: v for k, v in r.items() if k != "sigma_err"} for r in curve.records()]   # sigma_err: 0.1's key
+    rows = [{k: v for k, v in r.items() if k != "sigma_err"} for r in curve.records()]
     cols = ["gammadot", "Sigma", "sigma_M", "D", "Gamma", "Gamma_plus", "Gamma_minus", "error_estimate"]
     if args.method == "auto":
         cols = cols[:5] + ["error_estimate", "method"]
@@ -88,4 +94,4 @@ def run(args):
     if args.plot:
         save_plot(curve.plot, args.plot)
     text = head + "\n" + format_table(rows, cols, errors={"sigma_M": "sigma_M_err"})
-    emit(args, {"points": [table_keys(r) for r in rows], "units": UNITS}, text, provenance=curve.provenance())
+    emit(args, {"points": json_points(curve), "units": UNITS}, text, provenance=curve.provenance())

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from alys.cli import main
+from alys.cli.flowcurve import json_points
 from alys.core.io import to_jsonable
 from alys.core.model import Dirac, Laws, Model
 from alys.numerics.meanfield import bvp, flow_curve
@@ -31,15 +32,16 @@ def test_json_round_trip_equals_the_library(capsys, argv, model, kw):
     status, out, err = run(capsys, *argv, "--json")
     assert status == 0 and err == ""
     doc = json.loads(out)
-    assert set(doc) == {"points", "provenance"}
+    assert set(doc) == {"points", "units", "provenance"}
     curve = flow_curve(model, **kw)
-    assert doc["points"] == to_jsonable(curve.records())
-    for key in ("sigma_M", "sigma_M_err", "sigma_err", "D", "Gamma", "Gamma_plus", "Gamma_minus",
-                "method", "error_estimate", "gammadot", "Sigma"):
+    assert doc["points"] == to_jsonable(json_points(curve))
+    for key in ("stress", "stress_err", "D", "Gamma", "Gamma_plus", "Gamma_minus",       # the quantity table's
+                "method", "error_estimate", "shear_rate", "reduced_rate"):
         assert key in doc["points"][0]
+    assert doc["units"]["stress"] == "sigma_c"
     prov = to_jsonable(curve.provenance())
     assert doc["provenance"] == prov and doc["provenance"]["parameters"] == to_jsonable(model.to_dict())
-    assert np.array_equal([p["sigma_M"] for p in doc["points"]], curve.sigma_M)
+    assert np.array_equal([p["stress"] for p in doc["points"]], curve.sigma_M)
 
 
 def test_text_output_is_a_table(capsys):

@@ -8,6 +8,7 @@ import pathlib
 import pytest
 
 from alys.cli import main
+from alys.cli.flowcurve import json_points
 from alys.core.io import to_jsonable
 from alys.core.model import Model
 from alys.numerics.meanfield.auto import auto_flow_curve
@@ -67,7 +68,7 @@ def test_flowcurve_auto_json_equals_the_library(capsys):
     assert status == 0 and err == ""
     doc = json.loads(out)
     curve = auto_flow_curve(Model("0.3"), Sigma=[1e-6, 1e-2], rtol=1e-20)
-    assert doc["points"] == to_jsonable(curve.records())
+    assert doc["points"] == to_jsonable(json_points(curve))
     assert all(p["error_estimate"] <= 1e-20 and p["reason"] for p in doc["points"])
 
 

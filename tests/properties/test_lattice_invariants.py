@@ -87,12 +87,13 @@ def _cli(argv):
                                                         unique=True))
 def test_cli_flowcurve_json_equals_the_library(alpha10, x10, Sigma):
     alpha, x = f"{alpha10 / 10:g}", f"{x10 / 10:g}"
-    status, out, err = _cli(["flowcurve", "--alpha", alpha, "--residual", f"dirac:{x}", "--Sigma",
+    status, out, err = _cli(["flowcurve", "--alpha", alpha, "--residual", f"dirac:{x}", "--reduced-rate",
                              *[repr(s) for s in Sigma], "--json"])
     assert status == 0, err
     from alys.core.model import Dirac
     curve = flow_curve(Model(alpha, residual=Dirac(x)), Sigma=Sigma)
-    assert json.loads(out)["points"] == to_jsonable(curve.records())
+    from alys.cli.flowcurve import json_points
+    assert json.loads(out)["points"] == to_jsonable(json_points(curve))
 
 
 @given(st.data())

@@ -133,13 +133,13 @@ def test_no_series_above_alpha_c():
 
 
 def test_bvp_takes_over_a_continuous_model_the_exact_solver_fails(monkeypatch):
-    real = auto.flow_curve
+    real = auto.steady_flow_curve
 
-    def failing_exact(model, method="exact", **kw):
-        if method == "exact":
+    def failing_exact(run, model, gammadot, Sigma, **kw):
+        if run.name == "exact":
             raise SolverError("refused for the test")
-        return real(model, method=method, **kw)
-    monkeypatch.setattr(auto, "flow_curve", failing_exact)
+        return real(run, model, gammadot, Sigma, **kw)
+    monkeypatch.setattr(auto, "steady_flow_curve", failing_exact)
     model = Model("0.2", thresholds=Uniform("0.5", "1.5"))
     curve = auto_flow_curve(model, Sigma=[1e-2], rtol=1e-6)
     assert curve.methods == ["bvp"] and curve.error_estimate[0] <= 1e-6

@@ -19,11 +19,14 @@ HL = Model("0.3")
 # ------------------------------------------------------------------------ the registry
 
 def test_registry_holds_one_solver_per_name():
-    assert set(METHODS) == {"exact", "bvp"}
+    """Two steady-state solvers and ``auto``, which builds flow curves point by point."""
+    assert set(METHODS) == {"exact", "bvp", "auto"}
     for name, s in METHODS.items():
-        assert isinstance(s, SteadySolver) and s.name == name and solver(name) is s
-        assert "tol" in s.options
-    with pytest.raises(InputError, match=r"method must be one of \['bvp', 'exact'\]"):
+        assert s.name == name and solver(name) is s
+        if name != "auto":
+            assert isinstance(s, SteadySolver) and "tol" in s.options
+    assert set(METHODS["auto"].options) == {"rtol", "observables"}
+    with pytest.raises(InputError, match=r"method must be one of \['auto', 'bvp', 'exact'\]"):
         solver("magic")
 
 
