@@ -27,7 +27,7 @@ import sys
 from alys.core.limits import (DEFAULT_DEGREE, DEFAULT_NODES, DEGREE_RANGE, NODES_RANGE, TRANSIENT_RTOL,
                               TRANSIENT_RTOL_RANGE)
 
-from .common import UsageError, build_model, emit, floats, format_table, integer, model_args, real
+from .common import UsageError, build_model, emit, floats, format_table, integer, model_args, real, save_plot
 
 PROTOCOLS = ("startup", "creep", "relaxation", "saos", "laos")
 
@@ -98,6 +98,8 @@ def add(sub):
     p.add_argument("--progress", action="store_true", help="progress bar on stderr")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--out", default=None, help="write the result to FILE (.csv: the columns; else JSON)")
+    p.add_argument("--plot", metavar="FILE", default=None,
+                   help="draw the result to FILE (.png, .pdf or .svg; needs the plot extra)")
     p.set_defaults(func=run)
 
 
@@ -163,6 +165,8 @@ def run(args):
             res.to_csv(args.out)
         else:
             res.to_json(args.out)
+    if args.plot:
+        save_plot(res.plot, args.plot)
     emit(args, res.record(), text, provenance=res.provenance())
 
 

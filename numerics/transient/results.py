@@ -116,8 +116,11 @@ class TimeSeries(_Table):
         ax.plot(t, v, label=f"{self.protocol}")
         if y == "gammadot" and (v > 0).all():
             ax.set_yscale("log")
-        ax.set_xlabel("t")
-        ax.set_ylabel({"sigma_M": r"$\sigma_M$", "gammadot": r"$\dot\gamma$"}.get(y, y))
+        # model units: time in tau0, stress in sigma_c (alys.predict gives s and Pa)
+        ax.set_xlabel(r"time $t$ [$\tau_0$]")
+        ax.set_ylabel({"sigma_M": r"stress $\sigma_M$ [$\sigma_c$]",
+                       "gammadot": r"shear rate $\dot\gamma$ [$1/\tau_0$]",
+                       "strain": r"strain $\gamma$ [1]"}.get(y, y))
         return ax
 
 
@@ -127,13 +130,25 @@ class Spectrum(_Table):
     COLUMNS = ("omega", "G_storage", "G_loss")
 
     def plot(self, ax=None):
-        """Draw G'(omega) and G''(omega) on log axes; returns the Axes."""
+        """Draw G'(omega) and G''(omega), signed, on a log frequency axis; returns the Axes.
+
+        The modulus axis is symmetric-logarithmic, so that a negative G' (a flowing state
+        can have one at low frequency) is drawn below zero, not dropped.
+        """
         import matplotlib.pyplot as plt
         if ax is None:
             ax = plt.figure().add_subplot()
-        ax.loglog(self.omega, self.G_storage, label="G'")
-        ax.loglog(self.omega, np.abs(self.G_loss), label="G''")
-        ax.set_xlabel(r"$\omega$")
-        ax.set_ylabel("G', G''")
-        ax.legend()
+        G1, G2 = np.asarray(self.G_storage, float), np.asarray(self.G_loss, float)
+        ax.plot(self.omega, G1, "o-", ms=3, label="G′")
+        ax.plot(self.omega, G2, "s-", ms=3, label="G″")
+        if (G1 < 0).any():
+            ax.plot(np.asarray(self.omega)[G1 < 0], G1[G1 < 0], "o", mfc="none", ms=8, color="C3",
+                    label="G′ < 0")
+        ax.set_xscale("log")
+        tiny = np.abs(np.concatenate([G1, G2]))
+        tiny = tiny[tiny > 0]
+        ax.set_yscale("symlog", linthresh=float(tiny.min()) if tiny.size else 1e-12)
+        ax.set_xlabel(r"angular frequency $\omega$ [$1/\tau_0$]")
+        ax.set_ylabel(r"moduli $G'$, $G''$ [$\sigma_c$]")
+        ax.legend(fontsize="small")
         return ax
