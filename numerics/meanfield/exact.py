@@ -53,6 +53,8 @@ import numpy as np
 from alys.core.result import SolverError
 
 from . import exact_kernel as kernel
+from alys.core.limits import MAX_DPS
+
 from .base import SteadySolver, SteadyState
 from .exact_array import (FLOAT, LONG, LONG_EPS, Problem, density, global_mpf as _global_mpf, mp_backend, polish,
                           root, to_float, unit_source)
@@ -364,7 +366,14 @@ def _refine(model, prob, S64, d, slope, sol, err, refined, cond, cond_d, nodes, 
         s = _sensitivity(prob, S64[todo], d[todo], sol["sigma_M"][todo])
         root_err = ROUNDING * _EPS * (1 + cond_d[todo]) * np.maximum(1.0, s)
         polished = bool((root_err > tol).any())
-        need = int(18 + np.log10(cond[todo].max()) + 4)
+        worst = float(cond[todo].max())
+        if not math.isfinite(worst) or 22 + math.log10(worst) > MAX_DPS:
+            # the closure is conditioned beyond what any precision here resolves (alpha = 1e20:
+            # the condition number overflows float64): refuse rather than guess
+            raise SolverError(f"exact: the closure's condition number ({worst:.3g}) is beyond the "
+                              f"{MAX_DPS} digits the mpmath rung may use; alpha = {float(model.alpha):g} is "
+                              "out of this solver's reach", condition=worst, Sigma=S64[todo].tolist()[:5])
+        need = int(18 + np.log10(worst) + 4)
         mp_sol, mp_d, _ = _solve_mp(model, S64[todo], d[todo], need, nodes, polished, start)
         for key in sol:
             sol[key][todo] = to_float(mp_sol[key])

@@ -87,3 +87,10 @@ def test_solver_failure_exits_3(capsys, monkeypatch):
     status, out, err = run(capsys, "--alpha", "0.3", "--reduced-rate", "1e-3", "--method", "bvp")
     assert status == 3 and out == ""
     assert len(err.splitlines()) == 1 and "work budget exhausted" in err and "Sigma=0.001" in err
+
+
+@pytest.mark.parametrize("alpha", ["1e20", "1e300"])
+def test_an_alpha_beyond_the_solvers_reach_is_a_solver_failure_not_a_traceback(capsys, alpha):
+    """Rejects the OverflowError traceback (exit 1) that alpha = 1e20 gave: one line, exit 3."""
+    status, out, err = run(capsys, "--alpha", alpha, "--reduced-rate", "1e-8")
+    assert status == 3 and out == "" and len(err.strip().splitlines()) == 1 and "solver failed" in err
