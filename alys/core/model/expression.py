@@ -22,7 +22,7 @@ import sympy as sp
 
 from alys.core.errors import InputError
 
-from .numbers import exact
+from .numbers import exact, symbolic
 
 __all__ = ["parse_expression", "FUNCTIONS", "VARIABLE", "MAX_LENGTH"]
 
@@ -142,7 +142,7 @@ class _Parser:
         kind, value = self.peek()
         if kind == "num":
             self.take()
-            return exact(value, self.what)
+            return symbolic(exact(value, self.what))   # an expression is SymPy throughout
         if kind == "name":
             self.take()
             if value in FUNCTIONS:

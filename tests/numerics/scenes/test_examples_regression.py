@@ -44,6 +44,16 @@ def test_every_example_is_recorded():
     assert sorted(STORED) == RECORD.names()
 
 
+@pytest.fixture(autouse=True)
+def _exact_path_as_recorded(monkeypatch):
+    """The snapshots were recorded without numba: the exact solver's plain and numpy paths.
+    The compiled kernel agrees with them to rounding, not bit for bit, and a process takes
+    it once numba is loaded (``exact_kernel.choose``), so the comparison pins the path."""
+    from alys.numerics.meanfield import exact_kernel
+    monkeypatch.setattr(exact_kernel, "choose", lambda points, atomic: "plain" if atomic and
+                        points <= exact_kernel.SCALAR_MAX else "numpy")
+
+
 @pytest.mark.parametrize("name", sorted(STORED))
 def test_example_is_bitwise_the_old_code(name):
     old = STORED[name]
